@@ -1,0 +1,1 @@
+//! IPOPT reference solver (placeholder until the FFI lands).

@@ -1,0 +1,67 @@
+//! What a solve reports.
+
+/// Outcome of a solve, reported honestly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// KKT conditions met to the tolerances.
+    Optimal,
+    /// No point satisfies the hard rows (locally); the iterate is the least-violation point found.
+    Infeasible,
+    /// Iteration limit reached; the iterate is the last accepted one.
+    MaxIterations,
+    /// Wall-time limit reached; the iterate is the last accepted one.
+    TimeLimit,
+    /// NaN/inf in data or evaluations, or a step that could not be computed.
+    NumericalError,
+}
+
+impl Status {
+    /// Lower-case name used in JSON output.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Optimal => "optimal",
+            Status::Infeasible => "infeasible",
+            Status::MaxIterations => "max_iterations",
+            Status::TimeLimit => "time_limit",
+            Status::NumericalError => "numerical_error",
+        }
+    }
+}
+
+/// Statistics of the last solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Info {
+    pub status: Status,
+    /// Interior-point iterations (including those of an elastic fallback).
+    pub iterations: usize,
+    /// Objective `sum l_k` at the returned point (without elastic penalties).
+    pub objective: f64,
+    /// Largest violation of dynamics, rows and bounds at the returned point.
+    pub primal_infeasibility: f64,
+    /// Scaled dual infeasibility (stationarity) at the returned point.
+    pub dual_infeasibility: f64,
+    /// Largest complementarity product at the returned point.
+    pub complementarity: f64,
+    /// Final barrier parameter.
+    pub mu: f64,
+    /// Wall time of the solve in seconds.
+    pub solve_time: f64,
+    /// Whether the elastic fallback ran.
+    pub elastic: bool,
+}
+
+impl Default for Info {
+    fn default() -> Self {
+        Info {
+            status: Status::NumericalError,
+            iterations: 0,
+            objective: f64::NAN,
+            primal_infeasibility: f64::INFINITY,
+            dual_infeasibility: f64::INFINITY,
+            complementarity: f64::INFINITY,
+            mu: 0.0,
+            solve_time: 0.0,
+            elastic: false,
+        }
+    }
+}

@@ -1,0 +1,18 @@
+//! `stageipm`: a primal-dual interior-point solver for stage-wise nonlinear optimal control.
+//!
+//! The problem class is in [`problem`]; the user implements [`StageProblem`]. Newton steps are
+//! computed by a Riccati recursion over the stages, with each stage's inequality rows folded
+//! into its Hessian as `G^T Sigma G`, so a step costs `O(N (nx + nu)^3)`. All memory is sized
+//! once by [`Solver::new`]; `solve` does not allocate.
+//!
+//! Modules: [`problem`] (what the user describes), [`settings`] (tunables with defaults),
+//! [`info`] (status and statistics), `workspace` (the iterate and scratch memory),
+//! `riccati` (the structured KKT solve), `ipm` (the interior-point iteration).
+
+pub mod info;
+pub mod problem;
+pub mod settings;
+
+pub use info::{Info, Status};
+pub use problem::{RowKind, StageDims, StageProblem};
+pub use settings::{MuStrategy, Settings};

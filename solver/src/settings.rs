@@ -1,0 +1,90 @@
+//! Solver settings, each with a documented default (the IPOPT names are given where they match).
+
+/// Barrier-parameter strategy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MuStrategy {
+    /// Fiacco–McCormick: solve each barrier problem to `kappa_epsilon * mu`, then
+    /// `mu <- max(tol/10, min(kappa_mu * mu, mu^theta_mu))` (IPOPT's `mu_strategy monotone`).
+    Monotone,
+    /// Mehrotra-style: `mu` follows the current average complementarity times
+    /// `(1 - alpha_aff)^3`-like centring, never increasing by more than the monotone rule allows.
+    Adaptive,
+}
+
+/// All tunables of the interior-point method.
+#[derive(Clone, Debug)]
+pub struct Settings {
+    /// Scaled KKT (dual and complementarity) tolerance. Default `1e-6`... see `tol_primal` too.
+    pub tol: f64,
+    /// Primal feasibility tolerance on dynamics and rows (unscaled, absolute). Default `1e-8`.
+    pub tol_primal: f64,
+    /// Iteration limit. Default 200.
+    pub max_iter: usize,
+    /// Wall-time limit in seconds for one `solve`. Default: none (`f64::INFINITY`).
+    pub time_limit: f64,
+    /// Initial barrier parameter for a cold start. Default 0.1 (IPOPT `mu_init`).
+    pub mu_init: f64,
+    /// Initial barrier parameter for a warm start. Default 1e-3.
+    pub mu_init_warm: f64,
+    /// Barrier strategy. Default [`MuStrategy::Monotone`].
+    pub mu_strategy: MuStrategy,
+    /// Linear decrease factor of mu. Default 0.2 (IPOPT `mu_linear_decrease_factor`).
+    pub kappa_mu: f64,
+    /// Superlinear decrease power of mu. Default 1.5 (IPOPT `mu_superlinear_decrease_power`).
+    pub theta_mu: f64,
+    /// Barrier subproblem tolerance factor. Default 10 (IPOPT `barrier_tol_factor`).
+    pub kappa_epsilon: f64,
+    /// Fraction-to-boundary minimum. Default 0.99 (IPOPT `tau_min`).
+    pub tau_min: f64,
+    /// Armijo constant of the merit line search. Default 1e-8.
+    pub armijo: f64,
+    /// Smallest step length before the line search gives up. Default 1e-12.
+    pub alpha_min: f64,
+    /// Primal Hessian regularisation: first trial when a stage factorisation fails. Default 1e-4
+    /// (IPOPT `first_hessian_perturbation`).
+    pub delta_w_first: f64,
+    /// Smallest regularisation kept across iterations. Default 1e-20 (IPOPT `min_hessian_perturbation`).
+    pub delta_w_min: f64,
+    /// Largest regularisation before the step is declared a numerical failure. Default 1e40.
+    pub delta_w_max: f64,
+    /// Minimal slack / initial-point push from the boundary. Default 1e-2 (IPOPT `bound_push`).
+    pub bound_push: f64,
+    /// When the hard problem is locally infeasible, re-solve with every row elastic and return
+    /// the point of least violation with status `Infeasible`. Default true.
+    pub elastic_fallback: bool,
+    /// L1 penalty used by the elastic fallback. Default 1e4.
+    pub elastic_penalty: f64,
+    /// Iterations without progress in primal infeasibility (with tiny steps) after which the
+    /// hard problem is declared locally infeasible. Default 8.
+    pub infeasible_stall_iter: usize,
+    /// Print one line per iteration on stderr. Default false.
+    pub verbose: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            tol: 1e-6,
+            tol_primal: 1e-8,
+            max_iter: 200,
+            time_limit: f64::INFINITY,
+            mu_init: 0.1,
+            mu_init_warm: 1e-3,
+            mu_strategy: MuStrategy::Monotone,
+            kappa_mu: 0.2,
+            theta_mu: 1.5,
+            kappa_epsilon: 10.0,
+            tau_min: 0.99,
+            armijo: 1e-8,
+            alpha_min: 1e-12,
+            delta_w_first: 1e-4,
+            delta_w_min: 1e-20,
+            delta_w_max: 1e40,
+            bound_push: 1e-2,
+            elastic_fallback: true,
+            elastic_penalty: 1e4,
+            infeasible_stall_iter: 8,
+            verbose: false,
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! `lipmpc`: unified path and gait planning for bipedal robots.
+//!
+//! One model-predictive controller over the step-to-step Linear Inverted Pendulum (LIP) with a
+//! heading state picks the next footstep and turn, keeping the robot out of inflated obstacles
+//! with discrete-time control barrier functions (DCBF). The optimisation runs on [`stageipm`],
+//! our stage-wise interior-point solver. The problem is specified in `../shared/spec/lip-mpc.md`.
