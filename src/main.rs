@@ -1,7 +1,31 @@
-//! The `lipmpc` command line: a thin layer over the library.
+//! The `lipmpc` command line: a thin layer over the library. Each subcommand lives in
+//! `src/cli/<name>.rs` as an `Args` struct and a `run` function returning `Result<(), String>`;
+//! an `Err` is printed on stderr and the process exits non-zero.
+use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod cli;
+
+#[derive(Parser)]
+#[command(name = "lipmpc", version, about = "Unified path and gait planning for bipedal robots (LIP-MPC with DCBFs)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+}
+
 fn main() -> ExitCode {
-    eprintln!("lipmpc: no subcommands yet");
-    ExitCode::from(2)
+    let cli = Cli::parse();
+    let result: Result<(), String> = match cli.command {
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("lipmpc: error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
 }

@@ -1,0 +1,1 @@
+//! Subcommands of the `lipmpc` binary (one file each).
