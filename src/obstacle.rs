@@ -1,0 +1,215 @@
+//! Obstacles (circles and ellipses) and their barrier functions on the inflated shape (spec §2).
+//!
+//! Both barriers are quadratics in the CoM position `p`:
+//! `h(p) = 1/2 (p - c)^T M (p - c) - k`, with `M = 2 I`, `k = (R + d)^2` for a circle and
+//! `M = Rot(phi) diag(2 b'/a', 2 a'/b') Rot(-phi)`, `k = a' b'` for an ellipse (`a' = a + d`,
+//! `b' = b + d`), which is the spec's `a' b' (ex^2/a'^2 + ey^2/b'^2 - 1)` expanded. So the
+//! gradient is `M (p - c)` and the Hessian the constant `M`.
+
+use crate::input::{self, FieldError};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// An obstacle at its true size. JSON: `{"circle": {"center": [x, y], "radius": R}}` or
+/// `{"ellipse": {"center": [x, y], "semi_axes": [a, b], "angle": phi}}`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Obstacle {
+    Circle { center: [f64; 2], radius: f64 },
+    /// `a = semi_axes[0]` lies along the body x axis, rotated by `angle` from the global x axis.
+    Ellipse { center: [f64; 2], semi_axes: [f64; 2], angle: f64 },
+}
+
+impl Obstacle {
+    /// Centre of the shape.
+    pub fn center(&self) -> [f64; 2] {
+        match *self {
+            Obstacle::Circle { center, .. } | Obstacle::Ellipse { center, .. } => center,
+        }
+    }
+
+    /// Refuses non-finite data and non-positive sizes; `path` names the obstacle in messages.
+    pub fn validate(&self, path: &str) -> Result<(), FieldError> {
+        let fin = |field: String, x: f64| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(FieldError::new(field, "must be finite"))
+            }
+        };
+        let pos = |field: String, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(FieldError::new(field, format!("must be positive and finite, got {x}")))
+            }
+        };
+        match *self {
+            Obstacle::Circle { center, radius } => {
+                fin(format!("{path}.circle.center[0]"), center[0])?;
+                fin(format!("{path}.circle.center[1]"), center[1])?;
+                pos(format!("{path}.circle.radius"), radius)
+            }
+            Obstacle::Ellipse { center, semi_axes, angle } => {
+                fin(format!("{path}.ellipse.center[0]"), center[0])?;
+                fin(format!("{path}.ellipse.center[1]"), center[1])?;
+                pos(format!("{path}.ellipse.semi_axes[0]"), semi_axes[0])?;
+                pos(format!("{path}.ellipse.semi_axes[1]"), semi_axes[1])?;
+                fin(format!("{path}.ellipse.angle"), angle)
+            }
+        }
+    }
+
+    /// Reads one obstacle object; `path` is e.g. `obstacles[3]`.
+    pub fn from_json(v: &Value, path: &str) -> Result<Self, FieldError> {
+        let obj = input::object(v, path)?;
+        if obj.len() != 1 {
+            return Err(FieldError::new(path, "expected exactly one key, \"circle\" or \"ellipse\""));
+        }
+        let (key, body) = obj.iter().next().expect("one key");
+        let here = input::join(path, key);
+        let b = input::object(body, &here)?;
+        let o = match key.as_str() {
+            "circle" => Obstacle::Circle {
+                center: input::vec2(input::required(b, &here, "center")?, &input::join(&here, "center"))?,
+                radius: input::number(input::required(b, &here, "radius")?, &input::join(&here, "radius"))?,
+            },
+            "ellipse" => Obstacle::Ellipse {
+                center: input::vec2(input::required(b, &here, "center")?, &input::join(&here, "center"))?,
+                semi_axes: input::vec2(input::required(b, &here, "semi_axes")?, &input::join(&here, "semi_axes"))?,
+                angle: input::number(input::required(b, &here, "angle")?, &input::join(&here, "angle"))?,
+            },
+            other => return Err(FieldError::new(path, format!("unknown obstacle kind \"{other}\" (expected \"circle\" or \"ellipse\")"))),
+        };
+        o.validate(path)?;
+        Ok(o)
+    }
+
+    /// Reads an array of obstacles; `path` is e.g. `obstacles`.
+    pub fn list_from_json(v: &Value, path: &str) -> Result<Vec<Self>, FieldError> {
+        let arr = v.as_array().ok_or_else(|| FieldError::new(path, format!("expected an array, found {}", input::kind(v))))?;
+        arr.iter().enumerate().map(|(i, o)| Obstacle::from_json(o, &format!("{path}[{i}]"))).collect()
+    }
+
+    /// The barrier of this obstacle inflated by `margin` (`d >= 0`).
+    pub fn barrier(&self, margin: f64) -> Barrier {
+        match *self {
+            Obstacle::Circle { center, radius } => {
+                let rr = radius + margin;
+                Barrier { center, m: [[2.0, 0.0], [0.0, 2.0]], k: rr * rr }
+            }
+            Obstacle::Ellipse { center, semi_axes, angle } => {
+                let a = semi_axes[0] + margin;
+                let b = semi_axes[1] + margin;
+                let (sn, cs) = angle.sin_cos();
+                // Rot(-phi) maps p - c to body coordinates: ex = c*dx + s*dy, ey = -s*dx + c*dy.
+                let (da, db) = (2.0 * b / a, 2.0 * a / b);
+                let m00 = da * cs * cs + db * sn * sn;
+                let m11 = da * sn * sn + db * cs * cs;
+                let m01 = (da - db) * cs * sn;
+                Barrier { center, m: [[m00, m01], [m01, m11]], k: a * b }
+            }
+        }
+    }
+}
+
+/// `h(p) = 1/2 (p - c)^T M (p - c) - k`: negative inside the inflated obstacle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Barrier {
+    pub center: [f64; 2],
+    /// The (constant) Hessian of `h`.
+    pub m: [[f64; 2]; 2],
+    pub k: f64,
+}
+
+impl Barrier {
+    /// `h(p)`.
+    pub fn value(&self, p: [f64; 2]) -> f64 {
+        let g = self.gradient(p);
+        let d = [p[0] - self.center[0], p[1] - self.center[1]];
+        0.5 * (g[0] * d[0] + g[1] * d[1]) - self.k
+    }
+
+    /// `dh/dp = M (p - c)`.
+    pub fn gradient(&self, p: [f64; 2]) -> [f64; 2] {
+        let d = [p[0] - self.center[0], p[1] - self.center[1]];
+        [self.m[0][0] * d[0] + self.m[0][1] * d[1], self.m[1][0] * d[0] + self.m[1][1] * d[1]]
+    }
+
+    /// `d2h/dp2 = M`.
+    pub fn hessian(&self) -> [[f64; 2]; 2] {
+        self.m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    /// The spec's ellipse formula, written out literally.
+    fn spec_ellipse(c: [f64; 2], ab: [f64; 2], phi: f64, d: f64, p: [f64; 2]) -> f64 {
+        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+        let ex = phi.cos() * dx + phi.sin() * dy;
+        let ey = -phi.sin() * dx + phi.cos() * dy;
+        let (a, b) = (ab[0] + d, ab[1] + d);
+        a * b * (ex * ex / (a * a) + ey * ey / (b * b) - 1.0)
+    }
+
+    #[test]
+    fn ellipse_matches_spec_formula() {
+        let o = Obstacle::Ellipse { center: [6.0, 6.5], semi_axes: [0.9, 0.4], angle: 0.6 };
+        let b = o.barrier(0.4);
+        for p in [[6.0, 6.5], [7.3, 6.1], [0.0, 0.0], [5.2, 8.0]] {
+            let want = spec_ellipse([6.0, 6.5], [0.9, 0.4], 0.6, 0.4, p);
+            assert!((b.value(p) - want).abs() < 1e-12 * (1.0 + want.abs()), "{p:?}");
+        }
+        // The point on the inflated boundary along the rotated major axis has h = 0.
+        let tip = [6.0 + 1.3 * 0.6f64.cos(), 6.5 + 1.3 * 0.6f64.sin()];
+        assert!(b.value(tip).abs() < 1e-12);
+    }
+
+    #[test]
+    fn equal_axes_give_the_circle() {
+        let e = Obstacle::Ellipse { center: [1.0, 2.0], semi_axes: [0.5, 0.5], angle: 1.1 }.barrier(0.4);
+        let c = Obstacle::Circle { center: [1.0, 2.0], radius: 0.5 }.barrier(0.4);
+        for p in [[0.0, 0.0], [1.2, 2.3], [3.0, -1.0]] {
+            assert!((e.value(p) - c.value(p)).abs() < 1e-12);
+        }
+        assert!(c.value([1.0, 2.9]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gradient_matches_differences() {
+        let b = Obstacle::Ellipse { center: [1.0, -2.0], semi_axes: [0.7, 0.3], angle: -0.4 }.barrier(0.2);
+        let p = [0.3, -1.1];
+        let g = b.gradient(p);
+        let eps = 1e-6;
+        for i in 0..2 {
+            let mut hi = p;
+            let mut lo = p;
+            hi[i] += eps;
+            lo[i] -= eps;
+            let fd = (b.value(hi) - b.value(lo)) / (2.0 * eps);
+            assert!((fd - g[i]).abs() < 1e-7);
+        }
+    }
+
+    #[test]
+    fn json_shape_and_refusals() {
+        let v = json!([{"circle": {"center": [3.0, 2.5], "radius": 0.5}},
+                       {"ellipse": {"center": [6.0, 6.5], "semi_axes": [0.9, 0.4], "angle": 0.6}}]);
+        let list = Obstacle::list_from_json(&v, "obstacles").unwrap();
+        let serde: Vec<Obstacle> = serde_json::from_value(v).unwrap();
+        assert_eq!(list, serde);
+        assert_eq!(list[0], Obstacle::Circle { center: [3.0, 2.5], radius: 0.5 });
+        let bad = json!([{"circle": {"center": [3.0, 2.5], "radius": -0.5}}]);
+        assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0].circle.radius");
+        let bad = json!([{"square": {"center": [3.0, 2.5]}}]);
+        assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0]");
+        let bad = json!([{"ellipse": {"center": [3.0, 2.5], "semi_axes": [1.0, 0.0], "angle": 0}}]);
+        assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0].ellipse.semi_axes[1]");
+        let bad = json!([{"ellipse": {"center": [3.0, 2.5], "semi_axes": [1.0, 0.5]}}]);
+        assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0].ellipse.angle");
+    }
+}

@@ -1,0 +1,89 @@
+//! Navigation scenarios (spec §5): start pose, goal and obstacles at their true sizes.
+
+use crate::input::{self, FieldError};
+use crate::obstacle::Obstacle;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::path::Path;
+
+/// Where a run starts: CoM position and heading, at rest.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Start {
+    pub position: [f64; 2],
+    pub heading: f64,
+}
+
+/// One map: `{"name", "start": {"position", "heading"}, "goal", "obstacles"}`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    pub name: String,
+    pub start: Start,
+    pub goal: [f64; 2],
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario from JSON; errors name the field.
+    pub fn from_json(v: &Value) -> Result<Scenario, FieldError> {
+        let obj = input::object(v, "")?;
+        let name = input::string(input::required(obj, "", "name")?, "name")?.to_string();
+        let start_v = input::required(obj, "", "start")?;
+        let start_o = input::object(start_v, "start")?;
+        let position = input::vec2(input::required(start_o, "start", "position")?, "start.position")?;
+        let heading = input::number(input::required(start_o, "start", "heading")?, "start.heading")?;
+        let goal = input::vec2(input::required(obj, "", "goal")?, "goal")?;
+        let obstacles = match obj.get("obstacles") {
+            Some(o) => Obstacle::list_from_json(o, "obstacles")?,
+            None => Vec::new(),
+        };
+        Ok(Scenario { name, start: Start { position, heading }, goal, obstacles })
+    }
+
+    /// Parses scenario text.
+    pub fn parse(text: &str) -> Result<Scenario, FieldError> {
+        Scenario::from_json(&input::parse_text(text)?)
+    }
+
+    /// Loads a scenario file; the error names the file.
+    pub fn load(path: &Path) -> Result<Scenario, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Scenario::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Loads every `*.json` in a directory, sorted by file name.
+    pub fn load_dir(dir: &Path) -> Result<Vec<Scenario>, String> {
+        let mut files: Vec<_> = std::fs::read_dir(dir)
+            .map_err(|e| format!("{}: {e}", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        files.sort();
+        files.iter().map(|p| Scenario::load(p)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper20_maps_load() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20"));
+        let maps = Scenario::load_dir(dir).unwrap();
+        assert_eq!(maps.len(), 20);
+        assert_eq!(maps[0].name, "env-01");
+        assert_eq!(maps[0].goal, [10.0, 10.0]);
+        assert_eq!(maps[0].obstacles.len(), 8);
+        assert!(matches!(maps[0].obstacles[1], Obstacle::Ellipse { .. }));
+    }
+
+    #[test]
+    fn refusals_name_the_field() {
+        let e = Scenario::parse(r#"{"name": "x", "start": {"position": [0, 0]}, "goal": [1, 1]}"#).unwrap_err();
+        assert_eq!(e.field, "start.heading");
+        let e = Scenario::parse(r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1]}"#).unwrap_err();
+        assert_eq!(e.field, "goal");
+        let e = Scenario::parse("{").unwrap_err();
+        assert!(e.message.contains("not valid JSON"));
+    }
+}
