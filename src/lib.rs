@@ -10,3 +10,4 @@ pub mod lip;
 pub mod obstacle;
 pub mod params;
 pub mod scenario;
+pub mod mpc;

@@ -1,0 +1,86 @@
+//! Independent evaluation of a plan (spec §4): objective and largest violation, computed from
+//! `x_0` and the controls alone by rolling out the dynamics. Written straight from the spec's
+//! table, sharing no code with the solver rows in `problem.rs`, so it also checks them.
+
+use crate::lip::{Lip, Stance, NU, NX};
+use crate::obstacle::Obstacle;
+use crate::params::{MpcParams, RobotParams};
+use std::f64::consts::PI;
+
+/// States `x_0 .. x_N` obtained from `x_0` and `u_0 .. u_{N-1}` through `x+ = A x + B u`.
+pub fn rollout(robot: &RobotParams, x0: &[f64; NX], controls: &[[f64; NU]]) -> Vec<[f64; NX]> {
+    let lip = Lip::new(robot);
+    let mut xs = Vec::with_capacity(controls.len() + 1);
+    xs.push(*x0);
+    for u in controls {
+        let next = lip.step(xs.last().expect("non-empty"), u);
+        xs.push(next);
+    }
+    xs
+}
+
+/// Objective and violations of one plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluation {
+    /// `J` of spec §2.
+    pub objective: f64,
+    /// Largest violation of any row (0 when all hold); dynamics hold by construction.
+    pub max_violation: f64,
+}
+
+/// Evaluates `controls` (N rows) from `x0` for the problem `(robot, mpc, stance, goal, obstacles)`.
+/// Each row's violation is measured in the units of the spec's expression (for reach, the
+/// squared distance minus `L_max^2`; for a DCBF, `-(h(x_{k+1}) + (gamma - 1) h(x_k))`).
+pub fn evaluate(
+    robot: &RobotParams,
+    mpc: &MpcParams,
+    x0: &[f64; NX],
+    stance: Stance,
+    goal: [f64; 2],
+    obstacles: &[Obstacle],
+    controls: &[[f64; NU]],
+) -> Evaluation {
+    let xs = rollout(robot, x0, controls);
+    let n = controls.len();
+    let bearing = |x: &[f64; NX]| (goal[1] - x[2]).atan2(goal[0] - x[0]);
+    let m = ((x0[4] - bearing(x0)) / (2.0 * PI)).round();
+    let r = if mpc.heading_cost { mpc.r } else { 0.0 };
+    let mut objective = 0.0;
+    for x in &xs[1..] {
+        let e = x[4] - bearing(x) - 2.0 * PI * m;
+        objective += mpc.q * ((x[0] - goal[0]).powi(2) + (x[2] - goal[1]).powi(2)) + r * e * e;
+    }
+    let lon = |x: &[f64; NX]| x[4].cos() * x[1] + x[4].sin() * x[3];
+    let lat = |x: &[f64; NX]| -x[4].sin() * x[1] + x[4].cos() * x[3];
+    let barriers: Vec<_> = obstacles.iter().map(|o| o.barrier(mpc.safety_margin)).collect();
+    let mut worst: f64 = 0.0;
+    let mut viol = |v: f64| {
+        // NaN must never hide as "no violation".
+        worst = if v.is_nan() { f64::NAN } else { worst.max(v) };
+    };
+    for k in 1..=n {
+        let x = &xs[k];
+        let (lo, hi) = (mpc.vx[0] - lon(x), lon(x) - mpc.vx[1]);
+        viol(lo);
+        viol(hi);
+        let l = lat(x);
+        let (lat_lo, lat_hi) = match stance.at_step(k - 1) {
+            Stance::Right => (mpc.vy[0], mpc.vy[1]),
+            Stance::Left => (-mpc.vy[1], -mpc.vy[0]),
+        };
+        viol(lat_lo - l);
+        viol(l - lat_hi);
+    }
+    for k in 0..n {
+        let (x, u, next) = (&xs[k], &controls[k], &xs[k + 1]);
+        viol((x[0] - u[0]).powi(2) + (x[2] - u[1]).powi(2) - mpc.leg_reach.powi(2));
+        viol(u[2].abs() - mpc.turn_rate_max);
+        if mpc.maneuverability {
+            viol(mpc.alpha / PI * u[2].abs() + lon(x) - mpc.vx[1]);
+        }
+        for b in &barriers {
+            viol(-(b.value([next[0], next[2]]) + (mpc.gamma - 1.0) * b.value([x[0], x[2]])));
+        }
+    }
+    Evaluation { objective, max_violation: worst }
+}

@@ -1,0 +1,122 @@
+//! The problem file of spec §3 and the per-cycle request of the planner.
+
+use crate::input::{self, FieldError};
+use crate::lip::{Stance, NX};
+use crate::obstacle::Obstacle;
+use crate::params::{MpcParams, RobotParams};
+use serde_json::Value;
+
+/// What changes every planning cycle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanRequest {
+    /// `x_0 = [px, vx, py, vy, theta]`, the predicted state at the start of the planned step.
+    pub state: [f64; NX],
+    /// Foot of `u_0` (the foot that lands next).
+    pub stance: Stance,
+    pub goal: [f64; 2],
+    /// Obstacles at their true sizes (the planner inflates them by the safety margin).
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl PlanRequest {
+    /// Refuses non-finite numbers and invalid obstacles.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        for (i, x) in self.state.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(FieldError::new(format!("state[{i}]"), "must be finite"));
+            }
+        }
+        for (i, x) in self.goal.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(FieldError::new(format!("goal[{i}]"), "must be finite"));
+            }
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate(&format!("obstacles[{i}]"))?;
+        }
+        Ok(())
+    }
+}
+
+/// A whole problem file: parameters plus one request.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProblemFile {
+    pub robot: RobotParams,
+    pub mpc: MpcParams,
+    pub request: PlanRequest,
+}
+
+impl ProblemFile {
+    /// Reads spec §3's object; `robot` and `mpc` may be partial or absent, `obstacles` absent
+    /// means none; unknown fields are ignored.
+    pub fn from_json(v: &Value) -> Result<ProblemFile, FieldError> {
+        let obj = input::object(v, "")?;
+        let robot = match obj.get("robot") {
+            Some(r) => RobotParams::from_json(r, "robot")?,
+            None => RobotParams::default(),
+        };
+        let mpc = match obj.get("mpc") {
+            Some(m) => MpcParams::from_json(m, "mpc")?,
+            None => MpcParams::default(),
+        };
+        let s = input::numbers(input::required(obj, "", "state")?, "state", NX)?;
+        let state = [s[0], s[1], s[2], s[3], s[4]];
+        let st = input::string(input::required(obj, "", "stance")?, "stance")?;
+        let stance = Stance::parse(st)
+            .ok_or_else(|| FieldError::new("stance", format!("expected \"left\" or \"right\", found \"{st}\"")))?;
+        let goal = input::vec2(input::required(obj, "", "goal")?, "goal")?;
+        let obstacles = match obj.get("obstacles") {
+            Some(o) => Obstacle::list_from_json(o, "obstacles")?,
+            None => Vec::new(),
+        };
+        Ok(ProblemFile { robot, mpc, request: PlanRequest { state, stance, goal, obstacles } })
+    }
+
+    /// Parses problem text.
+    pub fn parse(text: &str) -> Result<ProblemFile, FieldError> {
+        ProblemFile::from_json(&input::parse_text(text)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SPEC_EXAMPLE: &str = r#"{
+      "robot": {"com_height": 1.0, "step_duration": 0.4, "gravity": 9.81},
+      "mpc": {"horizon": 3, "q": 1.0, "r": 50.0,
+              "vx": [0.4, 0.8], "vy": [0.15, 0.35], "leg_reach": 0.3,
+              "turn_rate_max": 0.19634954084936207, "alpha": 3.6, "gamma": 0.3,
+              "safety_margin": 0.4, "heading_cost": true, "maneuverability": true},
+      "state": [0.0, 0.45, 0.0, 0.2, 0.7853981633974483],
+      "stance": "right",
+      "goal": [10.0, 10.0],
+      "obstacles": [
+        {"circle":  {"center": [3.0, 2.5], "radius": 0.5}},
+        {"ellipse": {"center": [6.0, 6.5], "semi_axes": [0.9, 0.4], "angle": 0.6}}
+      ]
+    }"#;
+
+    #[test]
+    fn spec_example_parses_to_defaults() {
+        let p = ProblemFile::parse(SPEC_EXAMPLE).unwrap();
+        assert_eq!(p.robot, RobotParams::default());
+        assert_eq!(p.mpc, MpcParams::default());
+        assert_eq!(p.request.stance, Stance::Right);
+        assert_eq!(p.request.obstacles.len(), 2);
+        let minimal = ProblemFile::parse(r#"{"state": [0,0,0,0,0], "stance": "left", "goal": [1, 2]}"#).unwrap();
+        assert_eq!(minimal.mpc, MpcParams::default());
+        assert!(minimal.request.obstacles.is_empty());
+    }
+
+    #[test]
+    fn refusals_name_the_field() {
+        let field = |t: &str| ProblemFile::parse(t).unwrap_err().field;
+        assert_eq!(field(r#"{"state": [0,0,0,0], "stance": "left", "goal": [1, 2]}"#), "state");
+        assert_eq!(field(r#"{"state": [0,0,0,0,0], "stance": "middle", "goal": [1, 2]}"#), "stance");
+        assert_eq!(field(r#"{"state": [0,0,0,0,0], "goal": [1, 2]}"#), "stance");
+        assert_eq!(field(r#"{"state": [0,0,0,0,0], "stance": "left", "goal": [1, 2], "mpc": {"horizon": 0}}"#), "mpc.horizon");
+        assert_eq!(field(r#"{"state": [0,0,0,0,1e999], "stance": "left", "goal": [1, 2]}"#), "");
+        assert_eq!(field(r#"[1]"#), "");
+    }
+}
