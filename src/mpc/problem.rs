@@ -461,9 +461,10 @@ impl StageProblem for MpcProblem {
                 }
             }
         }
+        // Mirror so both triangles are bitwise equal (rounding in the products differs).
         for j in 0..nz {
             for i in 0..nz {
-                hess[j * nz + i] = h[i][j];
+                hess[j * nz + i] = 0.5 * (h[i][j] + h[j][i]);
             }
         }
     }

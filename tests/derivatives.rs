@@ -1,0 +1,224 @@
+//! Every row's and the cost's first and second derivatives against central finite differences,
+//! over random states, controls, obstacles, stances and both variants; and the stage rows
+//! against the independent evaluation of spec §4.
+
+use lipmpc::lip::{Stance, NU, NX};
+use lipmpc::mpc::{evaluate, rollout, MpcProblem};
+use lipmpc::obstacle::Obstacle;
+use lipmpc::params::{MpcParams, RobotParams};
+use proptest::prelude::*;
+use stageipm::StageProblem;
+
+#[derive(Clone, Debug)]
+struct Case {
+    mpc: MpcParams,
+    x: [f64; NX],
+    u: [f64; NU],
+    stance: Stance,
+    goal: [f64; 2],
+    obstacles: Vec<Obstacle>,
+    k: usize,
+    lambda_seed: Vec<f64>,
+}
+
+fn obstacle() -> impl Strategy<Value = Obstacle> {
+    prop_oneof![
+        ((-2.0..12.0f64, -2.0..12.0f64), 0.2..1.5f64)
+            .prop_map(|((x, y), r)| Obstacle::Circle { center: [x, y], radius: r }),
+        ((-2.0..12.0f64, -2.0..12.0f64), (0.2..1.5f64, 0.2..1.5f64), -4.0..4.0f64)
+            .prop_map(|((x, y), (a, b), phi)| Obstacle::Ellipse { center: [x, y], semi_axes: [a, b], angle: phi }),
+    ]
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    (
+        (1usize..5, any::<bool>(), any::<bool>(), 0.05..1.0f64, 0.0..2.0f64),
+        (-2.0..12.0f64, -1.0..1.0f64, -2.0..12.0f64, -1.0..1.0f64, -7.0..7.0f64),
+        (-0.6..0.6f64, -0.6..0.6f64, -0.5..0.5f64),
+        any::<bool>(),
+        (-2.0..12.0f64, -2.0..12.0f64),
+        prop::collection::vec(obstacle(), 0..4),
+        0usize..6,
+        prop::collection::vec(-2.0..2.0f64, 24),
+    )
+        .prop_filter_map("goal at least 0.05 m away", |(m, x, u, right, goal, obstacles, k, lambda_seed)| {
+            let (n, heading_cost, maneuverability, gamma, margin) = m;
+            let mpc = MpcParams { horizon: n, heading_cost, maneuverability, gamma, safety_margin: margin, ..MpcParams::default() };
+            let x = [x.0, x.1, x.2, x.3, x.4];
+            let u = [x[0] + u.0, x[2] + u.1, u.2];
+            let far = ((x[0] - goal.0).powi(2) + (x[2] - goal.1).powi(2)).sqrt() >= 0.05;
+            far.then_some(Case {
+                mpc,
+                x,
+                u,
+                stance: if right { Stance::Right } else { Stance::Left },
+                goal: [goal.0, goal.1],
+                obstacles,
+                k: k.min(n),
+                lambda_seed,
+            })
+        })
+}
+
+fn problem(c: &Case) -> MpcProblem {
+    let mut p = MpcProblem::new(&RobotParams::default(), &c.mpc).unwrap();
+    p.set(&c.x, c.stance, c.goal, &c.obstacles);
+    p
+}
+
+/// Splits z into (x, u) for stage k (u empty at the terminal stage).
+fn split(p: &MpcProblem, k: usize, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let nu = p.dims(k).nu;
+    (z[..NX].to_vec(), z[NX..NX + nu].to_vec())
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn gradients_and_hessians_match_finite_differences(c in case()) {
+        let p = problem(&c);
+        let k = c.k;
+        let d = p.dims(k);
+        let nz = d.nz();
+        let ng = d.ng;
+        let mut z = c.x.to_vec();
+        z.extend_from_slice(&c.u[..d.nu]);
+        let (x, u) = split(&p, k, &z);
+
+        let mut grad = vec![0.0; nz];
+        p.cost_gradient(k, &x, &u, &mut grad);
+        let mut jac = vec![0.0; ng * nz];
+        p.constraints_jacobian(k, &x, &u, &mut jac);
+        let lambda: Vec<f64> = c.lambda_seed[..ng].to_vec();
+        let sigma = 0.7;
+        let mut hess = vec![0.0; nz * nz];
+        p.lagrangian_hessian(k, &x, &u, sigma, &[], &lambda, &mut hess);
+        for i in 0..nz {
+            for j in 0..nz {
+                prop_assert!(hess[j * nz + i] == hess[i * nz + j], "Hessian not symmetric");
+            }
+        }
+
+        let eps = 1e-6;
+        for j in 0..nz {
+            let (mut zp, mut zm) = (z.clone(), z.clone());
+            zp[j] += eps;
+            zm[j] -= eps;
+            let (xp, up) = split(&p, k, &zp);
+            let (xm, um) = split(&p, k, &zm);
+            // First derivatives.
+            let fd = (p.cost(k, &xp, &up) - p.cost(k, &xm, &um)) / (2.0 * eps);
+            prop_assert!(close(fd, grad[j], 1e-5), "cost d/dz{j}: fd {fd} vs {}", grad[j]);
+            let (mut gp, mut gm) = (vec![0.0; ng], vec![0.0; ng]);
+            p.constraints(k, &xp, &up, &mut gp);
+            p.constraints(k, &xm, &um, &mut gm);
+            for i in 0..ng {
+                let fd = (gp[i] - gm[i]) / (2.0 * eps);
+                prop_assert!(close(fd, jac[j * ng + i], 1e-5), "row {i} ({:?}) d/dz{j}: fd {fd} vs {}", p.row(k, i), jac[j * ng + i]);
+            }
+            // Second derivatives: difference of the Lagrangian gradient.
+            let lag_grad = |x: &[f64], u: &[f64]| {
+                let mut g = vec![0.0; nz];
+                p.cost_gradient(k, x, u, &mut g);
+                let mut jc = vec![0.0; ng * nz];
+                p.constraints_jacobian(k, x, u, &mut jc);
+                for a in 0..nz {
+                    g[a] *= sigma;
+                    for i in 0..ng {
+                        g[a] += lambda[i] * jc[a * ng + i];
+                    }
+                }
+                g
+            };
+            let (lp, lm) = (lag_grad(&xp, &up), lag_grad(&xm, &um));
+            for i in 0..nz {
+                let fd = (lp[i] - lm[i]) / (2.0 * eps);
+                prop_assert!(close(fd, hess[j * nz + i], 1e-4), "Hessian ({i},{j}): fd {fd} vs {}", hess[j * nz + i]);
+            }
+        }
+
+        // The dynamics Jacobian is the linear map itself.
+        if k < c.mpc.horizon {
+            let mut dj = vec![0.0; NX * nz];
+            p.dynamics_jacobian(k, &x, &u, &mut dj);
+            for j in 0..nz {
+                let (mut zp, mut zm) = (z.clone(), z.clone());
+                zp[j] += eps;
+                zm[j] -= eps;
+                let (xp, up) = split(&p, k, &zp);
+                let (xm, um) = split(&p, k, &zm);
+                let (mut fp, mut fm) = (vec![0.0; NX], vec![0.0; NX]);
+                p.dynamics(k, &xp, &up, &mut fp);
+                p.dynamics(k, &xm, &um, &mut fm);
+                for i in 0..NX {
+                    prop_assert!(close((fp[i] - fm[i]) / (2.0 * eps), dj[j * NX + i], 1e-7));
+                }
+            }
+        }
+    }
+
+    /// The stage rows, read on a rolled-out plan, give the same largest violation and
+    /// objective as the literal evaluation of the spec.
+    #[test]
+    fn stage_rows_agree_with_independent_evaluation(
+        c in case(),
+        steps in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, -0.3..0.3f64), 5),
+    ) {
+        let p = problem(&c);
+        let n = c.mpc.horizon;
+        let robot = RobotParams::default();
+        // Controls relative to the rolled-out CoM, so some plans are feasible-ish and some not.
+        let mut controls: Vec<[f64; NU]> = Vec::new();
+        let mut x = c.x;
+        for s in &steps[..n] {
+            let u = [x[0] + s.0, x[2] + s.1, s.2];
+            x = p.lip().step(&x, &u);
+            controls.push(u);
+        }
+        let xs = rollout(&robot, &c.x, &controls);
+        let mut worst: f64 = 0.0;
+        let mut objective = 0.0;
+        for k in 0..=n {
+            let d = p.dims(k);
+            let u: &[f64] = if k < n { &controls[k] } else { &[] };
+            let mut g = vec![0.0; d.ng];
+            p.constraints(k, &xs[k], u, &mut g);
+            for v in g {
+                worst = worst.max(v);
+            }
+            let (mut xl, mut xu, mut ul, mut uu) = (vec![0.0; NX], vec![0.0; NX], vec![0.0; d.nu], vec![0.0; d.nu]);
+            p.bounds(k, &mut xl, &mut xu, &mut ul, &mut uu);
+            for i in 0..d.nu {
+                worst = worst.max(ul[i] - u[i]).max(u[i] - uu[i]);
+            }
+            objective += p.cost(k, &xs[k], u);
+        }
+        let e = evaluate(&robot, &c.mpc, &c.x, c.stance, c.goal, &c.obstacles, &controls);
+        prop_assert!(close(e.max_violation, worst, 1e-12), "{} vs {}", e.max_violation, worst);
+        prop_assert!(close(e.objective, objective, 1e-12), "{} vs {}", e.objective, objective);
+    }
+}
+
+/// At the goal itself the heading term's bearing is undefined: values and derivatives stay
+/// finite there.
+#[test]
+fn derivatives_are_finite_at_the_goal() {
+    let mpc = MpcParams::default();
+    let mut p = MpcProblem::new(&RobotParams::default(), &mpc).unwrap();
+    let goal = [10.0, 10.0];
+    p.set(&[9.0, 0.5, 9.0, 0.5, 0.7], Stance::Left, goal, &[]);
+    let x = [10.0, 0.5, 10.0, 0.2, 0.7];
+    let u = [10.0, 10.0, 0.0];
+    let mut g = vec![0.0; 8];
+    p.cost_gradient(1, &x, &u, &mut g);
+    let mut h = vec![0.0; 64];
+    let ng = p.dims(1).ng;
+    p.lagrangian_hessian(1, &x, &u, 1.0, &[], &vec![1.0; ng], &mut h);
+    assert!(p.cost(1, &x, &u).is_finite());
+    assert!(g.iter().chain(&h).all(|v| v.is_finite()));
+}
