@@ -309,3 +309,294 @@ pub(crate) unsafe extern "C" fn intermediate(
     ctx.iterations = iter_count.max(0) as usize;
     ctx.failure.is_none() as Bool
 }
+
+/// Checks the callbacks as IPOPT sees them: gradient, Jacobian and Hessian of the assembled
+/// NLP against central differences of the assembled values, on a nonlinear problem with
+/// stage-varying sizes and soft rows (derivatives of the problem itself come from
+/// hyper-dual numbers, so they are exact).
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stageipm::{RowKind, StageDims};
+    use std::ops::{Add, Mul, Sub};
+
+    /// `a + b e1 + c e2 + d e1 e2` with `e1^2 = e2^2 = 0`: `d` carries a second derivative.
+    #[derive(Clone, Copy, Debug)]
+    struct H(f64, f64, f64, f64);
+    impl Add for H {
+        type Output = H;
+        fn add(self, o: H) -> H {
+            H(self.0 + o.0, self.1 + o.1, self.2 + o.2, self.3 + o.3)
+        }
+    }
+    impl Sub for H {
+        type Output = H;
+        fn sub(self, o: H) -> H {
+            H(self.0 - o.0, self.1 - o.1, self.2 - o.2, self.3 - o.3)
+        }
+    }
+    impl Mul for H {
+        type Output = H;
+        fn mul(self, o: H) -> H {
+            H(
+                self.0 * o.0,
+                self.0 * o.1 + self.1 * o.0,
+                self.0 * o.2 + self.2 * o.0,
+                self.0 * o.3 + self.1 * o.2 + self.2 * o.1 + self.3 * o.0,
+            )
+        }
+    }
+    impl H {
+        fn c(v: f64) -> H {
+            H(v, 0.0, 0.0, 0.0)
+        }
+        fn sin(self) -> H {
+            let (s, c) = self.0.sin_cos();
+            H(s, c * self.1, c * self.2, c * self.3 - s * self.1 * self.2)
+        }
+    }
+
+    /// Stage sizes vary (nx 2 -> 3 -> 2); the dynamics and rows are nonlinear.
+    struct Wobbly;
+    const DIMS: [StageDims; 3] = [
+        StageDims { nx: 2, nu: 1, ng: 2 },
+        StageDims { nx: 3, nu: 2, ng: 2 },
+        StageDims { nx: 2, nu: 0, ng: 1 },
+    ];
+
+    impl Wobbly {
+        fn cost_h(&self, k: usize, z: &[H]) -> H {
+            let mut c = H::c(0.0);
+            for (i, zi) in z.iter().enumerate() {
+                c = c + H::c(0.5 + i as f64 + k as f64) * *zi * *zi;
+            }
+            c + z[0] * z[z.len() - 1] * z[1] + z[1].sin()
+        }
+        fn dyn_h(&self, k: usize, z: &[H]) -> Vec<H> {
+            if k == 0 {
+                vec![z[0] + z[1] * z[2], (z[0] * z[2]).sin(), z[1] - z[2] * z[2]]
+            } else {
+                vec![z[0] * z[3] + z[2].sin(), z[1] + z[4] * z[4] * z[0]]
+            }
+        }
+        fn rows_h(&self, k: usize, z: &[H]) -> Vec<H> {
+            match k {
+                0 => vec![z[0] * z[0] + z[1] - H::c(3.0), z[2] * z[2] * z[0] - H::c(1.0)],
+                1 => vec![z[0] * z[4] - z[2].sin(), z[1] * z[1] + z[3] - H::c(0.5)],
+                _ => vec![z[0] * z[1] * z[1] - H::c(2.0)],
+            }
+        }
+        fn z(x: &[f64], u: &[f64]) -> Vec<f64> {
+            x.iter().chain(u).copied().collect()
+        }
+        /// Value, gradient (seed e1 = i) and Hessian (seeds i, j) of a scalar function.
+        fn derivs(z: &[f64], f: impl Fn(&[H]) -> H) -> (f64, Vec<f64>, Vec<f64>) {
+            let n = z.len();
+            let mut grad = vec![0.0; n];
+            let mut hess = vec![0.0; n * n];
+            let mut val = 0.0;
+            for i in 0..n {
+                for j in 0..n {
+                    let zz: Vec<H> = (0..n)
+                        .map(|m| H(z[m], (m == i) as u8 as f64, (m == j) as u8 as f64, 0.0))
+                        .collect();
+                    let r = f(&zz);
+                    val = r.0;
+                    grad[i] = r.1;
+                    hess[j * n + i] = r.3;
+                }
+            }
+            (val, grad, hess)
+        }
+        fn component(f: impl Fn(&[H]) -> Vec<H>, i: usize) -> impl Fn(&[H]) -> H {
+            move |z| f(z)[i]
+        }
+        fn jac(z: &[f64], rows: usize, f: impl Fn(&[H]) -> Vec<H> + Copy, jac: &mut [f64]) {
+            for r in 0..rows {
+                let (_, g, _) = Self::derivs(z, Self::component(f, r));
+                for c in 0..z.len() {
+                    jac[c * rows + r] = g[c];
+                }
+            }
+        }
+    }
+
+    impl StageProblem for Wobbly {
+        fn horizon(&self) -> usize {
+            2
+        }
+        fn dims(&self, k: usize) -> StageDims {
+            DIMS[k]
+        }
+        fn initial_state(&self, x0: &mut [f64]) {
+            x0.copy_from_slice(&[0.3, -0.7]);
+        }
+        fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
+            Self::derivs(&Self::z(x, u), |z| self.cost_h(k, z)).0
+        }
+        fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
+            grad.copy_from_slice(&Self::derivs(&Self::z(x, u), |z| self.cost_h(k, z)).1)
+        }
+        fn dynamics(&self, k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
+            let z: Vec<H> = Self::z(x, u).into_iter().map(H::c).collect();
+            for (o, v) in next.iter_mut().zip(self.dyn_h(k, &z)) {
+                *o = v.0;
+            }
+        }
+        fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+            Self::jac(&Self::z(x, u), DIMS[k + 1].nx, |z: &[H]| self.dyn_h(k, z), jac)
+        }
+        fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
+            let z: Vec<H> = Self::z(x, u).into_iter().map(H::c).collect();
+            for (o, v) in g.iter_mut().zip(self.rows_h(k, &z)) {
+                *o = v.0;
+            }
+        }
+        fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+            Self::jac(&Self::z(x, u), DIMS[k].ng, |z: &[H]| self.rows_h(k, z), jac)
+        }
+        fn lagrangian_hessian(
+            &self,
+            k: usize,
+            x: &[f64],
+            u: &[f64],
+            sigma: f64,
+            pi_next: &[f64],
+            lambda: &[f64],
+            hess: &mut [f64],
+        ) {
+            let lag = |z: &[H]| {
+                let mut l = H::c(sigma) * self.cost_h(k, z);
+                if k < 2 {
+                    for (p, f) in pi_next.iter().zip(self.dyn_h(k, z)) {
+                        l = l + H::c(*p) * f;
+                    }
+                }
+                for (m, g) in lambda.iter().zip(self.rows_h(k, z)) {
+                    l = l + H::c(*m) * g;
+                }
+                l
+            };
+            hess.copy_from_slice(&Self::derivs(&Self::z(x, u), lag).2)
+        }
+        fn row_kind(&self, k: usize, i: usize) -> RowKind {
+            match (k, i) {
+                (1, 1) => RowKind::Soft { l1: 2.0, l2: 0.5 },
+                (2, 0) => RowKind::Soft { l1: 1.0, l2: 0.0 },
+                _ => RowKind::Hard,
+            }
+        }
+    }
+
+    #[test]
+    fn assembled_derivatives_match_finite_differences() {
+        let p = Wobbly;
+        let l = Layout::new(&p).unwrap();
+        // u_0 (1) + x_1, u_1 (5) + x_2 (2) + two elastic variables
+        assert_eq!((l.n_vars, l.n_cons), (10, 3 + 2 + 5));
+        let mut scratch = Scratch::new(&l);
+        let x0 = [0.3, -0.7];
+        let mut ctx = Ctx { problem: &p, layout: &l, x0: &x0, scratch: &mut scratch, iterations: 0, failure: None };
+        let ud = &mut ctx as *mut Ctx as UserDataPtr;
+        let (n, m) = (l.n_vars, l.n_cons);
+        let nj = l.jac_rows.len();
+        let nh = l.hess_rows.len();
+        let v0: Vec<f64> = (0..n).map(|i| 0.4 + 0.37 * ((i * 7 % 5) as f64) - 0.3 * (i as f64).sin()).collect();
+        let lam: Vec<f64> = (0..m).map(|i| 1.3 - 0.45 * i as f64).collect();
+        let sigma = 0.7;
+        let f = |v: &[f64]| {
+            let mut v = v.to_vec();
+            let mut o = 0.0;
+            assert_eq!(unsafe { eval_f(n as i32, v.as_mut_ptr(), 1, &mut o, ud) }, 1);
+            o
+        };
+        let grad = |v: &[f64]| {
+            let mut v = v.to_vec();
+            let mut g = vec![0.0; n];
+            assert_eq!(unsafe { eval_grad_f(n as i32, v.as_mut_ptr(), 1, g.as_mut_ptr(), ud) }, 1);
+            g
+        };
+        let cons = |v: &[f64]| {
+            let mut v = v.to_vec();
+            let mut g = vec![0.0; m];
+            assert_eq!(unsafe { eval_g(n as i32, v.as_mut_ptr(), 1, m as i32, g.as_mut_ptr(), ud) }, 1);
+            g
+        };
+        let (mut jr, mut jc) = (vec![0; nj], vec![0; nj]);
+        let nul = std::ptr::null_mut();
+        let ok = unsafe { eval_jac_g(n as i32, nul, 1, m as i32, nj as i32, jr.as_mut_ptr(), jc.as_mut_ptr(), nul, ud) };
+        assert_eq!(ok, 1);
+        let jac = |v: &[f64]| {
+            let mut v = v.to_vec();
+            let mut vals = vec![0.0; nj];
+            let ok =
+                unsafe { eval_jac_g(n as i32, v.as_mut_ptr(), 1, m as i32, nj as i32, nul as _, nul as _, vals.as_mut_ptr(), ud) };
+            assert_eq!(ok, 1);
+            let mut dense = vec![0.0; m * n];
+            for e in 0..nj {
+                dense[jr[e] as usize * n + jc[e] as usize] += vals[e];
+            }
+            dense
+        };
+        let (mut hr, mut hc) = (vec![0; nh], vec![0; nh]);
+        let ok = unsafe {
+            eval_h(n as i32, nul, 1, sigma, m as i32, nul, 1, nh as i32, hr.as_mut_ptr(), hc.as_mut_ptr(), nul, ud)
+        };
+        assert_eq!(ok, 1);
+        assert!(hr.iter().zip(&hc).all(|(r, c)| r >= c), "Hessian entries must be in the lower triangle");
+        let mut hv = vec![0.0; nh];
+        let mut lam_m = lam.clone();
+        let mut v_m = v0.clone();
+        let ok = unsafe {
+            eval_h(n as i32, v_m.as_mut_ptr(), 1, sigma, m as i32, lam_m.as_mut_ptr(), 1, nh as i32, nul as _, nul as _, hv.as_mut_ptr(), ud)
+        };
+        assert_eq!(ok, 1);
+        let mut hess = vec![0.0; n * n];
+        for e in 0..nh {
+            let (r, c) = (hr[e] as usize, hc[e] as usize);
+            hess[r * n + c] += hv[e];
+            if r != c {
+                hess[c * n + r] += hv[e];
+            }
+        }
+        // grad of the IPOPT Lagrangian sigma f + lam^T c
+        let lag_grad = |v: &[f64]| {
+            let (g, j) = (grad(v), jac(v));
+            (0..n).map(|i| sigma * g[i] + (0..m).map(|r| lam[r] * j[r * n + i]).sum::<f64>()).collect::<Vec<f64>>()
+        };
+        let h = 1e-6;
+        let (g0, j0) = (grad(&v0), jac(&v0));
+        for i in 0..n {
+            let (mut vp, mut vm) = (v0.clone(), v0.clone());
+            vp[i] += h;
+            vm[i] -= h;
+            let fd = (f(&vp) - f(&vm)) / (2.0 * h);
+            assert!((fd - g0[i]).abs() < 1e-6 * (1.0 + fd.abs()), "grad[{i}]: {} vs fd {fd}", g0[i]);
+            let (cp, cm) = (cons(&vp), cons(&vm));
+            for r in 0..m {
+                let fd = (cp[r] - cm[r]) / (2.0 * h);
+                assert!((fd - j0[r * n + i]).abs() < 1e-6 * (1.0 + fd.abs()), "jac[{r},{i}]: {} vs fd {fd}", j0[r * n + i]);
+            }
+            let (lp, lm) = (lag_grad(&vp), lag_grad(&vm));
+            for r in 0..n {
+                let fd = (lp[r] - lm[r]) / (2.0 * h);
+                assert!((fd - hess[r * n + i]).abs() < 1e-5 * (1.0 + fd.abs()), "hess[{r},{i}]: {} vs fd {fd}", hess[r * n + i]);
+            }
+        }
+        // (stage 0's first row depends on x_0 only: a constant row with zero u_0 entries)
+        assert!(ctx_failure_free(ud));
+    }
+
+    fn ctx_failure_free(ud: UserDataPtr) -> bool {
+        unsafe { (*(ud as *mut Ctx)).failure.is_none() }
+    }
+
+    #[test]
+    fn solves_the_nonlinear_problem_with_varying_stage_sizes() {
+        let r = crate::solve(&Wobbly, None, None, &crate::IpoptOptions::default()).unwrap();
+        assert!(r.status.is_success(), "{:?}", r.status);
+        assert_eq!(r.x.iter().map(|x| x.len()).collect::<Vec<_>>(), vec![2, 3, 2]);
+        assert_eq!(r.u.iter().map(|u| u.len()).collect::<Vec<_>>(), vec![1, 2]);
+        assert_eq!(r.pi.iter().map(|p| p.len()).collect::<Vec<_>>(), vec![0, 3, 2]);
+    }
+}

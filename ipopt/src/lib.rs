@@ -16,10 +16,17 @@
 //! # Ok(()) }
 //! ```
 //!
-//! Cost: building the NLP description and the IPOPT handle is done once by
-//! [`IpoptSolver::new`]; IPOPT still repeats its own setup (MUMPS symbolic analysis,
-//! structure checks) inside every solve, which [`IpoptResult::solve_time`] includes.
-//! IPOPT reads an `ipopt.opt` file from the working directory if there is one.
+//! Cost: building the NLP description and the IPOPT handle (`CreateIpoptProblem`, about
+//! 0.5 ms here) is done once by [`IpoptSolver::new`]; IPOPT still repeats its own setup
+//! (structure checks, MUMPS analysis; about 1.5 ms on the N = 10 LQR test problem, which
+//! takes a single iteration) inside every solve, and [`IpoptResult::solve_time`] includes it.
+//! `cargo run --release -p stageipm-ipopt --example time_lqr` prints current figures.
+//!
+//! Solves are serialised by a process-wide lock (IPOPT with MUMPS is not safe to run
+//! concurrently). IPOPT reads an `ipopt.opt` file from the working directory if there is one.
+//! Its default `bound_relax_factor` (1e-8) lets bounds and rows be exceeded by about that
+//! much; pass `("bound_relax_factor".into(), 0.0.into())` in [`IpoptOptions::extra`] for
+//! exact bounds.
 
 mod callbacks;
 mod ffi;
@@ -27,5 +34,5 @@ mod layout;
 mod options;
 mod solver;
 
-pub use options::{IpoptOptions, IpoptStatus};
+pub use options::{IpoptOptions, IpoptStatus, OptionValue};
 pub use solver::{solve, IpoptResult, IpoptSolver};

@@ -15,10 +15,38 @@ pub struct IpoptOptions {
     /// solve's multipliers (IPOPT `warm_start_init_point yes`). The primal start is the
     /// given one, or the previous solution when none is given. No effect on a first solve.
     pub warm_start: bool,
-    /// Further IPOPT options as `(keyword, value)`. A value that parses as an integer is
-    /// tried as an integer option, then as a number; a value that parses as a number is set
-    /// as a number option; anything else as a string option.
-    pub extra: Vec<(String, String)>,
+    /// Further IPOPT options as `(keyword, value)`; the value's type must be the option's
+    /// type in IPOPT (e.g. `("bound_relax_factor".into(), 0.0.into())`).
+    pub extra: Vec<(String, OptionValue)>,
+}
+
+/// A typed IPOPT option value (IPOPT rejects a value of the wrong type).
+#[derive(Clone, Debug, PartialEq)]
+pub enum OptionValue {
+    Str(String),
+    Int(i32),
+    Num(f64),
+}
+
+impl From<&str> for OptionValue {
+    fn from(v: &str) -> Self {
+        OptionValue::Str(v.to_string())
+    }
+}
+impl From<String> for OptionValue {
+    fn from(v: String) -> Self {
+        OptionValue::Str(v)
+    }
+}
+impl From<i32> for OptionValue {
+    fn from(v: i32) -> Self {
+        OptionValue::Int(v)
+    }
+}
+impl From<f64> for OptionValue {
+    fn from(v: f64) -> Self {
+        OptionValue::Num(v)
+    }
 }
 
 impl Default for IpoptOptions {

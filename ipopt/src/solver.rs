@@ -11,7 +11,7 @@ use stageipm::StageProblem;
 use crate::callbacks::{self, Ctx, Scratch};
 use crate::ffi;
 use crate::layout::Layout;
-use crate::options::{IpoptOptions, IpoptStatus};
+use crate::options::{IpoptOptions, IpoptStatus, OptionValue};
 
 /// IPOPT's "infinite" bound (its `nlp_*_bound_inf` default is 1e19).
 const INF: f64 = 1e20;
@@ -286,14 +286,12 @@ fn create(l: &Layout, xl: &[f64], xu: &[f64], opts: &IpoptOptions) -> Result<Han
         set_num(h, "mu_init", mu)?;
     }
     for (key, val) in &opts.extra {
-        let ok = if let Ok(i) = val.trim().parse::<i32>() {
-            set_int(h, key, i).or_else(|_| set_num(h, key, i as f64))
-        } else if let Ok(x) = val.trim().parse::<f64>() {
-            set_num(h, key, x)
-        } else {
-            set_str(h, key, val)
-        };
-        ok.map_err(|_| format!("IpoptOptions.extra: IPOPT rejected {key} = {val}"))?;
+        match val {
+            OptionValue::Str(v) => set_str(h, key, v),
+            OptionValue::Int(v) => set_int(h, key, *v),
+            OptionValue::Num(v) => set_num(h, key, *v),
+        }
+        .map_err(|e| format!("IpoptOptions.extra: {e}"))?;
     }
     Ok(handle)
 }

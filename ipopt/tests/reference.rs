@@ -1,5 +1,7 @@
 //! The IPOPT reference solver against closed forms, independent KKT checks and bad input.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::lqr::Lqr;
@@ -99,6 +101,9 @@ fn soft_row_gives_the_l1_optimal_point() {
     // IPOPT relaxes bounds by bound_relax_factor = 1e-8 while iterating, and the reported
     // objective is that of the relaxed point: 5 controls x 1e-8 x l1 = 5e-7 below.
     assert!((r.objective - (5.0 * 0.5 * 0.01 + 10.0 * 1.5)).abs() < 1e-6, "objective {}", r.objective);
+    let exact = IpoptOptions { extra: vec![("bound_relax_factor".into(), 0.0.into())], ..opts() };
+    let r0 = solve(&p, None, None, &exact).unwrap();
+    assert!((r0.objective - (5.0 * 0.5 * 0.01 + 10.0 * 1.5)).abs() < 1e-9, "objective {}", r0.objective);
     let e = kkt(&p, &r);
     assert!(e.stationarity < 1e-6 && e.primal < 1e-8 && e.complementarity < 1e-7 && e.dual < 1e-6, "{e:?}");
 }
@@ -177,9 +182,11 @@ fn bad_input_is_an_error_naming_the_field() {
     let wide = vec![vec![0.0, 0.0, 0.0]; 11];
     let e = solve(&p, None, Some(&wide), &opts()).unwrap_err();
     assert!(e.contains("start_x[0]"), "{e}");
-    let e = solve(&p, None, None, &IpoptOptions { extra: vec![("no_such_option".into(), "1".into())], ..opts() })
+    let e = solve(&p, None, None, &IpoptOptions { extra: vec![("no_such_option".into(), 1.into())], ..opts() })
         .unwrap_err();
     assert!(e.contains("no_such_option"), "{e}");
+    let e = solve(&p, None, None, &IpoptOptions { extra: vec![("tol".into(), "tight".into())], ..opts() }).unwrap_err();
+    assert!(e.contains("IpoptOptions.extra") && e.contains("tol"), "{e}");
     let bad = Reach { n: 2, x0: 0.0, r: 1.0, umax: Some(-1.0), target: 0.0, kind: RowKind::Hard };
     let e = solve(&bad, None, None, &opts()).unwrap_err();
     assert!(e.contains("bounds(0)"), "{e}");

@@ -1,6 +1,6 @@
 //! A small LQR stage problem (nx = 2, nu = 1) and its closed-form optimum by a backward
 //! Riccati recursion. Shared by the tests and the timing example.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use stageipm::{StageDims, StageProblem};
 

@@ -1,5 +1,5 @@
 //! Stage problems and an independent KKT check shared by the tests.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 pub mod lqr;
 
