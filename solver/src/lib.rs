@@ -16,3 +16,14 @@ pub mod settings;
 pub use info::{Info, Status};
 pub use problem::{RowKind, StageDims, StageProblem};
 pub use settings::{MuStrategy, Settings};
+
+mod dense;
+mod ipm;
+mod riccati;
+mod solver;
+mod workspace;
+
+pub use solver::Solver;
+#[doc(hidden)]
+pub use ipm::StageStepView;
+pub use workspace::ShapeError;

@@ -1,0 +1,180 @@
+//! Small dense kernels on column-major blocks (a stage block is at most a few dozen wide).
+//!
+//! Why hand-written: at these sizes (3..20) call and dispatch overhead of a general library
+//! dominates; these loops are allocation-free and the compiler vectorises them well enough.
+//! The dense reference path in the tests uses faer.
+
+/// `c (m x n) = a^T (m x p)^T ... ` : `c = a^T b` where `a` is `p x m`, `b` is `p x n`.
+/// With `acc`, adds to `c` instead of overwriting.
+pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64], acc: bool) {
+    for j in 0..n {
+        let bj = &b[j * p..j * p + p];
+        for i in 0..m {
+            let ai = &a[i * p..i * p + p];
+            let mut sum = 0.0;
+            for l in 0..p {
+                sum += ai[l] * bj[l];
+            }
+            let cij = &mut c[i + j * m];
+            *cij = if acc { *cij + sum } else { sum };
+        }
+    }
+}
+
+/// `c = a b` where `a` is `m x p` and `b` is `p x n` (sub-block of columns of a larger
+/// matrix is allowed through `b`'s slice). With `acc`, adds to `c`.
+pub fn gemm_nn(a: &[f64], b: &[f64], m: usize, p: usize, n: usize, c: &mut [f64], acc: bool) {
+    for j in 0..n {
+        let cj = &mut c[j * m..j * m + m];
+        if !acc {
+            cj.fill(0.0);
+        }
+        for l in 0..p {
+            let blj = b[l + j * p];
+            if blj != 0.0 {
+                let al = &a[l * m..l * m + m];
+                for i in 0..m {
+                    cj[i] += al[i] * blj;
+                }
+            }
+        }
+    }
+}
+
+/// `y (+)= a^T x`, `a` is `p x m`, `x` has length `p`, `y` length `m`.
+pub fn gemv_t(a: &[f64], x: &[f64], p: usize, m: usize, y: &mut [f64], acc: bool) {
+    for i in 0..m {
+        let ai = &a[i * p..i * p + p];
+        let mut sum = 0.0;
+        for l in 0..p {
+            sum += ai[l] * x[l];
+        }
+        y[i] = if acc { y[i] + sum } else { sum };
+    }
+}
+
+/// `y (+)= a x`, `a` is `m x p`.
+pub fn gemv_n(a: &[f64], x: &[f64], m: usize, p: usize, y: &mut [f64], acc: bool) {
+    if !acc {
+        y[..m].fill(0.0);
+    }
+    for l in 0..p {
+        let xl = x[l];
+        if xl != 0.0 {
+            let al = &a[l * m..l * m + m];
+            for i in 0..m {
+                y[i] += al[i] * xl;
+            }
+        }
+    }
+}
+
+/// In-place Cholesky `a = L L^T` of an `n x n` symmetric matrix (lower triangle read and
+/// overwritten by `L`; the strict upper triangle is zeroed). Returns `false` if `a` is not
+/// numerically positive definite (a pivot `<= 0` or not finite).
+pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j + j * n];
+        for l in 0..j {
+            let v = a[j + l * n];
+            d -= v * v;
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j + j * n] = d;
+        for i in j + 1..n {
+            let mut v = a[i + j * n];
+            for l in 0..j {
+                v -= a[i + l * n] * a[j + l * n];
+            }
+            a[i + j * n] = v / d;
+        }
+        for i in 0..j {
+            a[i + j * n] = 0.0;
+        }
+    }
+    true
+}
+
+/// Solves `L L^T x = b` in place for a vector `b` of length `n`.
+pub fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= l[i + k * n] * b[k];
+        }
+        b[i] = v / l[i + i * n];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= l[k + i * n] * b[k];
+        }
+        b[i] = v / l[i + i * n];
+    }
+}
+
+/// Solves `L L^T X = B` in place for `B` with `n` rows and `ncols` columns.
+pub fn cholesky_solve_mat_in_place(l: &[f64], n: usize, b: &mut [f64], ncols: usize) {
+    for j in 0..ncols {
+        cholesky_solve_in_place(l, n, &mut b[j * n..j * n + n]);
+    }
+}
+
+/// Largest absolute value, treating NaN as infinite (so it fails every tolerance test).
+pub fn norm_inf(v: &[f64]) -> f64 {
+    let mut m: f64 = 0.0;
+    for &x in v {
+        let a = x.abs();
+        if a.is_nan() {
+            return f64::INFINITY;
+        }
+        if a > m {
+            m = a;
+        }
+    }
+    m
+}
+
+pub fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_spd_system_and_rejects_indefinite() {
+        let mut a = vec![4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0];
+        let a0 = a.clone();
+        assert!(cholesky_in_place(&mut a, 3));
+        let mut b = vec![1.0, -2.0, 0.5];
+        let b0 = b.clone();
+        cholesky_solve_in_place(&a, 3, &mut b);
+        let mut r = vec![0.0; 3];
+        gemv_n(&a0, &b, 3, 3, &mut r, false);
+        for i in 0..3 {
+            assert!((r[i] - b0[i]).abs() < 1e-12);
+        }
+        let mut bad = vec![1.0, 2.0, 2.0, 1.0];
+        assert!(!cholesky_in_place(&mut bad, 2));
+    }
+
+    #[test]
+    fn products_match_naive_definitions() {
+        // a: 2x3, b: 3x2
+        let a = [1.0, 4.0, 2.0, 5.0, 3.0, 6.0];
+        let b = [1.0, 0.0, -1.0, 2.0, 1.0, 0.5];
+        let mut c = [0.0; 4];
+        gemm_nn(&a, &b, 2, 3, 2, &mut c, false);
+        assert_eq!(c, [1.0 - 3.0, 4.0 - 6.0, 2.0 + 2.0 + 1.5, 8.0 + 5.0 + 3.0]);
+        // a^T a (3x3) via gemm_tn with p = 2
+        let mut d = [0.0; 9];
+        gemm_tn(&a, &a, 2, 3, 3, &mut d, false);
+        assert_eq!(d[0], 17.0);
+        assert_eq!(d[1 + 2 * 3], 2.0 * 3.0 + 5.0 * 6.0);
+    }
+}

@@ -1,0 +1,847 @@
+//! The interior-point iteration: evaluation, row condensation, inertia-corrected Newton step,
+//! fraction-to-boundary rule, L1-merit line search, barrier update, termination, and the
+//! elastic fallback for locally infeasible problems.
+
+use std::time::Instant;
+
+use crate::dense::*;
+use crate::info::{Info, Status};
+use crate::problem::StageProblem;
+use crate::riccati;
+use crate::settings::MuStrategy;
+use crate::solver::Solver;
+use crate::workspace::Stage;
+
+/// `kappa_Sigma` of IPOPT: keeps each row multiplier within a factor of `mu / s`.
+const KAPPA_SIGMA: f64 = 1e10;
+/// Scaling threshold of the optimality error (IPOPT's `s_max`).
+const S_MAX: f64 = 100.0;
+
+/// How an inner run of iterations ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Outcome {
+    Done(Status),
+    /// no progress towards feasibility: the hard problem looks locally infeasible
+    LooksInfeasible,
+}
+
+/// Residual norms of the current iterate.
+#[derive(Clone, Copy, Debug, Default)]
+struct Errors {
+    primal: f64,
+    dual: f64,
+    /// complementarity against 0 and against mu
+    compl0: f64,
+    compl_mu: f64,
+    s_d: f64,
+    s_c: f64,
+}
+
+impl Errors {
+    fn kkt(&self, mu_term: bool) -> f64 {
+        let c = if mu_term { self.compl_mu } else { self.compl0 };
+        (self.dual / self.s_d).max(c / self.s_c).max(self.primal)
+    }
+}
+
+impl Solver {
+    /// Cold start: the stored controls (zeros unless set) are kept, states are rolled out
+    /// through the dynamics from `x_0`, multipliers are reset.
+    pub fn solve<P: StageProblem + ?Sized>(&mut self, p: &P) -> Info {
+        self.run(p, false)
+    }
+
+    /// Warm start from the stored primal-dual iterate (the previous solution, possibly
+    /// [`Solver::shift`]ed). Falls back to a cold start when there is none.
+    pub fn solve_warm<P: StageProblem + ?Sized>(&mut self, p: &P) -> Info {
+        let warm = self.has_iterate;
+        self.run(p, warm)
+    }
+
+    fn run<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool) -> Info {
+        let start = Instant::now();
+        let mut info = Info::default();
+        let outcome = self.prepare(p, warm).and_then(|_| {
+            let mu0 = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
+            self.mu = mu0;
+            self.nu = 1.0;
+            Ok(self.iterate(p, start, &mut info.iterations))
+        });
+        let mut status = match outcome {
+            Ok(Outcome::Done(s)) => s,
+            Ok(Outcome::LooksInfeasible) => Status::Infeasible,
+            Err(s) => s,
+        };
+        if outcome == Ok(Outcome::LooksInfeasible) && self.settings.elastic_fallback {
+            info.elastic = true;
+            status = self.elastic_resolve(p, start, &mut info.iterations);
+        }
+        self.has_iterate = !matches!(outcome, Err(_));
+        self.fill_info(p, &mut info, status, start);
+        self.info = info;
+        info
+    }
+
+    /// Loads bounds and row kinds, sets `x_0`, builds the starting point.
+    fn prepare<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool) -> Result<(), Status> {
+        if !self.ws.fits(p) || !self.ws.load_rows(p, None) {
+            return Err(Status::NumericalError);
+        }
+        let st0 = &mut self.ws.stages[0];
+        let nx0 = st0.dims.nx;
+        p.initial_state(&mut st0.z[..nx0]);
+        if !all_finite(&st0.z[..nx0]) {
+            return Err(Status::NumericalError);
+        }
+        let n = self.ws.horizon();
+        if !warm {
+            // roll the states out through the dynamics from the stored controls
+            for k in 0..n {
+                let (head, tail) = self.ws.stages.split_at_mut(k + 1);
+                let (st, next) = (&mut head[k], &mut tail[0]);
+                for v in st.z.iter_mut() {
+                    if !v.is_finite() {
+                        *v = 0.0;
+                    }
+                }
+                let nx = st.dims.nx;
+                let nx1 = st.nx_next;
+                p.dynamics(k, &st.z[..nx], &st.z[nx..], &mut next.z[..nx1]);
+                for v in next.z[..nx1].iter_mut() {
+                    if !v.is_finite() {
+                        *v = 0.0;
+                    }
+                }
+                next.pi.fill(0.0);
+            }
+        }
+        if !eval_values(p, &mut self.ws.stages, false) {
+            return Err(Status::NumericalError);
+        }
+        let push = self.settings.bound_push;
+        let mu = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
+        for st in self.ws.stages.iter_mut() {
+            let r = &mut st.rows;
+            for i in 0..r.m {
+                if warm {
+                    let floor = push.min(1e-3).max(mu);
+                    r.s[i] = r.s[i].max(floor);
+                    r.lam[i] = r.lam[i].max(mu / r.s[i]).min(1e8);
+                    if r.soft[i] {
+                        let tmin = (r.g[i] + r.s[i]).max(0.0);
+                        r.t[i] = r.t[i].max(floor).max(tmin);
+                        r.zeta[i] = r.zeta[i].max(mu / r.t[i]);
+                    } else {
+                        r.t[i] = 0.0;
+                        r.zeta[i] = 0.0;
+                    }
+                } else {
+                    init_row(r, i, push, mu);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The main loop on the current row kinds. `iters` counts across calls.
+    fn iterate<P: StageProblem + ?Sized>(&mut self, p: &P, start: Instant, iters: &mut usize) -> Outcome {
+        let set = self.settings.clone();
+        if !eval_derivatives(p, &mut self.ws.stages) {
+            return Outcome::Done(Status::NumericalError);
+        }
+        let mut delta_last = 0.0_f64;
+        let mut stall = 0usize;
+        loop {
+            let mut err = errors(&self.ws.stages, self.mu);
+            if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
+                return Outcome::Done(Status::Optimal);
+            }
+            // barrier update (possibly several in a row, as IPOPT)
+            match set.mu_strategy {
+                MuStrategy::Monotone => {
+                    while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > set.tol / 10.0 {
+                        self.mu = (set.tol / 10.0).max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
+                        err = errors(&self.ws.stages, self.mu);
+                    }
+                }
+                MuStrategy::Adaptive => {
+                    let (avg, min) = complementarity_stats(&self.ws.stages);
+                    if avg > 0.0 {
+                        let xi = (min / avg).clamp(1e-12, 1.0);
+                        let sigma = 0.1 * (0.05 * (1.0 - xi) / xi).min(2.0).powi(3);
+                        self.mu = (set.tol / 10.0).max(sigma * avg).min(1e5);
+                    }
+                }
+            }
+            if *iters >= set.max_iter {
+                return Outcome::Done(Status::MaxIterations);
+            }
+            if start.elapsed().as_secs_f64() > set.time_limit {
+                return Outcome::Done(Status::TimeLimit);
+            }
+            *iters += 1;
+            if !eval_hessian(p, &mut self.ws.stages) {
+                return Outcome::Done(Status::NumericalError);
+            }
+            let mu = self.mu;
+            condense_rows(&mut self.ws.stages, mu);
+            // inertia correction: IPOPT's delta_w schedule
+            let mut delta = 0.0_f64;
+            loop {
+                build_reduced(&mut self.ws.stages, delta);
+                if riccati::factor(&mut self.ws.stages).is_ok() {
+                    break;
+                }
+                delta = if delta == 0.0 {
+                    if delta_last == 0.0 { set.delta_w_first } else { (delta_last / 3.0).max(set.delta_w_min) }
+                } else if delta_last == 0.0 {
+                    delta * 100.0
+                } else {
+                    delta * 8.0
+                };
+                if delta > set.delta_w_max {
+                    return Outcome::Done(Status::NumericalError);
+                }
+            }
+            if delta > 0.0 {
+                delta_last = delta;
+            }
+            riccati::solve(&mut self.ws.stages);
+            recover_row_steps(&mut self.ws.stages, mu);
+            if !step_is_finite(&self.ws.stages) {
+                return Outcome::Done(Status::NumericalError);
+            }
+            let tau = set.tau_min.max(1.0 - mu);
+            let (alpha_p_max, alpha_d) = fraction_to_boundary(&self.ws.stages, tau);
+
+            // L1 merit function and its directional derivative
+            let theta0 = primal_l1(&self.ws.stages, false);
+            let (phi_obj0, dphi_obj) = barrier_objective(&self.ws.stages, mu, false);
+            // Nocedal & Wright (18.36): nu >= grad_phi^T d / ((1 - rho) |c|_1), rho = 0.1
+            if theta0 > 0.0 && dphi_obj > 0.0 {
+                let nu_req = dphi_obj / (0.9 * theta0);
+                if nu_req > self.nu {
+                    self.nu = nu_req.max(1.5 * self.nu);
+                }
+            }
+            let phi0 = phi_obj0 + self.nu * theta0;
+            let dphi = dphi_obj - self.nu * theta0;
+
+            let mut alpha = alpha_p_max;
+            let accepted = loop {
+                set_trial(&mut self.ws.stages, alpha);
+                if eval_values(p, &mut self.ws.stages, true) {
+                    let theta = primal_l1(&self.ws.stages, true);
+                    let (phi_obj, _) = barrier_objective(&self.ws.stages, mu, true);
+                    let phi = phi_obj + self.nu * theta;
+                    if phi.is_finite() && phi <= phi0 + set.armijo * alpha * dphi.min(0.0) + 1e-14 * phi0.abs() {
+                        break true;
+                    }
+                }
+                alpha *= 0.5;
+                if alpha < set.alpha_min {
+                    break false;
+                }
+            };
+            if !accepted {
+                // no descent along the Newton direction
+                let primal = errors(&self.ws.stages, mu).primal;
+                return if primal > set.tol_primal {
+                    Outcome::LooksInfeasible
+                } else {
+                    Outcome::Done(Status::NumericalError)
+                };
+            }
+            accept_trial(&mut self.ws.stages, alpha, alpha_d, mu);
+            if !eval_derivatives(p, &mut self.ws.stages) {
+                return Outcome::Done(Status::NumericalError);
+            }
+            let theta1 = primal_l1(&self.ws.stages, false);
+            if set.verbose {
+                eprintln!(
+                    "iter {:3} mu {:.2e} theta {:.3e} dual {:.3e} alpha {:.2e}/{:.2e} delta {:.1e} nu {:.1e}",
+                    *iters, mu, theta1, err.dual, alpha, alpha_d, delta, self.nu
+                );
+            }
+            // local infeasibility: infeasibility no longer decreasing while steps are tiny,
+            // or the penalty needed for descent explodes
+            if theta1 > set.tol_primal && (theta1 > 0.999 * theta0 && alpha < 1e-2 || self.nu > 1e12) {
+                stall += 1;
+                if stall >= set.infeasible_stall_iter {
+                    return Outcome::LooksInfeasible;
+                }
+            } else {
+                stall = 0;
+            }
+        }
+    }
+
+    /// Re-solves with every row elastic (exact L1 penalty) from the current iterate, then
+    /// classifies against the user's own row kinds.
+    fn elastic_resolve<P: StageProblem + ?Sized>(&mut self, p: &P, start: Instant, iters: &mut usize) -> Status {
+        let w = self.settings.elastic_penalty;
+        if !self.ws.load_rows(p, Some(w)) || !eval_values(p, &mut self.ws.stages, false) {
+            return Status::NumericalError;
+        }
+        let push = self.settings.bound_push;
+        self.mu = self.mu.max(1e-2);
+        for st in self.ws.stages.iter_mut() {
+            let r = &mut st.rows;
+            for i in 0..r.m {
+                let lam = r.lam[i];
+                init_row(r, i, push, self.mu);
+                r.lam[i] = lam.clamp(self.mu / r.s[i], 0.5 * w);
+            }
+        }
+        self.nu = 1.0;
+        let status = match self.iterate(p, start, iters) {
+            Outcome::Done(s) => s,
+            Outcome::LooksInfeasible => Status::Infeasible,
+        };
+        // back to the user's row kinds for honest classification
+        if !self.ws.load_rows(p, None) {
+            return Status::NumericalError;
+        }
+        match status {
+            Status::Optimal => {
+                if violation(&self.ws.stages) > 10.0 * self.settings.tol_primal {
+                    Status::Infeasible
+                } else {
+                    Status::Optimal
+                }
+            }
+            other => {
+                if other == Status::NumericalError {
+                    Status::NumericalError
+                } else if violation(&self.ws.stages) > 10.0 * self.settings.tol_primal {
+                    Status::Infeasible
+                } else {
+                    other
+                }
+            }
+        }
+    }
+
+    fn fill_info<P: StageProblem + ?Sized>(&mut self, p: &P, info: &mut Info, status: Status, start: Instant) {
+        let stages = &mut self.ws.stages;
+        let ok = eval_values(p, stages, false);
+        info.status = if ok { status } else { Status::NumericalError };
+        info.objective = stages.iter().map(|s| s.cost).sum();
+        info.primal_infeasibility = violation(stages);
+        let e = errors(stages, 0.0);
+        info.dual_infeasibility = e.dual / e.s_d;
+        info.complementarity = e.compl0;
+        info.mu = self.mu;
+        info.solve_time = start.elapsed().as_secs_f64();
+        if !info.objective.is_finite() || !info.primal_infeasibility.is_finite() {
+            info.status = Status::NumericalError;
+        }
+    }
+}
+
+/// Starting slack, elastic variable and multipliers of row `i` (`g + s - t = 0` holds).
+fn init_row(r: &mut crate::workspace::Rows, i: usize, push: f64, mu: f64) {
+    let g = r.g[i];
+    if r.soft[i] {
+        r.t[i] = g.max(0.0) + push;
+        r.s[i] = r.t[i] - g;
+        r.zeta[i] = mu / r.t[i];
+    } else {
+        r.s[i] = (-g).max(push);
+        r.t[i] = 0.0;
+        r.zeta[i] = 0.0;
+    }
+    r.lam[i] = mu / r.s[i];
+}
+
+/// Cost, dynamics and rows at the current (`trial = false`) or trial point. `false` on NaN/inf.
+fn eval_values<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], trial: bool) -> bool {
+    let n = stages.len() - 1;
+    let mut ok = true;
+    for k in 0..=n {
+        let st = &mut stages[k];
+        let nx = st.dims.nx;
+        let ng = st.dims.ng;
+        let z = if trial { &st.z_trial } else { &st.z };
+        let (x, u) = z.split_at(nx);
+        let c = p.cost(k, x, u);
+        if k < n {
+            let f = if trial { &mut st.fval_trial } else { &mut st.fval };
+            p.dynamics(k, x, u, f);
+            ok &= all_finite(f);
+        }
+        let r = &mut st.rows;
+        let g = if trial { &mut r.g_trial } else { &mut r.g };
+        p.constraints(k, x, u, &mut g[..ng]);
+        for j in ng..r.m {
+            let b = j - ng;
+            g[j] = r.bsign[b] * (z[r.bidx[b]] - r.bval[b]);
+        }
+        ok &= c.is_finite() && all_finite(&g[..r.m]);
+        if trial {
+            st.cost_trial = c;
+        } else {
+            st.cost = c;
+        }
+    }
+    if !trial {
+        update_defects(stages);
+    }
+    ok
+}
+
+/// `b_k = f_k(z_k) - x_{k+1}` at the current point.
+fn update_defects(stages: &mut [Stage]) {
+    let n = stages.len() - 1;
+    for k in 0..n {
+        let (head, tail) = stages.split_at_mut(k + 1);
+        let (st, next) = (&mut head[k], &tail[0]);
+        for i in 0..st.nx_next {
+            st.defect[i] = st.fval[i] - next.z[i];
+        }
+    }
+}
+
+fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
+    let n = stages.len() - 1;
+    let mut ok = true;
+    for (k, st) in stages.iter_mut().enumerate() {
+        let nx = st.dims.nx;
+        let (x, u) = st.z.split_at(nx);
+        p.cost_gradient(k, x, u, &mut st.grad);
+        if k < n {
+            p.dynamics_jacobian(k, x, u, &mut st.fjac);
+        }
+        p.constraints_jacobian(k, x, u, &mut st.gjac);
+        ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(&st.gjac);
+    }
+    ok
+}
+
+fn eval_hessian<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
+    let n = stages.len() - 1;
+    let mut ok = true;
+    for k in 0..=n {
+        let (head, tail) = stages.split_at_mut(k + 1);
+        let st = &mut head[k];
+        let pi_next: &[f64] = if k < n { &tail[0].pi } else { &[] };
+        let nx = st.dims.nx;
+        let (x, u) = st.z.split_at(nx);
+        p.lagrangian_hessian(k, x, u, 1.0, pi_next, &st.rows.lam[..st.dims.ng], &mut st.hess);
+        ok &= all_finite(&st.hess);
+    }
+    ok
+}
+
+/// Per row: `dlam = sigma (G dz + c)` (see the module docs of `workspace`).
+fn condense_rows(stages: &mut [Stage], mu: f64) {
+    for st in stages.iter_mut() {
+        let r = &mut st.rows;
+        for i in 0..r.m {
+            let (s, lam) = (r.s[i], r.lam[i]);
+            let res = r.g[i] + s - r.t[i];
+            let (inv_dt, e) = if r.soft[i] {
+                let (t, zeta) = (r.t[i], r.zeta[i]);
+                let rt = r.l1[i] + r.l2[i] * t - lam - zeta;
+                let inv_dt = 1.0 / (r.l2[i] + zeta / t);
+                (inv_dt, (mu / t - zeta - rt) * inv_dt)
+            } else {
+                (0.0, 0.0)
+            };
+            r.sigma[i] = 1.0 / (s / lam + inv_dt);
+            r.c[i] = res + mu / lam - s - e;
+        }
+    }
+}
+
+/// `hred = H + G^T Sigma G + delta I`, `qred = grad + G^T (lam + Sigma c)`.
+fn build_reduced(stages: &mut [Stage], delta: f64) {
+    for st in stages.iter_mut() {
+        let nz = st.dims.nz();
+        let ng = st.dims.ng;
+        st.hred.copy_from_slice(&st.hess);
+        st.qred.copy_from_slice(&st.grad);
+        let r = &st.rows;
+        for i in 0..ng {
+            let w = r.sigma[i];
+            let y = r.lam[i] + w * r.c[i];
+            for b in 0..nz {
+                let gb = st.gjac[i + b * ng];
+                if gb == 0.0 {
+                    continue;
+                }
+                st.qred[b] += gb * y;
+                let wgb = w * gb;
+                for a in 0..nz {
+                    st.hred[a + b * nz] += st.gjac[i + a * ng] * wgb;
+                }
+            }
+        }
+        for j in ng..r.m {
+            let b = j - ng;
+            let idx = r.bidx[b];
+            st.hred[idx + idx * nz] += r.sigma[j];
+            st.qred[idx] += r.bsign[b] * (r.lam[j] + r.sigma[j] * r.c[j]);
+        }
+        if delta > 0.0 {
+            for a in 0..nz {
+                st.hred[a + a * nz] += delta;
+            }
+        }
+    }
+}
+
+/// Row steps from `dz`.
+fn recover_row_steps(stages: &mut [Stage], mu: f64) {
+    for st in stages.iter_mut() {
+        let nz = st.dims.nz();
+        let ng = st.dims.ng;
+        let r = &mut st.rows;
+        for i in 0..r.m {
+            let gdz = if i < ng {
+                let mut v = 0.0;
+                for a in 0..nz {
+                    v += st.gjac[i + a * ng] * st.dz[a];
+                }
+                v
+            } else {
+                let b = i - ng;
+                r.bsign[b] * st.dz[r.bidx[b]]
+            };
+            let (s, lam) = (r.s[i], r.lam[i]);
+            let dlam = r.sigma[i] * (gdz + r.c[i]);
+            r.dlam[i] = dlam;
+            r.ds[i] = mu / lam - s - (s / lam) * dlam;
+            if r.soft[i] {
+                let (t, zeta) = (r.t[i], r.zeta[i]);
+                let rt = r.l1[i] + r.l2[i] * t - lam - zeta;
+                let dt = (dlam + mu / t - zeta - rt) / (r.l2[i] + zeta / t);
+                r.dt[i] = dt;
+                r.dzeta[i] = mu / t - zeta - (zeta / t) * dt;
+            } else {
+                r.dt[i] = 0.0;
+                r.dzeta[i] = 0.0;
+            }
+        }
+    }
+}
+
+fn step_is_finite(stages: &[Stage]) -> bool {
+    stages.iter().all(|st| {
+        let m = st.rows.m;
+        all_finite(&st.dz)
+            && all_finite(&st.pi_new)
+            && all_finite(&st.rows.ds[..m])
+            && all_finite(&st.rows.dlam[..m])
+            && all_finite(&st.rows.dt[..m])
+            && all_finite(&st.rows.dzeta[..m])
+    })
+}
+
+/// Largest primal and dual steps keeping `s, t, lam, zeta >= (1 - tau) * current`.
+fn fraction_to_boundary(stages: &[Stage], tau: f64) -> (f64, f64) {
+    let mut ap: f64 = 1.0;
+    let mut ad: f64 = 1.0;
+    let lim = |v: f64, d: f64, a: &mut f64| {
+        if d < 0.0 {
+            *a = a.min(-tau * v / d);
+        }
+    };
+    for st in stages {
+        let r = &st.rows;
+        for i in 0..r.m {
+            lim(r.s[i], r.ds[i], &mut ap);
+            lim(r.lam[i], r.dlam[i], &mut ad);
+            if r.soft[i] {
+                lim(r.t[i], r.dt[i], &mut ap);
+                lim(r.zeta[i], r.dzeta[i], &mut ad);
+            }
+        }
+    }
+    (ap, ad)
+}
+
+fn set_trial(stages: &mut [Stage], alpha: f64) {
+    for st in stages.iter_mut() {
+        for i in 0..st.z.len() {
+            st.z_trial[i] = st.z[i] + alpha * st.dz[i];
+        }
+        // x_0 is fixed
+        let r = &mut st.rows;
+        for i in 0..r.m {
+            r.s_trial[i] = r.s[i] + alpha * r.ds[i];
+            r.t_trial[i] = if r.soft[i] { r.t[i] + alpha * r.dt[i] } else { 0.0 };
+        }
+    }
+}
+
+fn accept_trial(stages: &mut [Stage], alpha: f64, alpha_d: f64, mu: f64) {
+    let n = stages.len() - 1;
+    for (k, st) in stages.iter_mut().enumerate() {
+        std::mem::swap(&mut st.z, &mut st.z_trial);
+        std::mem::swap(&mut st.fval, &mut st.fval_trial);
+        st.cost = st.cost_trial;
+        if k > 0 {
+            for i in 0..st.pi.len() {
+                st.pi[i] += alpha * (st.pi_new[i] - st.pi[i]);
+            }
+        }
+        let _ = n;
+        let r = &mut st.rows;
+        std::mem::swap(&mut r.g, &mut r.g_trial);
+        std::mem::swap(&mut r.s, &mut r.s_trial);
+        std::mem::swap(&mut r.t, &mut r.t_trial);
+        for i in 0..r.m {
+            let s = r.s[i];
+            let lam = r.lam[i] + alpha_d * r.dlam[i];
+            r.lam[i] = lam.clamp(mu / (KAPPA_SIGMA * s), KAPPA_SIGMA * mu / s);
+            if r.soft[i] {
+                let t = r.t[i];
+                let zeta = r.zeta[i] + alpha_d * r.dzeta[i];
+                r.zeta[i] = zeta.clamp(mu / (KAPPA_SIGMA * t), KAPPA_SIGMA * mu / t);
+            }
+        }
+    }
+    update_defects(stages);
+}
+
+/// L1 norm of the equality residuals (dynamics defects and `g + s - t`).
+fn primal_l1(stages: &[Stage], trial: bool) -> f64 {
+    let n = stages.len() - 1;
+    let mut sum = 0.0;
+    for k in 0..=n {
+        let st = &stages[k];
+        if k < n {
+            let next = &stages[k + 1];
+            for i in 0..st.nx_next {
+                sum += if trial {
+                    (st.fval_trial[i] - next.z_trial[i]).abs()
+                } else {
+                    st.defect[i].abs()
+                };
+            }
+        }
+        let r = &st.rows;
+        for i in 0..r.m {
+            sum += if trial {
+                (r.g_trial[i] + r.s_trial[i] - r.t_trial[i]).abs()
+            } else {
+                (r.g[i] + r.s[i] - r.t[i]).abs()
+            };
+        }
+    }
+    sum
+}
+
+/// Barrier objective (cost + elastic penalties - mu sum log) and its derivative along the step.
+fn barrier_objective(stages: &[Stage], mu: f64, trial: bool) -> (f64, f64) {
+    let mut phi = 0.0;
+    let mut dphi = 0.0;
+    for st in stages {
+        phi += if trial { st.cost_trial } else { st.cost };
+        if !trial {
+            for a in 0..st.dz.len() {
+                dphi += st.grad[a] * st.dz[a];
+            }
+        }
+        let r = &st.rows;
+        for i in 0..r.m {
+            let s = if trial { r.s_trial[i] } else { r.s[i] };
+            phi -= mu * s.ln();
+            dphi -= mu * r.ds[i] / r.s[i];
+            if r.soft[i] {
+                let t = if trial { r.t_trial[i] } else { r.t[i] };
+                phi += r.l1[i] * t + 0.5 * r.l2[i] * t * t - mu * t.ln();
+                dphi += (r.l1[i] + r.l2[i] * r.t[i] - mu / r.t[i]) * r.dt[i];
+            }
+        }
+    }
+    if stages.iter().any(|st| st.rows.s[..st.rows.m].iter().any(|&s| s <= 0.0)) {
+        phi = f64::INFINITY;
+    }
+    (phi, dphi)
+}
+
+fn complementarity_stats(stages: &[Stage]) -> (f64, f64) {
+    let (mut sum, mut cnt, mut min) = (0.0, 0usize, f64::INFINITY);
+    for st in stages {
+        let r = &st.rows;
+        for i in 0..r.m {
+            let c = r.s[i] * r.lam[i];
+            sum += c;
+            cnt += 1;
+            min = min.min(c);
+            if r.soft[i] {
+                let c = r.t[i] * r.zeta[i];
+                sum += c;
+                cnt += 1;
+                min = min.min(c);
+            }
+        }
+    }
+    if cnt == 0 {
+        (0.0, 0.0)
+    } else {
+        (sum / cnt as f64, min)
+    }
+}
+
+/// Residuals of the KKT conditions at the current point (multipliers `pi`, `lam`, `zeta`).
+fn errors(stages: &[Stage], mu: f64) -> Errors {
+    let n = stages.len() - 1;
+    let mut e = Errors::default();
+    let (mut mult_sum, mut mult_cnt, mut ineq_sum, mut ineq_cnt) = (0.0, 0usize, 0.0, 0usize);
+    for k in 0..=n {
+        let st = &stages[k];
+        let (nx, nz, ng) = (st.dims.nx, st.dims.nz(), st.dims.ng);
+        let r = &st.rows;
+        let first = if k == 0 { nx } else { 0 };
+        for a in first..nz {
+            let mut d = st.grad[a];
+            if k < n {
+                let next = &stages[k + 1];
+                for i in 0..st.nx_next {
+                    d += st.fjac[i + a * st.nx_next] * next.pi[i];
+                }
+            }
+            if a < nx {
+                d -= st.pi[a];
+            }
+            for i in 0..ng {
+                d += st.gjac[i + a * ng] * r.lam[i];
+            }
+            for j in ng..r.m {
+                let b = j - ng;
+                if r.bidx[b] == a {
+                    d += r.bsign[b] * r.lam[j];
+                }
+            }
+            e.dual = e.dual.max(d.abs());
+        }
+        if k < n {
+            e.primal = e.primal.max(norm_inf(&st.defect));
+        }
+        if k > 0 {
+            for &v in &st.pi {
+                mult_sum += v.abs();
+                mult_cnt += 1;
+            }
+        }
+        for i in 0..r.m {
+            e.primal = e.primal.max((r.g[i] + r.s[i] - r.t[i]).abs());
+            let c = r.s[i] * r.lam[i];
+            e.compl0 = e.compl0.max(c);
+            e.compl_mu = e.compl_mu.max((c - mu).abs());
+            mult_sum += r.lam[i].abs();
+            mult_cnt += 1;
+            ineq_sum += r.lam[i].abs();
+            ineq_cnt += 1;
+            if r.soft[i] {
+                let rt = r.l1[i] + r.l2[i] * r.t[i] - r.lam[i] - r.zeta[i];
+                e.dual = e.dual.max(rt.abs());
+                let c = r.t[i] * r.zeta[i];
+                e.compl0 = e.compl0.max(c);
+                e.compl_mu = e.compl_mu.max((c - mu).abs());
+                ineq_sum += r.zeta[i].abs();
+                ineq_cnt += 1;
+            }
+        }
+    }
+    if e.dual.is_nan() {
+        e.dual = f64::INFINITY;
+    }
+    if e.primal.is_nan() {
+        e.primal = f64::INFINITY;
+    }
+    e.s_d = (S_MAX.max(mult_sum / mult_cnt.max(1) as f64)) / S_MAX;
+    e.s_c = (S_MAX.max(ineq_sum / ineq_cnt.max(1) as f64)) / S_MAX;
+    e
+}
+
+/// Largest true violation: dynamics defects and `max(0, g)` of every hard row, at the
+/// current point. Elastic rows of the user count too: the answer is about the real rows.
+pub(crate) fn violation(stages: &[Stage]) -> f64 {
+    let mut v: f64 = 0.0;
+    for st in stages {
+        v = v.max(norm_inf(&st.defect[..st.nx_next]));
+        let r = &st.rows;
+        for i in 0..r.m {
+            let g = r.g[i];
+            v = v.max(if g.is_nan() { f64::INFINITY } else { g.max(0.0) });
+        }
+    }
+    v
+}
+
+/// Read-only view of one stage's rows and Newton step, for checking the structured step
+/// against a dense factorisation of the full KKT system in tests.
+#[doc(hidden)]
+pub struct StageStepView<'a> {
+    pub dz: &'a [f64],
+    /// new dynamics multiplier `pi_k + dpi_k` (stage `k >= 1`)
+    pub pi_new: &'a [f64],
+    /// rows: first the user rows, then bound rows (`bidx`, `bsign`, `bval`)
+    pub m: usize,
+    pub bidx: &'a [usize],
+    pub bsign: &'a [f64],
+    pub bval: &'a [f64],
+    pub soft: &'a [bool],
+    pub l1: &'a [f64],
+    pub l2: &'a [f64],
+    pub g: &'a [f64],
+    pub s: &'a [f64],
+    pub lam: &'a [f64],
+    pub t: &'a [f64],
+    pub zeta: &'a [f64],
+    pub ds: &'a [f64],
+    pub dlam: &'a [f64],
+    pub dt: &'a [f64],
+    pub dzeta: &'a [f64],
+}
+
+impl Solver {
+    /// Builds the cold starting point and computes one Newton step at barrier `mu` with
+    /// regularisation `delta` (no line search, the iterate is not moved). Test support.
+    #[doc(hidden)]
+    pub fn debug_newton_step<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
+        self.settings.mu_init = mu;
+        self.prepare(p, false)?;
+        if !eval_derivatives(p, &mut self.ws.stages) || !eval_hessian(p, &mut self.ws.stages) {
+            return Err(Status::NumericalError);
+        }
+        condense_rows(&mut self.ws.stages, mu);
+        build_reduced(&mut self.ws.stages, delta);
+        riccati::factor(&mut self.ws.stages).map_err(|_| Status::NumericalError)?;
+        riccati::solve(&mut self.ws.stages);
+        recover_row_steps(&mut self.ws.stages, mu);
+        Ok(())
+    }
+
+    #[doc(hidden)]
+    pub fn debug_stage_step(&self, k: usize) -> StageStepView<'_> {
+        let st = &self.ws.stages[k];
+        let r = &st.rows;
+        let m = r.m;
+        let nb = m - st.dims.ng;
+        StageStepView {
+            dz: &st.dz,
+            pi_new: &st.pi_new,
+            m,
+            bidx: &r.bidx[..nb],
+            bsign: &r.bsign[..nb],
+            bval: &r.bval[..nb],
+            soft: &r.soft[..m],
+            l1: &r.l1[..m],
+            l2: &r.l2[..m],
+            g: &r.g[..m],
+            s: &r.s[..m],
+            lam: &r.lam[..m],
+            t: &r.t[..m],
+            zeta: &r.zeta[..m],
+            ds: &r.ds[..m],
+            dlam: &r.dlam[..m],
+            dt: &r.dt[..m],
+            dzeta: &r.dzeta[..m],
+        }
+    }
+}

@@ -1,0 +1,133 @@
+//! The structured Newton step: a Riccati recursion over the stages.
+//!
+//! Each stage's reduced Hessian `hred = H + G^T Sigma G + delta_w I` and gradient `qred` (rows
+//! already folded in) define the equality-constrained QP
+//!
+//! ```text
+//! min sum_k 1/2 dz_k^T hred_k dz_k + qred_k^T dz_k   s.t.  dx_{k+1} = F_k dz_k + b_k,  dx_0 = 0
+//! ```
+//!
+//! whose solution and new dynamics multipliers `pi_{k+1} = P_{k+1} dx_{k+1} + p_{k+1}` are the
+//! Newton step. The recursion is split into [`factor`] (matrices; fails when a reduced control
+//! Hessian `R + B^T P B` is not positive definite, which is exactly when the KKT matrix has the
+//! wrong inertia) and [`solve`] (vectors), so a second right-hand side reuses the factorisation.
+
+use crate::dense::*;
+use crate::workspace::Stage;
+
+/// Backward matrix recursion. Overwrites `hred` with `hred + F^T P F`. Returns the stage
+/// whose reduced control Hessian is not positive definite, if any.
+pub fn factor(stages: &mut [Stage]) -> Result<(), usize> {
+    let n = stages.len() - 1;
+    {
+        let last = &mut stages[n];
+        let nx = last.dims.nx;
+        last.pmat.copy_from_slice(&last.hred[..nx * nx]);
+    }
+    for k in (0..n).rev() {
+        let (head, tail) = stages.split_at_mut(k + 1);
+        let st = &mut head[k];
+        let next = &tail[0];
+        let (nx, nu, nz, nx1) = (st.dims.nx, st.dims.nu, st.dims.nz(), st.nx_next);
+        // pf = P_{k+1} F_k ; hred += F^T pf
+        gemm_nn(&next.pmat, &st.fjac, nx1, nx1, nz, &mut st.pf, false);
+        gemm_tn(&st.fjac, &st.pf, nx1, nz, nz, &mut st.hred, true);
+        // Ruu = hred[u,u], Sux = hred[u,x]
+        for j in 0..nu {
+            for i in 0..nu {
+                st.ruu[i + j * nu] = st.hred[(nx + i) + (nx + j) * nz];
+            }
+        }
+        for j in 0..nx {
+            for i in 0..nu {
+                st.sux[i + j * nu] = st.hred[(nx + i) + j * nz];
+            }
+        }
+        if !cholesky_in_place(&mut st.ruu, nu) {
+            return Err(k);
+        }
+        // K = -Ruu^{-1} Sux
+        st.gain.copy_from_slice(&st.sux);
+        cholesky_solve_mat_in_place(&st.ruu, nu, &mut st.gain, nx);
+        for g in st.gain.iter_mut() {
+            *g = -*g;
+        }
+        // P_k = Mxx + Sux^T K, symmetrised
+        for j in 0..nx {
+            for i in 0..nx {
+                st.pmat[i + j * nx] = st.hred[i + j * nz];
+            }
+        }
+        gemm_tn(&st.sux, &st.gain, nu, nx, nx, &mut st.pmat, true);
+        for j in 0..nx {
+            for i in 0..j {
+                let a = 0.5 * (st.pmat[i + j * nx] + st.pmat[j + i * nx]);
+                st.pmat[i + j * nx] = a;
+                st.pmat[j + i * nx] = a;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Vector recursion and forward roll-out after [`factor`]: fills `dz` and `pi_new` from
+/// `qred` and `defect` (`b_k = f_k - x_{k+1}`).
+pub fn solve(stages: &mut [Stage]) {
+    let n = stages.len() - 1;
+    {
+        let last = &mut stages[n];
+        let nx = last.dims.nx;
+        last.pvec.copy_from_slice(&last.qred[..nx]);
+    }
+    for k in (0..n).rev() {
+        let (head, tail) = stages.split_at_mut(k + 1);
+        let st = &mut head[k];
+        let next = &tail[0];
+        let (nx, nu, nz, nx1) = (st.dims.nx, st.dims.nu, st.dims.nz(), st.nx_next);
+        // v = P b + p
+        gemv_n(&next.pmat, &st.defect, nx1, nx1, &mut st.v, false);
+        for i in 0..nx1 {
+            st.v[i] += next.pvec[i];
+        }
+        // h = qred + F^T v
+        gemv_t(&st.fjac, &st.v, nx1, nz, &mut st.tmp, false);
+        for i in 0..nz {
+            st.tmp[i] += st.qred[i];
+        }
+        // ff = -Ruu^{-1} hu
+        for i in 0..nu {
+            st.ff[i] = -st.tmp[nx + i];
+        }
+        cholesky_solve_in_place(&st.ruu, nu, &mut st.ff);
+        // p_k = hx + Sux^T ff
+        for i in 0..nx {
+            st.pvec[i] = st.tmp[i];
+        }
+        gemv_t(&st.sux, &st.ff, nu, nx, &mut st.pvec, true);
+    }
+    // forward
+    stages[0].dz[..stages[0].dims.nx].fill(0.0);
+    for k in 0..n {
+        let (head, tail) = stages.split_at_mut(k + 1);
+        let st = &mut head[k];
+        let next = &mut tail[0];
+        let (nx, nu, nz, nx1) = (st.dims.nx, st.dims.nu, st.dims.nz(), st.nx_next);
+        // du = K dx + ff
+        {
+            let (dx, du) = st.dz.split_at_mut(nx);
+            du[..nu].copy_from_slice(&st.ff);
+            gemv_n(&st.gain, dx, nu, nx, du, true);
+        }
+        // dx_{k+1} = F dz + b
+        let dxn = &mut next.dz[..nx1];
+        gemv_n(&st.fjac, &st.dz, nx1, nz, dxn, false);
+        for i in 0..nx1 {
+            dxn[i] += st.defect[i];
+        }
+        // pi_{k+1} = P dx + p
+        gemv_n(&next.pmat, &next.dz[..nx1], nx1, nx1, &mut next.pi_new, false);
+        for i in 0..nx1 {
+            next.pi_new[i] += next.pvec[i];
+        }
+    }
+}

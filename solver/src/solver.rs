@@ -1,0 +1,131 @@
+//! The public solver object: settings, workspace and the last solve's info.
+
+use crate::info::Info;
+use crate::problem::StageProblem;
+use crate::settings::Settings;
+use crate::workspace::{ShapeError, Workspace};
+
+/// A reusable interior-point solver for one problem shape. Create it once; every
+/// [`Solver::solve`] / [`Solver::solve_warm`] then runs without heap allocation.
+#[derive(Clone, Debug)]
+pub struct Solver {
+    pub(crate) settings: Settings,
+    pub(crate) ws: Workspace,
+    pub(crate) info: Info,
+    /// barrier parameter and merit penalty of the current iterate
+    pub(crate) mu: f64,
+    pub(crate) nu: f64,
+    /// an iterate from a previous solve exists (duals meaningful)
+    pub(crate) has_iterate: bool,
+}
+
+impl Solver {
+    /// Sizes all memory for the shape of `problem`.
+    pub fn new<P: StageProblem + ?Sized>(problem: &P, settings: Settings) -> Result<Self, ShapeError> {
+        Ok(Solver {
+            settings,
+            ws: Workspace::new(problem)?,
+            info: Info::default(),
+            mu: 0.0,
+            nu: 1.0,
+            has_iterate: false,
+        })
+    }
+
+    /// Does `problem` have the shape this solver was sized for?
+    pub fn fits<P: StageProblem + ?Sized>(&self, problem: &P) -> bool {
+        self.ws.fits(problem)
+    }
+
+    /// Horizon `N` of the sized shape.
+    pub fn horizon(&self) -> usize {
+        self.ws.horizon()
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    pub fn settings_mut(&mut self) -> &mut Settings {
+        &mut self.settings
+    }
+
+    /// Statistics of the last solve.
+    pub fn info(&self) -> &Info {
+        &self.info
+    }
+
+    /// State `x_k` of the current iterate.
+    pub fn x(&self, k: usize) -> &[f64] {
+        self.ws.stages[k].x()
+    }
+
+    /// Control `u_k` of the current iterate (empty at `k = N`).
+    pub fn u(&self, k: usize) -> &[f64] {
+        self.ws.stages[k].u()
+    }
+
+    /// Sets the guess for `x_k` (used by `solve_warm`; a cold `solve` rolls states out).
+    pub fn set_x(&mut self, k: usize, x: &[f64]) {
+        let st = &mut self.ws.stages[k];
+        let nx = st.dims.nx;
+        st.z[..nx].copy_from_slice(x);
+    }
+
+    /// Sets the guess for `u_k`.
+    pub fn set_u(&mut self, k: usize, u: &[f64]) {
+        let st = &mut self.ws.stages[k];
+        let nx = st.dims.nx;
+        st.z[nx..].copy_from_slice(u);
+    }
+
+    /// Multipliers of the user rows of stage `k` (`>= 0`; bound multipliers are not included).
+    pub fn lambda(&self, k: usize) -> &[f64] {
+        let st = &self.ws.stages[k];
+        &st.rows.lam[..st.dims.ng]
+    }
+
+    /// Slack `s` of the user rows of stage `k` (`g + s - t = 0`).
+    pub fn slack(&self, k: usize) -> &[f64] {
+        let st = &self.ws.stages[k];
+        &st.rows.s[..st.dims.ng]
+    }
+
+    /// Elastic variables `t` of the user rows of stage `k` (zero for hard rows).
+    pub fn elastic(&self, k: usize) -> &[f64] {
+        let st = &self.ws.stages[k];
+        &st.rows.t[..st.dims.ng]
+    }
+
+    /// Multiplier of the dynamics `f_{k-1}(x_{k-1}, u_{k-1}) - x_k = 0` (`k >= 1`).
+    pub fn pi(&self, k: usize) -> &[f64] {
+        &self.ws.stages[k].pi
+    }
+
+    /// Receding horizon: moves the whole primal-dual iterate one stage earlier; the last
+    /// stage keeps its values and the last control is repeated. Stage shapes must be equal.
+    pub fn shift(&mut self) {
+        let n = self.ws.horizon();
+        for k in 0..n {
+            let (head, tail) = self.ws.stages.split_at_mut(k + 1);
+            let (a, b) = (&mut head[k], &tail[0]);
+            if a.dims != b.dims && !(k + 1 == n && a.dims.nx == b.dims.nx) {
+                continue;
+            }
+            let nx = a.dims.nx;
+            a.z[..nx].copy_from_slice(&b.z[..nx]);
+            if b.dims.nu == a.dims.nu {
+                let nu = a.dims.nu;
+                a.z[nx..nx + nu].copy_from_slice(&b.z[nx..nx + nu]);
+            }
+            a.pi.copy_from_slice(&b.pi);
+            if a.rows.m == b.rows.m {
+                let m = a.rows.m;
+                a.rows.s[..m].copy_from_slice(&b.rows.s[..m]);
+                a.rows.lam[..m].copy_from_slice(&b.rows.lam[..m]);
+                a.rows.t[..m].copy_from_slice(&b.rows.t[..m]);
+                a.rows.zeta[..m].copy_from_slice(&b.rows.zeta[..m]);
+            }
+        }
+    }
+}

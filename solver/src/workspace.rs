@@ -1,0 +1,293 @@
+//! The primal-dual iterate and all scratch memory, sized once per problem shape.
+//!
+//! One [`Stage`] holds everything that belongs to stage `k`: its variables `z_k = [x_k; u_k]`,
+//! the multiplier `pi_k` of the dynamics that lead into it, its inequality rows (user rows
+//! first, then one row per finite simple bound), the evaluations at the current and the trial
+//! point, and the Riccati blocks of the Newton step.
+
+use crate::problem::{RowKind, StageDims, StageProblem};
+
+/// Inequality rows of one stage in slack form: `g + s - t = 0`, `s >= 0`, and for elastic
+/// rows `t >= 0` with cost `l1 t + l2/2 t^2` (for hard rows `t` stays 0).
+#[derive(Clone, Debug, Default)]
+#[allow(dead_code)]
+pub struct Rows {
+    /// user rows (the first `ng` rows); the rest are bound rows
+    pub ng: usize,
+    pub m: usize,
+    /// bound rows: variable index in `z`, sign (+1: `z - ub`, -1: `lb - z`), bound value
+    pub bidx: Vec<usize>,
+    pub bsign: Vec<f64>,
+    pub bval: Vec<f64>,
+    /// elastic data: `soft[i]` and its penalty weights
+    pub soft: Vec<bool>,
+    pub l1: Vec<f64>,
+    pub l2: Vec<f64>,
+    /// row values at the current and the trial point
+    pub g: Vec<f64>,
+    pub g_trial: Vec<f64>,
+    /// slack, multiplier, elastic variable and its multiplier
+    pub s: Vec<f64>,
+    pub lam: Vec<f64>,
+    pub t: Vec<f64>,
+    pub zeta: Vec<f64>,
+    pub s_trial: Vec<f64>,
+    pub t_trial: Vec<f64>,
+    /// Newton step of the row quantities
+    pub ds: Vec<f64>,
+    pub dlam: Vec<f64>,
+    pub dt: Vec<f64>,
+    pub dzeta: Vec<f64>,
+    /// condensed row weight `sigma_i` and offset `c_i`: `dlam = sigma (G dz + c)`
+    pub sigma: Vec<f64>,
+    pub c: Vec<f64>,
+}
+
+impl Rows {
+    fn new(ng: usize, nb_max: usize) -> Self {
+        let m = ng + nb_max;
+        let v = || vec![0.0; m];
+        Rows {
+            ng,
+            m: ng,
+            bidx: vec![0; nb_max],
+            bsign: vec![0.0; nb_max],
+            bval: vec![0.0; nb_max],
+            soft: vec![false; m],
+            l1: v(),
+            l2: v(),
+            g: v(),
+            g_trial: v(),
+            s: v(),
+            lam: v(),
+            t: v(),
+            zeta: v(),
+            s_trial: v(),
+            t_trial: v(),
+            ds: v(),
+            dlam: v(),
+            dt: v(),
+            dzeta: v(),
+            sigma: v(),
+            c: v(),
+        }
+    }
+}
+
+/// Everything of stage `k`.
+#[derive(Clone, Debug)]
+pub struct Stage {
+    pub dims: StageDims,
+    /// state dimension of the next stage (0 at the terminal stage)
+    pub nx_next: usize,
+    pub z: Vec<f64>,
+    pub z_trial: Vec<f64>,
+    /// multiplier of the dynamics `f_{k-1} - x_k = 0` (unused at `k = 0`)
+    pub pi: Vec<f64>,
+    pub pi_new: Vec<f64>,
+    pub rows: Rows,
+    // evaluations at the current point
+    pub cost: f64,
+    pub grad: Vec<f64>,
+    pub hess: Vec<f64>,
+    pub fval: Vec<f64>,
+    pub fjac: Vec<f64>,
+    pub gjac: Vec<f64>,
+    // at the trial point
+    pub cost_trial: f64,
+    pub fval_trial: Vec<f64>,
+    // Newton step and Riccati blocks
+    pub dz: Vec<f64>,
+    /// reduced Hessian `H + G^T Sigma G + delta_w I` and gradient
+    pub hred: Vec<f64>,
+    pub qred: Vec<f64>,
+    /// cost-to-go `P_k`, `p_k`
+    pub pmat: Vec<f64>,
+    pub pvec: Vec<f64>,
+    /// feedback `K_k` (nu x nx) and feed-forward `k_k`
+    pub gain: Vec<f64>,
+    pub ff: Vec<f64>,
+    /// Cholesky factor of `R + B^T P B`
+    pub ruu: Vec<f64>,
+    /// `S + B^T P A` (nu x nx) and scratch `P [A B]` (nx_next x nz)
+    pub sux: Vec<f64>,
+    pub pf: Vec<f64>,
+    /// scratch: `P b + p` and the defect `b_k = f_k - x_{k+1}`
+    pub v: Vec<f64>,
+    pub defect: Vec<f64>,
+    pub tmp: Vec<f64>,
+}
+
+impl Stage {
+    fn new(dims: StageDims, nx_next: usize) -> Self {
+        let nz = dims.nz();
+        let z = || vec![0.0; nz];
+        Stage {
+            dims,
+            nx_next,
+            z: z(),
+            z_trial: z(),
+            pi: vec![0.0; dims.nx],
+            pi_new: vec![0.0; dims.nx],
+            rows: Rows::new(dims.ng, 2 * nz),
+            cost: 0.0,
+            grad: z(),
+            hess: vec![0.0; nz * nz],
+            fval: vec![0.0; nx_next],
+            fjac: vec![0.0; nx_next * nz],
+            gjac: vec![0.0; dims.ng * nz],
+            cost_trial: 0.0,
+            fval_trial: vec![0.0; nx_next],
+            dz: z(),
+            hred: vec![0.0; nz * nz],
+            qred: z(),
+            pmat: vec![0.0; dims.nx * dims.nx],
+            pvec: vec![0.0; dims.nx],
+            gain: vec![0.0; dims.nu * dims.nx],
+            ff: vec![0.0; dims.nu],
+            ruu: vec![0.0; dims.nu * dims.nu],
+            sux: vec![0.0; dims.nu * dims.nx],
+            pf: vec![0.0; nx_next * nz],
+            v: vec![0.0; nx_next],
+            defect: vec![0.0; nx_next],
+            tmp: vec![0.0; nz.max(nx_next)],
+        }
+    }
+
+    pub fn x(&self) -> &[f64] {
+        &self.z[..self.dims.nx]
+    }
+
+    pub fn u(&self) -> &[f64] {
+        &self.z[self.dims.nx..]
+    }
+}
+
+/// Why a problem's shape cannot be used.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ShapeError {
+    /// `horizon()` returned 0.
+    EmptyHorizon,
+    /// the terminal stage has controls
+    TerminalControls { nu: usize },
+    /// a stage has no variables at all
+    EmptyStage { k: usize },
+}
+
+impl std::fmt::Display for ShapeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ShapeError::EmptyHorizon => write!(f, "horizon must be at least 1"),
+            ShapeError::TerminalControls { nu } => {
+                write!(f, "terminal stage must have no controls (has nu = {nu})")
+            }
+            ShapeError::EmptyStage { k } => write!(f, "stage {k} has no variables"),
+        }
+    }
+}
+
+impl std::error::Error for ShapeError {}
+
+/// All stages of the problem.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    pub stages: Vec<Stage>,
+    /// scratch for bounds queries (sized to the largest stage)
+    pub xlb: Vec<f64>,
+    pub xub: Vec<f64>,
+    pub ulb: Vec<f64>,
+    pub uub: Vec<f64>,
+}
+
+impl Workspace {
+    pub fn new<P: StageProblem + ?Sized>(p: &P) -> Result<Self, ShapeError> {
+        let n = p.horizon();
+        if n == 0 {
+            return Err(ShapeError::EmptyHorizon);
+        }
+        let mut stages = Vec::with_capacity(n + 1);
+        let mut nmax = 0;
+        for k in 0..=n {
+            let d = p.dims(k);
+            if k == n && d.nu != 0 {
+                return Err(ShapeError::TerminalControls { nu: d.nu });
+            }
+            if d.nz() == 0 {
+                return Err(ShapeError::EmptyStage { k });
+            }
+            let nx_next = if k < n { p.dims(k + 1).nx } else { 0 };
+            nmax = nmax.max(d.nz());
+            stages.push(Stage::new(d, nx_next));
+        }
+        Ok(Workspace {
+            stages,
+            xlb: vec![0.0; nmax],
+            xub: vec![0.0; nmax],
+            ulb: vec![0.0; nmax],
+            uub: vec![0.0; nmax],
+        })
+    }
+
+    pub fn horizon(&self) -> usize {
+        self.stages.len() - 1
+    }
+
+    /// Same stage shapes as `p`?
+    pub fn fits<P: StageProblem + ?Sized>(&self, p: &P) -> bool {
+        p.horizon() == self.horizon()
+            && self.stages.iter().enumerate().all(|(k, s)| s.dims == p.dims(k))
+    }
+
+    /// Reads bounds and row kinds from the problem (they may change between solves).
+    /// Returns `false` on an inverted or NaN bound.
+    pub fn load_rows<P: StageProblem + ?Sized>(&mut self, p: &P, elastic_all: Option<f64>) -> bool {
+        let Workspace { stages, xlb, xub, ulb, uub } = self;
+        for (k, st) in stages.iter_mut().enumerate() {
+            let (nx, nu, ng) = (st.dims.nx, st.dims.nu, st.dims.ng);
+            p.bounds(k, &mut xlb[..nx], &mut xub[..nx], &mut ulb[..nu], &mut uub[..nu]);
+            let rows = &mut st.rows;
+            let mut m = ng;
+            for i in 0..nx + nu {
+                let (lb, ub) = if i < nx { (xlb[i], xub[i]) } else { (ulb[i - nx], uub[i - nx]) };
+                if lb.is_nan() || ub.is_nan() || lb > ub {
+                    return false;
+                }
+                if k == 0 && i < nx {
+                    continue; // x_0 is fixed
+                }
+                for (sign, b) in [(-1.0, lb), (1.0, ub)] {
+                    if b.is_finite() {
+                        rows.bidx[m - ng] = i;
+                        rows.bsign[m - ng] = sign;
+                        rows.bval[m - ng] = b;
+                        m += 1;
+                    }
+                }
+            }
+            rows.m = m;
+            for i in 0..m {
+                let kind = match elastic_all {
+                    Some(w) => RowKind::Soft { l1: w, l2: 0.0 },
+                    None if i < ng => p.row_kind(k, i),
+                    None => RowKind::Hard,
+                };
+                match kind {
+                    RowKind::Hard => {
+                        rows.soft[i] = false;
+                        rows.l1[i] = 0.0;
+                        rows.l2[i] = 0.0;
+                    }
+                    RowKind::Soft { l1, l2 } => {
+                        if !(l1 >= 0.0 && l2 >= 0.0 && l1.is_finite() && l2.is_finite()) {
+                            return false;
+                        }
+                        rows.soft[i] = true;
+                        rows.l1[i] = l1;
+                        rows.l2[i] = l2;
+                    }
+                }
+            }
+        }
+        true
+    }
+}
