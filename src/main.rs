@@ -15,11 +15,14 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Solve one LIP-MPC problem file and print the solution as JSON.
+    Solve(cli::solve::SolveArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), String> = match cli.command {
+        Command::Solve(a) => cli::solve::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

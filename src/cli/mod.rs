@@ -1,1 +1,9 @@
 //! Subcommands of the `lipmpc` binary (one file each).
+
+pub mod solve;
+
+/// Refused input: the message (naming the field) on stderr, nothing on stdout, exit code 2.
+pub fn exit_input_error(source: &str, msg: &str) -> ! {
+    eprintln!("lipmpc: error: {source}: {msg}");
+    std::process::exit(2)
+}

@@ -8,3 +8,5 @@ pub mod request;
 pub use evaluate::{evaluate, rollout, Evaluation};
 pub use problem::{MpcProblem, Row};
 pub use request::{PlanRequest, ProblemFile};
+pub mod planner;
+pub use planner::{Plan, Planner};

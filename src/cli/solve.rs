@@ -1,0 +1,87 @@
+//! `lipmpc solve PROBLEM.json|-`: solves one problem file (spec §3) and prints the solution
+//! object (spec §4) on stdout. Refused input prints a message naming the field on stderr, nothing
+//! on stdout, and exits with code 2 (as clap does for bad arguments).
+
+use crate::cli::exit_input_error;
+use lipmpc::mpc::{Plan, Planner, ProblemFile};
+use serde::Serialize;
+use std::io::Read;
+
+#[derive(clap::Args, Debug)]
+pub struct SolveArgs {
+    /// Problem file (JSON, spec section 3), or `-` for standard input.
+    pub problem: String,
+    /// Pretty-print the solution.
+    #[arg(long)]
+    pub pretty: bool,
+    /// Scaled KKT tolerance of the solver (default 1e-9).
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// Iteration limit of the solver (default 200).
+    #[arg(long)]
+    pub max_iter: Option<usize>,
+    /// Print one line per solver iteration on stderr.
+    #[arg(long)]
+    pub verbose: bool,
+}
+
+/// Spec §4's solution object, fields in the spec's order.
+#[derive(Serialize)]
+pub struct Solution<'a> {
+    pub status: &'static str,
+    pub objective: f64,
+    pub controls: &'a [[f64; 3]],
+    pub states: &'a [[f64; 5]],
+    pub iterations: usize,
+    pub solve_time_s: f64,
+    pub max_violation: f64,
+}
+
+impl<'a> Solution<'a> {
+    pub fn new(plan: &'a Plan) -> Self {
+        Solution {
+            status: plan.status_str(),
+            objective: plan.objective,
+            controls: &plan.controls,
+            states: &plan.states,
+            iterations: plan.iterations,
+            solve_time_s: plan.solve_time_s,
+            max_violation: plan.max_violation,
+        }
+    }
+}
+
+pub fn run(args: SolveArgs) -> Result<(), String> {
+    let text = if args.problem == "-" {
+        let mut s = String::new();
+        if let Err(e) = std::io::stdin().read_to_string(&mut s) {
+            exit_input_error("standard input", &e.to_string());
+        }
+        s
+    } else {
+        std::fs::read_to_string(&args.problem).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()))
+    };
+    let file = ProblemFile::parse(&text).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
+    let mut settings = Planner::default_settings();
+    if let Some(tol) = args.tol {
+        if !(tol.is_finite() && tol > 0.0) {
+            exit_input_error("--tol", "must be positive and finite");
+        }
+        settings.tol = tol;
+    }
+    if let Some(m) = args.max_iter {
+        if m == 0 {
+            exit_input_error("--max-iter", "must be at least 1");
+        }
+        settings.max_iter = m;
+    }
+    settings.verbose = args.verbose;
+    let mut planner = Planner::with_settings(file.robot, file.mpc, settings)
+        .unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
+    let plan = planner.plan(&file.request).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
+    let v = Solution::new(&plan);
+    let out = if args.pretty { serde_json::to_string_pretty(&v) } else { serde_json::to_string(&v) }
+        .map_err(|e| format!("writing the solution: {e}"))?;
+    println!("{out}");
+    Ok(())
+}

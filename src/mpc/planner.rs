@@ -1,0 +1,306 @@
+//! The embedding API: build a [`Planner`] once from parameters, then call [`Planner::plan`]
+//! every cycle. The planner keeps one [`stageipm::Solver`] (its workspace is sized once per
+//! obstacle count) and warm-starts from its last solution: unchanged when the stance foot is
+//! the same as last cycle (same step, `x_0` refined), shifted by one step when it changed.
+//!
+//! Every obstacle is kept in the problem: none is skipped for being far away. (A DCBF row
+//! bounds the *decrease* of `h` per step, `h(x_{k+1}) >= (1 - gamma) h(x_k)`, so it can be
+//! active however far the obstacle is; skipping would change the answer.)
+
+use crate::input::FieldError;
+use crate::lip::{Lip, Stance, NU, NX};
+use crate::mpc::evaluate::{evaluate, rollout};
+use crate::mpc::problem::{bearing, MpcProblem};
+use crate::mpc::request::PlanRequest;
+use crate::params::{MpcParams, RobotParams};
+use stageipm::{Settings, Solver, Status};
+
+/// Largest row violation accepted at a plan reported `optimal` (spec §2).
+pub const FEASIBILITY_TOL: f64 = 1e-6;
+
+/// One planning cycle's answer (spec §4).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub status: Status,
+    /// `J` at the returned controls (recomputed from `controls` and `x_0`).
+    pub objective: f64,
+    /// `u_0 .. u_{N-1}`: `[fx, fy, omega]`.
+    pub controls: Vec<[f64; NU]>,
+    /// `x_0 .. x_N`, rolled out from `x_0` through the dynamics with `controls`.
+    pub states: Vec<[f64; NX]>,
+    /// Interior-point iterations, over every attempt of this cycle.
+    pub iterations: usize,
+    /// Solver wall time of this cycle, seconds.
+    pub solve_time_s: f64,
+    /// Largest violation of any row of spec §2 (recomputed from `controls` and `x_0`).
+    pub max_violation: f64,
+}
+
+impl Plan {
+    /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`) is not
+    /// in the spec's list and is reported as `max_iterations`: both mean "stopped early".
+    pub fn status_str(&self) -> &'static str {
+        match self.status {
+            Status::TimeLimit => Status::MaxIterations.as_str(),
+            s => s.as_str(),
+        }
+    }
+}
+
+/// The last cycle's solution, kept for the warm start.
+#[derive(Clone, Debug)]
+struct Previous {
+    stance: Stance,
+    controls: Vec<[f64; NU]>,
+}
+
+/// The receding-horizon LIP-MPC planner.
+pub struct Planner {
+    robot: RobotParams,
+    mpc: MpcParams,
+    problem: MpcProblem,
+    settings: Settings,
+    solver: Option<Solver>,
+    previous: Option<Previous>,
+    guesses: Vec<Vec<[f64; NU]>>,
+}
+
+impl Planner {
+    /// Validates the parameters; the solver uses [`Planner::default_settings`].
+    pub fn new(robot: RobotParams, mpc: MpcParams) -> Result<Planner, FieldError> {
+        Planner::with_settings(robot, mpc, Planner::default_settings())
+    }
+
+    /// The solver's defaults with the KKT tolerance tightened to `1e-9`: the barrier leaves
+    /// an objective excess of about `rows * mu`, which at `tol = 1e-6` is ~1e-6 absolute,
+    /// large against objectives of order 0.1 near the goal.
+    pub fn default_settings() -> Settings {
+        Settings { tol: 1e-9, ..Settings::default() }
+    }
+
+    /// As [`Planner::new`] with explicit solver settings.
+    pub fn with_settings(robot: RobotParams, mpc: MpcParams, settings: Settings) -> Result<Planner, FieldError> {
+        let problem = MpcProblem::new(&robot, &mpc)?;
+        Ok(Planner {
+            robot,
+            mpc,
+            problem,
+            settings,
+            solver: None,
+            previous: None,
+            guesses: Vec::new(),
+        })
+    }
+
+    pub fn robot(&self) -> &RobotParams {
+        &self.robot
+    }
+
+    pub fn mpc(&self) -> &MpcParams {
+        &self.mpc
+    }
+
+    /// The problem of the last cycle (e.g. to hand to a reference solver).
+    pub fn problem(&self) -> &MpcProblem {
+        &self.problem
+    }
+
+    /// Forgets the last solution: the next cycle starts cold.
+    pub fn reset(&mut self) {
+        self.previous = None;
+    }
+
+    /// Plans one cycle. With a previous solution it first warm-starts from it; when that is
+    /// not optimal (or there is none) it solves cold from each of the [`cold_guesses`] and keeps
+    /// the best: optimal with the lowest objective, else the least violation.
+    pub fn plan(&mut self, req: &PlanRequest) -> Result<Plan, FieldError> {
+        req.validate()?;
+        self.problem.set(&req.state, req.stance, req.goal, &req.obstacles);
+        let fits = self.solver.as_ref().is_some_and(|s| s.fits(&self.problem));
+        if !fits {
+            let solver = Solver::new(&self.problem, self.settings.clone())
+                .map_err(|e| FieldError::new("obstacles", format!("solver cannot be sized: {e:?}")))?;
+            self.solver = Some(solver);
+            self.previous = None;
+        }
+        let n = self.mpc.horizon;
+        let mut iterations = 0;
+        let mut solve_time = 0.0;
+        let mut best: Option<Attempt> = None;
+
+        if let Some(prev) = self.previous.take() {
+            // Same step: the previous solution as is. Next step: shifted, last control kept.
+            let shifted = prev.stance != req.stance;
+            let solver = self.solver.as_mut().expect("sized above");
+            if shifted {
+                solver.shift();
+            }
+            let start: Vec<[f64; NU]> = (0..n).map(|k| prev.controls[if shifted { (k + 1).min(n - 1) } else { k }]).collect();
+            set_primal(solver, self.problem.lip(), &req.state, &start);
+            let a = self.attempt(req, true, &mut iterations, &mut solve_time);
+            best = Some(a);
+        }
+        if best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
+            cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
+            for g in 0..self.guesses.len() {
+                let guess = std::mem::take(&mut self.guesses[g]);
+                let solver = self.solver.as_mut().expect("sized above");
+                for (k, u) in guess.iter().enumerate() {
+                    solver.set_u(k, u);
+                }
+                self.guesses[g] = guess;
+                let a = self.attempt(req, false, &mut iterations, &mut solve_time);
+                best = Some(match best {
+                    Some(b) if !a.better_than(&b) => b,
+                    _ => a,
+                });
+            }
+        }
+        let best = best.expect("at least one attempt");
+        let states = rollout(&self.robot, &req.state, &best.controls);
+        if best.status != Status::NumericalError {
+            self.previous = Some(Previous { stance: req.stance, controls: best.controls.clone() });
+        }
+        Ok(Plan {
+            status: best.status,
+            objective: best.objective,
+            controls: best.controls,
+            states,
+            iterations,
+            solve_time_s: solve_time,
+            max_violation: best.max_violation,
+        })
+    }
+
+    /// One solve from the solver's stored point (cold: controls kept, states rolled out; warm:
+    /// the whole primal-dual iterate), judged on the rolled-out controls.
+    fn attempt(&mut self, req: &PlanRequest, warm: bool, iterations: &mut usize, time: &mut f64) -> Attempt {
+        let solver = self.solver.as_mut().expect("sized");
+        let n = self.mpc.horizon;
+        let info = if warm { solver.solve_warm(&self.problem) } else { solver.solve(&self.problem) };
+        *iterations += info.iterations;
+        *time += info.solve_time;
+        let mut a = self.judge(req, &info);
+        if a.status == Status::Infeasible && a.max_violation <= FEASIBILITY_TOL {
+            // The elastic fallback found a point that meets every row: the problem is feasible
+            // after all. Solve the hard problem again from there.
+            let solver = self.solver.as_mut().expect("sized");
+            let start = read_controls(solver, n);
+            set_primal(solver, self.problem.lip(), &req.state, &start);
+            let info = solver.solve_warm(&self.problem);
+            *iterations += info.iterations;
+            *time += info.solve_time;
+            let b = self.judge(req, &info);
+            if b.better_than(&a) {
+                a = b;
+            }
+        }
+        a
+    }
+
+    /// Reads the solver's point and status into an [`Attempt`], with the violation and objective
+    /// recomputed from the controls. A solve that stopped short of the (tight) tolerance but
+    /// whose returned point meets the acceptable level counts as optimal (as IPOPT's
+    /// "solved to acceptable level"); an "optimal" whose rollout violates a row does not.
+    fn judge(&self, req: &PlanRequest, info: &stageipm::Info) -> Attempt {
+        let solver = self.solver.as_ref().expect("sized");
+        let controls = read_controls(solver, self.mpc.horizon);
+        let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &controls);
+        let feasible = ev.max_violation <= FEASIBILITY_TOL;
+        let acceptable = feasible
+            && info.dual_infeasibility <= ACCEPTABLE_TOL
+            && info.complementarity <= ACCEPTABLE_TOL
+            && ev.objective.is_finite();
+        let status = match info.status {
+            Status::Optimal if !feasible => Status::NumericalError,
+            Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
+            s => s,
+        };
+        Attempt { status, controls, objective: ev.objective, max_violation: ev.max_violation }
+    }
+}
+
+/// Acceptable KKT level (scaled dual infeasibility and complementarity) for a solve that ran
+/// into round-off before reaching the tight target tolerance.
+pub const ACCEPTABLE_TOL: f64 = 1e-6;
+
+/// One solve's outcome.
+#[derive(Clone, Debug)]
+struct Attempt {
+    status: Status,
+    controls: Vec<[f64; NU]>,
+    objective: f64,
+    max_violation: f64,
+}
+
+impl Attempt {
+    /// Optimal beats everything, then lower objective among optimal ones; otherwise the
+    /// status rank, then the smaller violation.
+    fn better_than(&self, other: &Attempt) -> bool {
+        let (ra, rb) = (rank(self.status), rank(other.status));
+        if ra != rb {
+            return ra < rb;
+        }
+        if self.status == Status::Optimal {
+            return self.objective < other.objective;
+        }
+        self.max_violation < other.max_violation
+    }
+}
+
+/// Sets the solver's primal point to `controls` and the states rolled out from `x0`.
+fn set_primal(solver: &mut Solver, lip: &Lip, x0: &[f64; NX], controls: &[[f64; NU]]) {
+    let mut x = *x0;
+    solver.set_x(0, &x);
+    for (k, u) in controls.iter().enumerate() {
+        solver.set_u(k, u);
+        x = lip.step(&x, u);
+        solver.set_x(k + 1, &x);
+    }
+}
+
+/// Preference between attempts: optimal, then infeasible (a least-violation point), then the rest.
+fn rank(s: Status) -> u8 {
+    match s {
+        Status::Optimal => 0,
+        Status::Infeasible => 1,
+        Status::MaxIterations | Status::TimeLimit => 2,
+        Status::NumericalError => 3,
+    }
+}
+
+fn read_controls(solver: &Solver, n: usize) -> Vec<[f64; NU]> {
+    (0..n).map(|k| solver.u(k).try_into().expect("nu = 3")).collect()
+}
+
+/// Cold-start guesses, each rolled out from `x0`. Feet are placed at
+/// `f = p + kappa v / (beta s)`: `kappa = c - 1` keeps the CoM velocity (`v_{k+1} = v_k`),
+/// `kappa = c` stops it. The heading either turns towards the goal within the turn-rate bound
+/// or stays. Several starts make it less likely that a poor local optimum of the nonconvex
+/// problem (heading term, DCBF rows) is returned.
+pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<Vec<[f64; NU]>>) {
+    let kinds: [(f64, bool); 3] = [(lip.c - 1.0, true), (lip.c - 1.0, false), (lip.c, true)];
+    out.resize(kinds.len(), Vec::new());
+    for (g, &(kappa, turn)) in out.iter_mut().zip(kinds.iter()) {
+        guess(lip, x0, goal, mpc, kappa, turn, g);
+    }
+}
+
+/// The first of [`cold_guesses`]: velocity kept, turning towards the goal.
+pub fn cold_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
+    guess(lip, x0, goal, mpc, lip.c - 1.0, true, out);
+}
+
+fn guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, kappa: f64, turn: bool, out: &mut Vec<[f64; NU]>) {
+    out.clear();
+    let gain = kappa / (lip.beta * lip.s);
+    let mut x = *x0;
+    for _ in 0..mpc.horizon {
+        let (phi, _, _) = bearing(goal, x[0], x[2]);
+        let err = (phi - x[4] + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        let omega = if turn { err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max) } else { 0.0 };
+        let u = [x[0] + gain * x[1], x[2] + gain * x[3], omega];
+        x = lip.step(&x, &u);
+        out.push(u);
+    }
+}
