@@ -52,6 +52,11 @@ impl<'a> Solution<'a> {
 }
 
 pub fn run(args: SolveArgs) -> Result<(), String> {
+    // The planner contains a panic inside the solver (that attempt is discarded); say so in
+    // one line instead of the default panic report.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("lipmpc: warning: internal solver failure, attempt discarded: {info}");
+    }));
     let text = if args.problem == "-" {
         let mut s = String::new();
         if let Err(e) = std::io::stdin().read_to_string(&mut s) {

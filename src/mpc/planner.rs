@@ -13,7 +13,7 @@ use crate::mpc::evaluate::{evaluate, rollout};
 use crate::mpc::problem::{bearing, MpcProblem};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
-use stageipm::{Settings, Solver, Status};
+use stageipm::{MuStrategy, Settings, Solver, Status};
 
 /// Largest row violation accepted at a plan reported `optimal` (spec §2).
 pub const FEASIBILITY_TOL: f64 = 1e-6;
@@ -142,18 +142,30 @@ impl Planner {
         }
         if best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
-            for g in 0..self.guesses.len() {
-                let guess = std::mem::take(&mut self.guesses[g]);
-                let solver = self.solver.as_mut().expect("sized above");
-                for (k, u) in guess.iter().enumerate() {
-                    solver.set_u(k, u);
+            // First with the given settings; if no start reaches an optimum, once more with the
+            // adaptive barrier rule, which copes better with the heading term near the goal.
+            for strategy in [None, Some(MuStrategy::Adaptive)] {
+                if best.as_ref().is_some_and(|a| a.status == Status::Optimal) {
+                    break;
                 }
-                self.guesses[g] = guess;
-                let a = self.attempt(req, false, &mut iterations, &mut solve_time);
-                best = Some(match best {
-                    Some(b) if !a.better_than(&b) => b,
-                    _ => a,
-                });
+                let solver = self.solver.as_mut().expect("sized above");
+                let given = self.settings.mu_strategy;
+                if strategy == Some(given) {
+                    continue;
+                }
+                solver.settings_mut().mu_strategy = strategy.unwrap_or(given);
+                for g in 0..self.guesses.len() {
+                    let solver = self.solver.as_mut().expect("sized above");
+                    for (k, u) in self.guesses[g].iter().enumerate() {
+                        solver.set_u(k, u);
+                    }
+                    let a = self.attempt(req, false, &mut iterations, &mut solve_time);
+                    best = Some(match best {
+                        Some(b) if !a.better_than(&b) => b,
+                        _ => a,
+                    });
+                }
+                self.solver.as_mut().expect("sized above").settings_mut().mu_strategy = given;
             }
         }
         let best = best.expect("at least one attempt");
@@ -175,9 +187,8 @@ impl Planner {
     /// One solve from the solver's stored point (cold: controls kept, states rolled out; warm:
     /// the whole primal-dual iterate), judged on the rolled-out controls.
     fn attempt(&mut self, req: &PlanRequest, warm: bool, iterations: &mut usize, time: &mut f64) -> Attempt {
-        let solver = self.solver.as_mut().expect("sized");
         let n = self.mpc.horizon;
-        let info = if warm { solver.solve_warm(&self.problem) } else { solver.solve(&self.problem) };
+        let info = self.guarded_solve(warm);
         *iterations += info.iterations;
         *time += info.solve_time;
         let mut a = self.judge(req, &info);
@@ -187,7 +198,7 @@ impl Planner {
             let solver = self.solver.as_mut().expect("sized");
             let start = read_controls(solver, n);
             set_primal(solver, self.problem.lip(), &req.state, &start);
-            let info = solver.solve_warm(&self.problem);
+            let info = self.guarded_solve(true);
             *iterations += info.iterations;
             *time += info.solve_time;
             let b = self.judge(req, &info);
@@ -195,7 +206,40 @@ impl Planner {
                 a = b;
             }
         }
+        if a.status == Status::Infeasible && a.max_violation <= FEASIBILITY_TOL {
+            // A point meeting every row disproves infeasibility: the solve did not converge.
+            a.status = Status::MaxIterations;
+        }
         a
+    }
+
+    /// Runs the solver, containing a panic inside it (a solver bug must not take down the
+    /// embedding robot or the command line): the attempt then counts as a numerical error
+    /// and the solver is rebuilt, since its iterate may be inconsistent.
+    fn guarded_solve(&mut self, warm: bool) -> stageipm::Info {
+        let problem = &self.problem;
+        let solver = self.solver.as_mut().expect("sized");
+        let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            if warm {
+                solver.solve_warm(problem)
+            } else {
+                solver.solve(problem)
+            }
+        }));
+        match run {
+            Ok(info) => info,
+            Err(_) => {
+                let (settings, controls) = (solver.settings().clone(), read_controls(solver, self.mpc.horizon));
+                let mut fresh = Solver::new(problem, settings).expect("same shape as before");
+                for (k, u) in controls.iter().enumerate() {
+                    if u.iter().all(|v| v.is_finite()) {
+                        fresh.set_u(k, u);
+                    }
+                }
+                self.solver = Some(fresh);
+                stageipm::Info { status: Status::NumericalError, ..stageipm::Info::default() }
+            }
+        }
     }
 
     /// Reads the solver's point and status into an [`Attempt`], with the violation and objective
@@ -273,13 +317,31 @@ fn read_controls(solver: &Solver, n: usize) -> Vec<[f64; NU]> {
     (0..n).map(|k| solver.u(k).try_into().expect("nu = 3")).collect()
 }
 
+/// How a cold-start guess turns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Turn {
+    /// towards the goal, within the turn-rate bound
+    Towards,
+    /// not at all
+    Straight,
+    /// away from the goal at the largest rate
+    Away,
+}
+
 /// Cold-start guesses, each rolled out from `x0`. Feet are placed at
 /// `f = p + kappa v / (beta s)`: `kappa = c - 1` keeps the CoM velocity (`v_{k+1} = v_k`),
-/// `kappa = c` stops it. The heading either turns towards the goal within the turn-rate bound
-/// or stays. Several starts make it less likely that a poor local optimum of the nonconvex
-/// problem (heading term, DCBF rows) is returned.
+/// `kappa = c` stops it, `kappa = 0` puts the foot under the CoM. Several starts make it less
+/// likely that a poor local optimum of the nonconvex problem (the heading term, the DCBF rows)
+/// is returned; on the `paper20` states different ones win.
 pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<Vec<[f64; NU]>>) {
-    let kinds: [(f64, bool); 3] = [(lip.c - 1.0, true), (lip.c - 1.0, false), (lip.c, true)];
+    let kinds = [
+        (lip.c - 1.0, Turn::Towards),
+        (lip.c - 1.0, Turn::Straight),
+        (0.0, Turn::Towards),
+        (0.0, Turn::Straight),
+        (lip.c, Turn::Towards),
+        (lip.c - 1.0, Turn::Away),
+    ];
     out.resize(kinds.len(), Vec::new());
     for (g, &(kappa, turn)) in out.iter_mut().zip(kinds.iter()) {
         guess(lip, x0, goal, mpc, kappa, turn, g);
@@ -288,17 +350,22 @@ pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, 
 
 /// The first of [`cold_guesses`]: velocity kept, turning towards the goal.
 pub fn cold_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
-    guess(lip, x0, goal, mpc, lip.c - 1.0, true, out);
+    guess(lip, x0, goal, mpc, lip.c - 1.0, Turn::Towards, out);
 }
 
-fn guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, kappa: f64, turn: bool, out: &mut Vec<[f64; NU]>) {
+fn guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, kappa: f64, turn: Turn, out: &mut Vec<[f64; NU]>) {
+    use std::f64::consts::PI;
     out.clear();
     let gain = kappa / (lip.beta * lip.s);
     let mut x = *x0;
     for _ in 0..mpc.horizon {
         let (phi, _, _) = bearing(goal, x[0], x[2]);
-        let err = (phi - x[4] + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
-        let omega = if turn { err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max) } else { 0.0 };
+        let err = (phi - x[4] + PI).rem_euclid(2.0 * PI) - PI;
+        let omega = match turn {
+            Turn::Towards => err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max),
+            Turn::Straight => 0.0,
+            Turn::Away => -err.signum() * mpc.turn_rate_max,
+        };
         let u = [x[0] + gain * x[1], x[2] + gain * x[3], omega];
         x = lip.step(&x, &u);
         out.push(u);
