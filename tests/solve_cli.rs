@@ -1,0 +1,249 @@
+//! `lipmpc solve` end to end: good problems give spec §4's object, whose `objective` and
+//! `max_violation` we recompute here from `controls` and `x_0` alone (a second, literal reading
+//! of the spec, independent of the library); bad input gives a message naming the field, a
+//! non-zero exit, and nothing on stdout.
+
+use serde_json::{json, Value};
+use std::f64::consts::PI;
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn run(args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_lipmpc"));
+    cmd.args(args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    let mut child = cmd.spawn().unwrap();
+    {
+        let mut si = child.stdin.take().unwrap();
+        if let Some(s) = stdin {
+            si.write_all(s.as_bytes()).unwrap();
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8(out.stdout).unwrap(), String::from_utf8(out.stderr).unwrap())
+}
+
+fn spec_example() -> Value {
+    json!({
+      "robot": {"com_height": 1.0, "step_duration": 0.4, "gravity": 9.81},
+      "mpc": {"horizon": 3, "q": 1.0, "r": 50.0,
+              "vx": [0.4, 0.8], "vy": [0.15, 0.35], "leg_reach": 0.3,
+              "turn_rate_max": 0.19634954084936207, "alpha": 3.6, "gamma": 0.3,
+              "safety_margin": 0.4, "heading_cost": true, "maneuverability": true},
+      "state": [0.0, 0.45, 0.0, 0.2, 0.7853981633974483],
+      "stance": "right",
+      "goal": [10.0, 10.0],
+      "obstacles": [
+        {"circle":  {"center": [3.0, 2.5], "radius": 0.5}},
+        {"ellipse": {"center": [6.0, 6.5], "semi_axes": [0.9, 0.4], "angle": 0.6}}
+      ]
+    })
+}
+
+fn f(v: &Value, key: &str, default: f64) -> f64 {
+    v.get(key).and_then(Value::as_f64).unwrap_or(default)
+}
+
+/// Spec §1–2 read literally: roll out `controls` from `x_0`, then the cost and every row.
+fn recompute(problem: &Value, controls: &[Vec<f64>]) -> (f64, f64, Vec<[f64; 5]>) {
+    let robot = problem.get("robot").cloned().unwrap_or(json!({}));
+    let mpc = problem.get("mpc").cloned().unwrap_or(json!({}));
+    let (h, t, g) = (f(&robot, "com_height", 1.0), f(&robot, "step_duration", 0.4), f(&robot, "gravity", 9.81));
+    let q = f(&mpc, "q", 1.0);
+    let heading = mpc.get("heading_cost").and_then(Value::as_bool).unwrap_or(true);
+    let manoeuvre = mpc.get("maneuverability").and_then(Value::as_bool).unwrap_or(true);
+    let r = if heading { f(&mpc, "r", 50.0) } else { 0.0 };
+    let pair = |k: &str, d: [f64; 2]| mpc.get(k).map(|v| [v[0].as_f64().unwrap(), v[1].as_f64().unwrap()]).unwrap_or(d);
+    let vx = pair("vx", [0.4, 0.8]);
+    let vy = pair("vy", [0.15, 0.35]);
+    let lmax = f(&mpc, "leg_reach", 0.3);
+    let om_max = f(&mpc, "turn_rate_max", PI / 16.0);
+    let alpha = f(&mpc, "alpha", 3.6);
+    let gamma = f(&mpc, "gamma", 0.3);
+    let d = f(&mpc, "safety_margin", 0.4);
+    let goal = [problem["goal"][0].as_f64().unwrap(), problem["goal"][1].as_f64().unwrap()];
+    let x0: Vec<f64> = problem["state"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let right_first = problem["stance"] == "right";
+
+    let beta = (g / h).sqrt();
+    let (c, s) = ((beta * t).cosh(), (beta * t).sinh());
+    let mut xs = vec![[x0[0], x0[1], x0[2], x0[3], x0[4]]];
+    for u in controls {
+        let x = *xs.last().unwrap();
+        xs.push([
+            c * x[0] + s / beta * x[1] + (1.0 - c) * u[0],
+            beta * s * x[0] + c * x[1] - beta * s * u[0],
+            c * x[2] + s / beta * x[3] + (1.0 - c) * u[1],
+            beta * s * x[2] + c * x[3] - beta * s * u[1],
+            x[4] + u[2],
+        ]);
+    }
+    let atan = |x: &[f64; 5]| (goal[1] - x[2]).atan2(goal[0] - x[0]);
+    let m = ((xs[0][4] - atan(&xs[0])) / (2.0 * PI)).round();
+    let mut j = 0.0;
+    for x in &xs[1..] {
+        let e = x[4] - atan(x) - 2.0 * PI * m;
+        j += q * ((x[0] - goal[0]).powi(2) + (x[2] - goal[1]).powi(2)) + r * e * e;
+    }
+    let barrier = |o: &Value, p: [f64; 2]| -> f64 {
+        if let Some(ci) = o.get("circle") {
+            let (cx, cy, rr) = (ci["center"][0].as_f64().unwrap(), ci["center"][1].as_f64().unwrap(), ci["radius"].as_f64().unwrap());
+            (p[0] - cx).powi(2) + (p[1] - cy).powi(2) - (rr + d).powi(2)
+        } else {
+            let e = &o["ellipse"];
+            let (cx, cy) = (e["center"][0].as_f64().unwrap(), e["center"][1].as_f64().unwrap());
+            let (a, b) = (e["semi_axes"][0].as_f64().unwrap() + d, e["semi_axes"][1].as_f64().unwrap() + d);
+            let phi = e["angle"].as_f64().unwrap();
+            let ex = phi.cos() * (p[0] - cx) + phi.sin() * (p[1] - cy);
+            let ey = -phi.sin() * (p[0] - cx) + phi.cos() * (p[1] - cy);
+            a * b * (ex * ex / (a * a) + ey * ey / (b * b) - 1.0)
+        }
+    };
+    let empty = vec![];
+    let obstacles = problem.get("obstacles").and_then(Value::as_array).unwrap_or(&empty);
+    let mut viol: f64 = 0.0;
+    for (k, u) in controls.iter().enumerate() {
+        let (x, nx) = (&xs[k], &xs[k + 1]);
+        let lon_next = nx[4].cos() * nx[1] + nx[4].sin() * nx[3];
+        let lat_next = -nx[4].sin() * nx[1] + nx[4].cos() * nx[3];
+        viol = viol.max(vx[0] - lon_next).max(lon_next - vx[1]);
+        let right = (k % 2 == 0) == right_first;
+        let (lo, hi) = if right { (vy[0], vy[1]) } else { (-vy[1], -vy[0]) };
+        viol = viol.max(lo - lat_next).max(lat_next - hi);
+        viol = viol.max((x[0] - u[0]).powi(2) + (x[2] - u[1]).powi(2) - lmax * lmax);
+        viol = viol.max(u[2].abs() - om_max);
+        if manoeuvre {
+            let lon = x[4].cos() * x[1] + x[4].sin() * x[3];
+            viol = viol.max(alpha / PI * u[2].abs() + lon - vx[1]);
+        }
+        for o in obstacles {
+            viol = viol.max(-(barrier(o, [nx[0], nx[2]]) + (gamma - 1.0) * barrier(o, [x[0], x[2]])));
+        }
+    }
+    (j, viol, xs)
+}
+
+fn check_solution(problem: &Value, out: &str) -> Value {
+    let sol: Value = serde_json::from_str(out.trim()).expect("stdout is one JSON object");
+    let n = problem.get("mpc").and_then(|m| m.get("horizon")).and_then(Value::as_u64).unwrap_or(3) as usize;
+    let controls: Vec<Vec<f64>> = sol["controls"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|u| u.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect())
+        .collect();
+    assert_eq!(controls.len(), n);
+    assert!(controls.iter().all(|u| u.len() == 3));
+    let states = sol["states"].as_array().unwrap();
+    assert_eq!(states.len(), n + 1);
+    let (j, viol, xs) = recompute(problem, &controls);
+    for (k, x) in xs.iter().enumerate() {
+        for i in 0..5 {
+            let got = states[k][i].as_f64().unwrap();
+            assert!((got - x[i]).abs() <= 1e-9 * (1.0 + x[i].abs()), "state {k}[{i}]: {got} vs {}", x[i]);
+        }
+    }
+    let obj = sol["objective"].as_f64().unwrap();
+    assert!((obj - j).abs() <= 1e-9 * (1.0 + j.abs()), "objective {obj} vs recomputed {j}");
+    let mv = sol["max_violation"].as_f64().unwrap();
+    assert!((mv - viol).abs() <= 1e-9 * (1.0 + viol.abs()), "max_violation {mv} vs recomputed {viol}");
+    let status = sol["status"].as_str().unwrap();
+    assert!(["optimal", "infeasible", "max_iterations", "numerical_error"].contains(&status));
+    if status == "optimal" {
+        assert!(viol <= 1e-6, "optimal but violates by {viol}");
+    }
+    assert!(sol["iterations"].as_u64().is_some());
+    assert!(sol["solve_time_s"].as_f64().unwrap() >= 0.0);
+    sol
+}
+
+#[test]
+fn spec_example_from_file_and_stdin() {
+    let p = spec_example();
+    let path = std::env::temp_dir().join(format!("lipmpc-solve-cli-{}.json", std::process::id()));
+    std::fs::write(&path, p.to_string()).unwrap();
+    let (code, out, err) = run(&["solve", path.to_str().unwrap()], None);
+    assert_eq!(code, 0, "{err}");
+    let sol = check_solution(&p, &out);
+    assert_eq!(sol["status"], "optimal");
+    let (code, out2, _) = run(&["solve", "-"], Some(&p.to_string()));
+    assert_eq!(code, 0);
+    let sol2 = check_solution(&p, &out2);
+    assert_eq!(sol["controls"], sol2["controls"]);
+    std::fs::remove_file(path).ok();
+}
+
+#[test]
+fn variants_stances_and_defaults() {
+    let mut cases = vec![];
+    for (heading, man) in [(true, true), (false, false), (true, false)] {
+        for stance in ["left", "right"] {
+            let mut p = spec_example();
+            p["mpc"] = json!({"heading_cost": heading, "maneuverability": man, "horizon": 4});
+            p["stance"] = json!(stance);
+            p["state"] = json!([1.0, 0.5, 0.0, 0.4, 0.6]);
+            cases.push(p);
+        }
+    }
+    // robot and mpc omitted entirely.
+    cases.push(json!({"state": [0.0, 0.0, 0.0, 0.0, 0.785], "stance": "right", "goal": [10.0, 10.0]}));
+    for p in cases {
+        let (code, out, err) = run(&["solve", "-"], Some(&p.to_string()));
+        assert_eq!(code, 0, "{err}");
+        let sol = check_solution(&p, &out);
+        assert_eq!(sol["status"], "optimal", "{p}");
+    }
+}
+
+#[test]
+fn infeasible_problem_reports_least_violation_plan() {
+    // Already inside an inflated obstacle and pushed towards it: the DCBF rows cannot all hold.
+    let p = json!({
+        "state": [0.0, 0.8, 0.0, 0.0, 0.0], "stance": "right", "goal": [10.0, 0.0],
+        "obstacles": [{"circle": {"center": [0.35, 0.0], "radius": 0.3}}]
+    });
+    let (code, out, err) = run(&["solve", "-"], Some(&p.to_string()));
+    assert_eq!(code, 0, "{err}");
+    let sol = check_solution(&p, &out);
+    assert_eq!(sol["status"], "infeasible");
+    assert!(sol["max_violation"].as_f64().unwrap() > 1e-6);
+}
+
+#[test]
+fn bad_input_names_the_field() {
+    let good = spec_example();
+    let mut cases: Vec<(String, &str)> = Vec::new();
+    let mut with = |f: &dyn Fn(&mut Value), field: &'static str| {
+        let mut p = good.clone();
+        f(&mut p);
+        cases.push((p.to_string(), field));
+    };
+    with(&|p| p["mpc"]["vx"] = json!([0.9, 0.8]), "mpc.vx");
+    with(&|p| p["mpc"]["horizon"] = json!(0), "mpc.horizon");
+    with(&|p| p["mpc"]["horizon"] = json!(1.5), "mpc.horizon");
+    with(&|p| p["stance"] = json!("both"), "stance");
+    with(&|p| p["obstacles"][0]["circle"]["radius"] = json!(-0.5), "obstacles[0].circle.radius");
+    with(&|p| p["obstacles"][1]["ellipse"]["semi_axes"] = json!([0.9]), "obstacles[1].ellipse.semi_axes");
+    with(&|p| p["robot"]["com_height"] = json!(0.0), "robot.com_height");
+    with(&|p| p["robot"]["gravity"] = json!("g"), "robot.gravity");
+    with(&|p| p["state"] = json!([0.0, 0.45, 0.0, 0.2]), "state");
+    with(&|p| p["state"][2] = json!(null), "state[2]");
+    with(&|p| p["goal"] = json!("home"), "goal");
+    with(&|p| { p.as_object_mut().unwrap().remove("goal"); }, "goal");
+    with(&|p| p["mpc"]["gamma"] = json!(0.0), "mpc.gamma");
+    with(&|p| p["mpc"]["safety_margin"] = json!(-1.0), "mpc.safety_margin");
+    with(&|p| p["mpc"]["heading_cost"] = json!("yes"), "mpc.heading_cost");
+    cases.push(("{\"state\": [0, 0, 0, 0, NaN]}".to_string(), "JSON"));
+    cases.push(("not json".to_string(), "JSON"));
+    cases.push(("[1, 2]".to_string(), "object"));
+    cases.push((r#"{"state": [0,0,0,0,1e999], "stance": "left", "goal": [1, 2]}"#.to_string(), "JSON"));
+    for (text, field) in cases {
+        let (code, out, err) = run(&["solve", "-"], Some(&text));
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(out.is_empty(), "stdout not empty for {text}");
+        assert!(err.contains(field), "{text}: message {err:?} does not name {field}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    let (code, out, err) = run(&["solve", "/nonexistent/problem.json"], None);
+    assert_eq!(code, 2);
+    assert!(out.is_empty() && err.contains("/nonexistent/problem.json"));
+}
