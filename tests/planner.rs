@@ -1,0 +1,135 @@
+//! The embedding API: warm starts along a closed loop, re-sizing for a new obstacle count,
+//! refusal of bad requests, and robustness near the goal.
+
+use lipmpc::lip::{Lip, Stance};
+use lipmpc::mpc::{evaluate, PlanRequest, Planner};
+use lipmpc::obstacle::Obstacle;
+use lipmpc::params::{MpcParams, RobotParams};
+use lipmpc::scenario::Scenario;
+use stageipm::Status;
+use std::path::Path;
+
+struct Lcg(u64);
+
+impl Lcg {
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+fn map(name: &str) -> Scenario {
+    Scenario::load(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20")).join(name)).unwrap()
+}
+
+/// A 20 Hz loop on the LIP: 8 cycles per step, each predicting the end-of-step state from the
+/// current one and the time left; the foot lands at the last command. Every warm-started plan
+/// must be optimal, feasible, and reported with the independently recomputed figures.
+#[test]
+fn closed_loop_warm_starts_stay_optimal() {
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let scen = map("env-03.json");
+    for mpc in [MpcParams::default(), MpcParams::original()] {
+        let mut planner = Planner::new(robot, mpc).unwrap();
+        let mut x = [scen.start.position[0], 0.0, scen.start.position[1], 0.0, scen.start.heading];
+        let mut foot = [x[0], x[2]];
+        let mut stance = Stance::Right;
+        let mut cycles = 0;
+        for _step in 0..40 {
+            let mut command = None;
+            for cycle in 0..8 {
+                let left = lip.step_duration * (8 - cycle) as f64 / 8.0;
+                let elapsed = lip.step_duration - left;
+                let now = lip.predict_in_step(&x, foot, elapsed);
+                let x0 = lip.predict_in_step(&now, foot, left);
+                let req = PlanRequest { state: x0, stance: stance.other(), goal: scen.goal, obstacles: scen.obstacles.clone() };
+                let plan = planner.plan(&req).unwrap();
+                cycles += 1;
+                assert_eq!(plan.status, Status::Optimal, "cycle {cycles}");
+                assert!(plan.max_violation <= 1e-6);
+                let ev = evaluate(&robot, &mpc, &x0, req.stance, req.goal, &req.obstacles, &plan.controls);
+                assert_eq!((ev.objective, ev.max_violation), (plan.objective, plan.max_violation));
+                assert_eq!(plan.states[0], x0);
+                assert_eq!(plan.states.len(), mpc.horizon + 1);
+                command = Some(plan.controls[0]);
+            }
+            // End of step: the CoM follows the pendulum, the swing foot lands at the command.
+            let u = command.unwrap();
+            x = lip.predict_in_step(&x, foot, lip.step_duration);
+            x[4] += u[2];
+            foot = [u[0], u[1]];
+            stance = stance.other();
+        }
+        // The loop made progress towards the goal.
+        let d0 = (scen.goal[0] - scen.start.position[0]).hypot(scen.goal[1] - scen.start.position[1]);
+        assert!((scen.goal[0] - x[0]).hypot(scen.goal[1] - x[2]) < d0 - 3.0);
+    }
+}
+
+#[test]
+fn obstacle_count_may_change_between_cycles() {
+    let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    let mut req = PlanRequest {
+        state: [0.0, 0.5, 0.0, 0.3, 0.6],
+        stance: Stance::Left,
+        goal: [10.0, 10.0],
+        obstacles: vec![Obstacle::Circle { center: [3.0, 2.5], radius: 0.5 }],
+    };
+    let a = planner.plan(&req).unwrap();
+    req.obstacles.push(Obstacle::Ellipse { center: [1.0, 0.9], semi_axes: [0.3, 0.2], angle: 0.3 });
+    let b = planner.plan(&req).unwrap();
+    req.obstacles.clear();
+    let c = planner.plan(&req).unwrap();
+    for p in [&a, &b, &c] {
+        assert_eq!(p.status, Status::Optimal);
+    }
+    // The nearby ellipse costs something; removing every obstacle cannot cost more.
+    assert!(b.objective >= a.objective - 1e-9);
+    assert!(c.objective <= a.objective + 1e-6 * a.objective);
+}
+
+#[test]
+fn bad_requests_and_parameters_are_refused() {
+    let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    let req = PlanRequest { state: [0.0, f64::NAN, 0.0, 0.0, 0.0], stance: Stance::Left, goal: [1.0, 1.0], obstacles: vec![] };
+    assert_eq!(planner.plan(&req).unwrap_err().field, "state[1]");
+    let req = PlanRequest {
+        state: [0.0; 5],
+        stance: Stance::Left,
+        goal: [1.0, 1.0],
+        obstacles: vec![Obstacle::Circle { center: [1.0, 0.0], radius: 0.0 }],
+    };
+    assert_eq!(planner.plan(&req).unwrap_err().field, "obstacles[0].circle.radius");
+    let bad = MpcParams { vx: [0.9, 0.8], ..MpcParams::default() };
+    let err = Planner::new(RobotParams::default(), bad).err().unwrap();
+    assert_eq!(err.to_string(), "mpc.vx: lower bound 0.9 exceeds upper bound 0.8");
+    let bad = RobotParams { gravity: -9.81, ..RobotParams::default() };
+    assert_eq!(Planner::new(bad, MpcParams::default()).err().unwrap().field, "robot.gravity");
+}
+
+/// Near the goal the heading term's bearing is ill-conditioned; the planner must still return
+/// an answer (never `numerical_error`) whenever the CoM is at least 0.05 m from the goal.
+#[test]
+fn no_numerical_error_near_the_goal() {
+    let robot = RobotParams::default();
+    let mut rng = Lcg(7);
+    let goal = [10.0, 10.0];
+    let mut counts = std::collections::BTreeMap::new();
+    for i in 0..240 {
+        let mpc = if i % 3 == 2 { MpcParams::original() } else { MpcParams::default() };
+        let dist = rng.range(0.05, 1.0);
+        let ang = rng.range(-3.2, 3.2);
+        let heading = rng.range(-3.2, 3.2);
+        let speed = rng.range(0.0, 0.8);
+        let vdir = heading + rng.range(-0.6, 0.6);
+        let state = [goal[0] + dist * ang.cos(), speed * vdir.cos(), goal[1] + dist * ang.sin(), speed * vdir.sin(), heading];
+        let stance = if i % 2 == 0 { Stance::Left } else { Stance::Right };
+        let mut planner = Planner::new(robot, mpc).unwrap();
+        let plan = planner.plan(&PlanRequest { state, stance, goal, obstacles: vec![] }).unwrap();
+        assert_ne!(plan.status, Status::NumericalError, "state {state:?} stance {stance:?} {mpc:?}");
+        assert!(plan.objective.is_finite() && plan.max_violation.is_finite());
+        *counts.entry(plan.status_str()).or_insert(0) += 1;
+    }
+    eprintln!("near-goal statuses: {counts:?}");
+}
