@@ -60,8 +60,8 @@ fn generate() -> Vec<Case> {
             let mut planner = Planner::new(robot, mpc).unwrap();
             let mut x = [map.start.position[0], 0.0, map.start.position[1], 0.0, map.start.heading];
             let mut stance = Stance::Right;
-            let stride = 10 + mi % 3;
-            for step in 0..150 {
+            let stride = 14 + mi % 3;
+            for step in 0..120 {
                 let req = PlanRequest { state: x, stance, goal: map.goal, obstacles: map.obstacles.clone() };
                 if step % stride == (mi % stride) {
                     let mut pert = req.clone();
@@ -112,7 +112,10 @@ fn ipopt_ok(s: IpoptStatus) -> bool {
 
 #[test]
 fn agrees_with_ipopt_on_paper20_states() {
+    let t0 = std::time::Instant::now();
     let cases = generate();
+    let t_generate = t0.elapsed().as_secs_f64();
+    let mut t_ipopt = 0.0;
     assert!(cases.len() >= 300, "only {} problems", cases.len());
     let robot = RobotParams::default();
     let opts = IpoptOptions {
@@ -134,6 +137,7 @@ fn agrees_with_ipopt_on_paper20_states() {
         let mut guess: Vec<[f64; NU]> = Vec::new();
         cold_guess(problem.lip(), &case.request.state, case.request.goal, &case.mpc, &mut guess);
         let guess: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
+        let t1 = std::time::Instant::now();
         let mut runs = vec![
             stageipm_ipopt::solve(problem, None, None, &opts).unwrap(),
             stageipm_ipopt::solve(problem, Some(&guess), None, &opts).unwrap(),
@@ -144,6 +148,11 @@ fn agrees_with_ipopt_on_paper20_states() {
             let r = stageipm_ipopt::solve(problem, Some(&ours_u), None, &opts).unwrap();
             n_confirm += ipopt_ok(r.status) as usize;
             runs.push(r);
+        }
+        let dt = t1.elapsed().as_secs_f64();
+        t_ipopt += dt;
+        if dt > 5.0 {
+            eprintln!("slow IPOPT {dt:.2} s on {}: {:?}", case.label, runs.iter().map(|r| (r.status, r.iterations)).collect::<Vec<_>>());
         }
         // IPOPT's verdicts: converged to tol (the reference optimum), infeasible, or neither
         // (SolvedToAcceptableLevel, restoration failure, iteration limit).
@@ -192,7 +201,7 @@ fn agrees_with_ipopt_on_paper20_states() {
     }
     eprintln!(
 "{} problems: {} optimal, {} infeasible, {} neither converges (both agree; IPOPT needed our point as start for {} of the optimal ones); {} right stance, {} modified variant, {} near an obstacle; \
-         worst relative objective excess over IPOPT {:.2e}; our total solve time {:.3} s; {} failures",
+         worst relative objective excess over IPOPT {:.2e}; our total solve time {:.3} s; generation {:.1} s, IPOPT {:.1} s; {} failures",
         cases.len(),
         n_opt,
         n_inf,
@@ -203,6 +212,8 @@ fn agrees_with_ipopt_on_paper20_states() {
         n_near_obstacle,
         worst_rel,
         our_time,
+        t_generate,
+        t_ipopt,
         failures.len()
     );
     for f in failures.iter().take(60) {

@@ -318,21 +318,23 @@ fn read_controls(solver: &Solver, n: usize) -> Vec<[f64; NU]> {
 }
 
 /// How a cold-start guess turns.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum Turn {
     /// towards the goal, within the turn-rate bound
     Towards,
     /// not at all
     Straight,
-    /// away from the goal at the largest rate
-    Away,
+    /// at the largest rate, to the left (`+1`) or right (`-1`)
+    Full(f64),
 }
 
 /// Cold-start guesses, each rolled out from `x0`. Feet are placed at
 /// `f = p + kappa v / (beta s)`: `kappa = c - 1` keeps the CoM velocity (`v_{k+1} = v_k`),
-/// `kappa = c` stops it, `kappa = 0` puts the foot under the CoM. Several starts make it less
+/// `kappa = c` stops it, `kappa = 0` puts the foot under the CoM; the heading turns towards
+/// the goal, stays, or turns at the largest rate either way. Several starts make it less
 /// likely that a poor local optimum of the nonconvex problem (the heading term, the DCBF rows)
-/// is returned; on the `paper20` states different ones win.
+/// is returned; on the `paper20` states different ones win (near the goal the bearing swings
+/// as the CoM passes it, and the optima are many).
 pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<Vec<[f64; NU]>>) {
     let kinds = [
         (lip.c - 1.0, Turn::Towards),
@@ -340,7 +342,8 @@ pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, 
         (0.0, Turn::Towards),
         (0.0, Turn::Straight),
         (lip.c, Turn::Towards),
-        (lip.c - 1.0, Turn::Away),
+        (lip.c - 1.0, Turn::Full(1.0)),
+        (lip.c - 1.0, Turn::Full(-1.0)),
     ];
     out.resize(kinds.len(), Vec::new());
     for (g, &(kappa, turn)) in out.iter_mut().zip(kinds.iter()) {
@@ -364,7 +367,7 @@ fn guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, kappa: f64,
         let omega = match turn {
             Turn::Towards => err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max),
             Turn::Straight => 0.0,
-            Turn::Away => -err.signum() * mpc.turn_rate_max,
+            Turn::Full(side) => side * mpc.turn_rate_max,
         };
         let u = [x[0] + gain * x[1], x[2] + gain * x[3], omega];
         x = lip.step(&x, &u);
