@@ -8,7 +8,7 @@ use crate::dense::*;
 use crate::info::{Info, Status};
 use crate::problem::StageProblem;
 use crate::riccati;
-use crate::settings::MuStrategy;
+use crate::settings::{LineSearch, MuStrategy};
 use crate::solver::Solver;
 use crate::workspace::Stage;
 
@@ -16,6 +16,11 @@ use crate::workspace::Stage;
 const KAPPA_SIGMA: f64 = 1e10;
 /// Scaling threshold of the optimality error (IPOPT's `s_max`).
 const S_MAX: f64 = 100.0;
+/// Filter margins and switching-condition exponents (IPOPT's defaults).
+const GAMMA_THETA: f64 = 1e-5;
+const GAMMA_PHI: f64 = 1e-8;
+const S_THETA: f64 = 1.1;
+const S_PHI: f64 = 2.3;
 
 /// How an inner run of iterations ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -151,9 +156,14 @@ impl Solver {
         }
         let mut delta_last = 0.0_f64;
         let mut stall = 0usize;
+        self.filter.clear();
+        let (mut filter_ready, mut theta_max, mut theta_min) = (false, f64::INFINITY, 0.0);
         loop {
             let mut err = errors(&self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
+                if set.polish {
+                    self.polish(p, err);
+                }
                 return Outcome::Done(Status::Optimal);
             }
             // barrier update (possibly several in a row, as IPOPT)
@@ -162,6 +172,7 @@ impl Solver {
                     while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > set.tol / 10.0 {
                         self.mu = (set.tol / 10.0).max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
                         err = errors(&self.ws.stages, self.mu);
+                        self.filter.clear();
                     }
                 }
                 MuStrategy::Adaptive => {
@@ -169,7 +180,11 @@ impl Solver {
                     if avg > 0.0 {
                         let xi = (min / avg).clamp(1e-12, 1.0);
                         let sigma = 0.1 * (0.05 * (1.0 - xi) / xi).min(2.0).powi(3);
-                        self.mu = (set.tol / 10.0).max(sigma * avg).min(1e5);
+                        let mu_new = (set.tol / 10.0).max(sigma * avg).min(1e5);
+                        if mu_new != self.mu {
+                            self.filter.clear();
+                        }
+                        self.mu = mu_new;
                     }
                 }
             }
@@ -207,6 +222,9 @@ impl Solver {
                 delta_last = delta;
             }
             riccati::solve(&mut self.ws.stages);
+            for _ in 0..set.refinement_steps {
+                riccati::refine(&mut self.ws.stages);
+            }
             recover_row_steps(&mut self.ws.stages, mu);
             if !step_is_finite(&self.ws.stages) {
                 return Outcome::Done(Status::NumericalError);
@@ -214,37 +232,69 @@ impl Solver {
             let tau = set.tau_min.max(1.0 - mu);
             let (alpha_p_max, alpha_d) = fraction_to_boundary(&self.ws.stages, tau);
 
-            // L1 merit function and its directional derivative
+            // line search on theta = |c|_1 and the barrier objective phi
             let theta0 = primal_l1(&self.ws.stages, false);
-            let (phi_obj0, dphi_obj) = barrier_objective(&self.ws.stages, mu, false);
-            // Nocedal & Wright (18.36): nu >= grad_phi^T d / ((1 - rho) |c|_1), rho = 0.1
-            if theta0 > 0.0 && dphi_obj > 0.0 {
-                let nu_req = dphi_obj / (0.9 * theta0);
+            let (phi0, dphi) = barrier_objective(&self.ws.stages, mu, false);
+            if !filter_ready {
+                theta_max = 1e4 * theta0.max(1.0);
+                theta_min = 1e-4 * theta0.max(1.0);
+                filter_ready = true;
+            }
+            let alpha_min = {
+                let a = if dphi < 0.0 {
+                    GAMMA_THETA.min(GAMMA_PHI * theta0 / -dphi).min(theta0.powf(S_THETA) / (-dphi).powf(S_PHI))
+                } else {
+                    GAMMA_THETA
+                };
+                (0.05 * a).max(set.alpha_min)
+            };
+            // exact L1 merit: nu >= grad_phi^T d / ((1 - rho) |c|_1), rho = 0.1 (Nocedal & Wright 18.36)
+            if set.line_search == LineSearch::Merit && theta0 > 0.0 && dphi > 0.0 {
+                let nu_req = dphi / (0.9 * theta0);
                 if nu_req > self.nu {
                     self.nu = nu_req.max(1.5 * self.nu);
                 }
             }
-            let phi0 = phi_obj0 + self.nu * theta0;
-            let dphi = dphi_obj - self.nu * theta0;
-
+            let merit0 = phi0 + self.nu * theta0;
+            let dmerit = dphi - self.nu * theta0;
             let mut alpha = alpha_p_max;
             let accepted = loop {
                 set_trial(&mut self.ws.stages, alpha);
                 if eval_values(p, &mut self.ws.stages, true) {
                     let theta = primal_l1(&self.ws.stages, true);
-                    let (phi_obj, _) = barrier_objective(&self.ws.stages, mu, true);
-                    let phi = phi_obj + self.nu * theta;
-                    if phi.is_finite() && phi <= phi0 + set.armijo * alpha * dphi.min(0.0) + 1e-14 * phi0.abs() {
-                        break true;
+                    let (phi, _) = barrier_objective(&self.ws.stages, mu, true);
+                    match set.line_search {
+                        LineSearch::Merit => {
+                            let merit = phi + self.nu * theta;
+                            if merit.is_finite()
+                                && merit <= merit0 + set.armijo * alpha * dmerit.min(0.0) + 1e-14 * merit0.abs()
+                            {
+                                break true;
+                            }
+                        }
+                        LineSearch::Filter => {
+                            if phi.is_finite() && theta <= theta_max && !self.filter.dominates(theta, phi) {
+                                let switching = dphi < 0.0 && alpha * (-dphi).powf(S_PHI) > theta0.powf(S_THETA);
+                                if theta0 <= theta_min && switching {
+                                    if phi <= phi0 + 1e-4 * alpha * dphi + 10.0 * f64::EPSILON * phi0.abs() {
+                                        break true; // f-type: filter unchanged
+                                    }
+                                } else if theta <= (1.0 - GAMMA_THETA) * theta0 || phi <= phi0 - GAMMA_PHI * theta0 {
+                                    self.filter.add((1.0 - GAMMA_THETA) * theta0, phi0 - GAMMA_PHI * theta0);
+                                    break true;
+                                }
+                            }
+                        }
                     }
                 }
                 alpha *= 0.5;
-                if alpha < set.alpha_min {
+                let floor = if set.line_search == LineSearch::Filter { alpha_min } else { set.alpha_min };
+                if alpha < floor {
                     break false;
                 }
             };
             if !accepted {
-                // no descent along the Newton direction
+                // no acceptable point along the Newton direction: restoration is needed
                 let primal = errors(&self.ws.stages, mu).primal;
                 return if primal > set.tol_primal {
                     Outcome::LooksInfeasible
@@ -259,13 +309,13 @@ impl Solver {
             let theta1 = primal_l1(&self.ws.stages, false);
             if set.verbose {
                 eprintln!(
-                    "iter {:3} mu {:.2e} theta {:.3e} dual {:.3e} alpha {:.2e}/{:.2e} delta {:.1e} nu {:.1e}",
-                    *iters, mu, theta1, err.dual, alpha, alpha_d, delta, self.nu
+                    "iter {:3} mu {:.2e} theta {:.3e} dual {:.3e} alpha {:.2e}/{:.2e} delta {:.1e}",
+                    *iters, mu, theta1, err.dual, alpha, alpha_d, delta
                 );
             }
             // local infeasibility: infeasibility no longer decreasing while steps are tiny,
             // or the penalty needed for descent explodes
-            if theta1 > set.tol_primal && (theta1 > 0.999 * theta0 && alpha < 1e-2 || self.nu > 1e12) {
+            if theta1 > set.tol_primal && theta1 > 0.999 * theta0 && alpha < 1e-2 {
                 stall += 1;
                 if stall >= set.infeasible_stall_iter {
                     return Outcome::LooksInfeasible;
@@ -273,6 +323,91 @@ impl Solver {
             } else {
                 stall = 0;
             }
+        }
+    }
+
+    /// At a converged point, one Newton step on the KKT conditions with `mu = 0` (the
+    /// barrier's bias of order `m mu` removed): kept only if the point stays feasible and
+    /// every KKT residual gets no worse; otherwise the iterate is restored.
+    fn polish<P: StageProblem + ?Sized>(&mut self, p: &P, before: Errors) {
+        let stages = &mut self.ws.stages;
+        if !eval_hessian(p, stages) {
+            return;
+        }
+        for st in stages.iter_mut() {
+            st.z_bak.copy_from_slice(&st.z);
+            st.pi_bak.copy_from_slice(&st.pi);
+            let r = &mut st.rows;
+            r.s_bak.copy_from_slice(&r.s);
+            r.lam_bak.copy_from_slice(&r.lam);
+            r.t_bak.copy_from_slice(&r.t);
+            r.zeta_bak.copy_from_slice(&r.zeta);
+        }
+        // up to three Newton steps: the first removes the bias, the next ones the
+        // second-order infeasibility it leaves on curved rows
+        let mut ok = true;
+        for step in 0..3 {
+            if step > 0 && !eval_hessian(p, stages) {
+                ok = false;
+                break;
+            }
+            condense_rows(stages, 0.0);
+            build_reduced(stages, 0.0);
+            ok = riccati::factor(stages).is_ok();
+            if ok {
+                riccati::solve(stages);
+                for _ in 0..self.settings.refinement_steps {
+                    riccati::refine(stages);
+                }
+                recover_row_steps(stages, 0.0);
+                ok = step_is_finite(stages);
+            }
+            if !ok {
+                break;
+            }
+            const FLOOR: f64 = 1e-13;
+            for (k, st) in stages.iter_mut().enumerate() {
+                for i in 0..st.z.len() {
+                    st.z[i] += st.dz[i];
+                }
+                if k > 0 {
+                    st.pi.copy_from_slice(&st.pi_new);
+                }
+                let r = &mut st.rows;
+                for i in 0..r.m {
+                    r.s[i] = (r.s[i] + r.ds[i]).max(FLOOR);
+                    r.lam[i] = (r.lam[i] + r.dlam[i]).max(FLOOR);
+                    if r.soft[i] {
+                        r.t[i] = (r.t[i] + r.dt[i]).max(FLOOR);
+                        r.zeta[i] = (r.zeta[i] + r.dzeta[i]).max(FLOOR);
+                    }
+                }
+            }
+            ok = eval_values(p, stages, false) && eval_derivatives(p, stages);
+            if !ok {
+                break;
+            }
+            let after = errors(stages, 0.0);
+            let tol_p = self.settings.tol_primal;
+            ok = after.kkt(false) <= before.kkt(false)
+                && after.dual / after.s_d <= self.settings.tol
+                && after.primal <= tol_p.max(before.primal)
+                && violation(stages) <= tol_p.max(before.primal);
+            if ok {
+                break;
+            }
+        }
+        if !ok {
+            for st in stages.iter_mut() {
+                st.z.copy_from_slice(&st.z_bak);
+                st.pi.copy_from_slice(&st.pi_bak);
+                let r = &mut st.rows;
+                r.s.copy_from_slice(&r.s_bak);
+                r.lam.copy_from_slice(&r.lam_bak);
+                r.t.copy_from_slice(&r.t_bak);
+                r.zeta.copy_from_slice(&r.zeta_bak);
+            }
+            let _ = eval_values(p, stages, false) && eval_derivatives(p, stages);
         }
     }
 
@@ -293,30 +428,35 @@ impl Solver {
                 r.lam[i] = lam.clamp(self.mu / r.s[i], 0.5 * w);
             }
         }
-        self.nu = 1.0;
         let status = match self.iterate(p, start, iters) {
             Outcome::Done(s) => s,
             Outcome::LooksInfeasible => Status::Infeasible,
         };
         // back to the user's row kinds for honest classification
-        if !self.ws.load_rows(p, None) {
+        if !self.ws.load_rows(p, None) || !eval_values(p, &mut self.ws.stages, false) {
             return Status::NumericalError;
         }
+        let feasible = violation(&self.ws.stages) <= 10.0 * self.settings.tol_primal;
         match status {
-            Status::Optimal => {
-                if violation(&self.ws.stages) > 10.0 * self.settings.tol_primal {
-                    Status::Infeasible
-                } else {
-                    Status::Optimal
+            Status::NumericalError => Status::NumericalError,
+            _ if !feasible => Status::Infeasible,
+            Status::Optimal => Status::Optimal,
+            Status::TimeLimit => Status::TimeLimit,
+            _ => {
+                // a feasible point but no convergence: one more hard attempt from it
+                let mu = self.mu.max(1e-3);
+                self.mu = mu;
+                for st in self.ws.stages.iter_mut() {
+                    let r = &mut st.rows;
+                    for i in 0..r.m {
+                        let lam = r.lam[i];
+                        init_row(r, i, push, mu);
+                        r.lam[i] = lam.max(mu / r.s[i]);
+                    }
                 }
-            }
-            other => {
-                if other == Status::NumericalError {
-                    Status::NumericalError
-                } else if violation(&self.ws.stages) > 10.0 * self.settings.tol_primal {
-                    Status::Infeasible
-                } else {
-                    other
+                match self.iterate(p, start, iters) {
+                    Outcome::Done(s) => s,
+                    Outcome::LooksInfeasible => Status::MaxIterations,
                 }
             }
         }
@@ -488,6 +628,7 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
                 st.hred[a + a * nz] += delta;
             }
         }
+        st.hkeep.copy_from_slice(&st.hred);
     }
 }
 

@@ -15,7 +15,7 @@ pub mod settings;
 
 pub use info::{Info, Status};
 pub use problem::{RowKind, StageDims, StageProblem};
-pub use settings::{MuStrategy, Settings};
+pub use settings::{LineSearch, MuStrategy, Settings};
 
 mod dense;
 mod ipm;

@@ -131,3 +131,55 @@ pub fn solve(stages: &mut [Stage]) {
         }
     }
 }
+
+/// One step of iterative refinement of the Newton step against the unfactorised reduced
+/// system (`hkeep`): when row weights `Sigma` reach 1e10 and more near convergence, the
+/// recursion loses digits; the residual is solved for with the same factorisation.
+/// Returns the infinity norm of the stationarity residual before the correction.
+pub fn refine(stages: &mut [Stage]) -> f64 {
+    let n = stages.len() - 1;
+    let mut worst: f64 = 0.0;
+    for k in 0..=n {
+        let (head, tail) = stages.split_at_mut(k + 1);
+        let st = &mut head[k];
+        let (nx, nz, nx1) = (st.dims.nx, st.dims.nz(), st.nx_next);
+        // res = hkeep dz + qred + F^T pi_{k+1} - [pi_k; 0]
+        gemv_n(&st.hkeep, &st.dz, nz, nz, &mut st.tmp, false);
+        for i in 0..nz {
+            st.tmp[i] += st.qred[i];
+        }
+        if k < n {
+            gemv_t(&st.fjac, &tail[0].pi_new, nx1, nz, &mut st.tmp, true);
+        }
+        if k > 0 {
+            for i in 0..nx {
+                st.tmp[i] -= st.pi_new[i];
+            }
+        } else {
+            st.tmp[..nx].fill(0.0); // x_0 is fixed
+        }
+        for i in 0..nz {
+            worst = worst.max(st.tmp[i].abs());
+        }
+        st.qsave.copy_from_slice(&st.qred);
+        st.qred.copy_from_slice(&st.tmp[..nz]);
+        st.dsave.copy_from_slice(&st.defect);
+        st.defect.fill(0.0);
+        st.dzsave.copy_from_slice(&st.dz);
+        st.pisave.copy_from_slice(&st.pi_new);
+    }
+    solve(stages);
+    for (k, st) in stages.iter_mut().enumerate() {
+        for i in 0..st.dz.len() {
+            st.dz[i] += st.dzsave[i];
+        }
+        if k > 0 {
+            for i in 0..st.pi_new.len() {
+                st.pi_new[i] += st.pisave[i];
+            }
+        }
+        st.qred.copy_from_slice(&st.qsave);
+        st.defect.copy_from_slice(&st.dsave);
+    }
+    worst
+}

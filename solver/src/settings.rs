@@ -11,6 +11,18 @@ pub enum MuStrategy {
     Adaptive,
 }
 
+/// Globalisation of the Newton steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LineSearch {
+    /// Backtracking on the exact L1 merit `phi + nu |c|_1` with Armijo decrease; `nu` grows
+    /// as needed for descent.
+    Merit,
+    /// IPOPT's filter (Waechter & Biegler 2006): accept a trial point that sufficiently
+    /// decreases either the infeasibility or the barrier objective and is not dominated by
+    /// an earlier iterate.
+    Filter,
+}
+
 /// All tunables of the interior-point method.
 #[derive(Clone, Debug)]
 pub struct Settings {
@@ -36,6 +48,9 @@ pub struct Settings {
     pub kappa_epsilon: f64,
     /// Fraction-to-boundary minimum. Default 0.99 (IPOPT `tau_min`).
     pub tau_min: f64,
+    /// Line-search globalisation. Default [`LineSearch::Merit`] (on the LIP-MPC reference
+    /// set it reaches IPOPT's local optimum more often than the filter).
+    pub line_search: LineSearch,
     /// Armijo constant of the merit line search. Default 1e-8.
     pub armijo: f64,
     /// Smallest step length before the line search gives up. Default 1e-12.
@@ -57,6 +72,12 @@ pub struct Settings {
     /// Iterations without progress in primal infeasibility (with tiny steps) after which the
     /// hard problem is declared locally infeasible. Default 8.
     pub infeasible_stall_iter: usize,
+    /// Iterative-refinement steps of each Newton step against the unfactorised reduced
+    /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
+    pub refinement_steps: usize,
+    /// After convergence, try one Newton step with `mu = 0` that removes the barrier's bias
+    /// (kept only if no KKT residual gets worse). Default true.
+    pub polish: bool,
     /// Print one line per iteration on stderr. Default false.
     pub verbose: bool,
 }
@@ -75,6 +96,7 @@ impl Default for Settings {
             theta_mu: 1.5,
             kappa_epsilon: 10.0,
             tau_min: 0.99,
+            line_search: LineSearch::Merit,
             armijo: 1e-8,
             alpha_min: 1e-12,
             delta_w_first: 1e-4,
@@ -84,6 +106,8 @@ impl Default for Settings {
             elastic_fallback: true,
             elastic_penalty: 1e4,
             infeasible_stall_iter: 8,
+            refinement_steps: 1,
+            polish: true,
             verbose: false,
         }
     }

@@ -5,6 +5,42 @@ use crate::problem::StageProblem;
 use crate::settings::Settings;
 use crate::workspace::{ShapeError, Workspace};
 
+/// Entries kept by the filter; the oldest is overwritten when full (no allocation).
+const FILTER_CAPACITY: usize = 64;
+
+/// Pairs `(theta, phi)` that a trial point must not be dominated by.
+#[derive(Clone, Debug)]
+pub(crate) struct Filter {
+    entries: Vec<(f64, f64)>,
+    next: usize,
+}
+
+impl Filter {
+    fn with_capacity(n: usize) -> Self {
+        Filter { entries: Vec::with_capacity(n), next: 0 }
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.entries.clear();
+        self.next = 0;
+    }
+
+    /// Is `(theta, phi)` no better than some entry in both measures?
+    pub(crate) fn dominates(&self, theta: f64, phi: f64) -> bool {
+        self.entries.iter().any(|&(t, f)| theta >= t && phi >= f)
+    }
+
+    pub(crate) fn add(&mut self, theta: f64, phi: f64) {
+        if self.entries.len() < self.entries.capacity() {
+            self.entries.push((theta, phi));
+        } else {
+            let n = self.entries.len();
+            self.entries[self.next % n] = (theta, phi);
+            self.next += 1;
+        }
+    }
+}
+
 /// A reusable interior-point solver for one problem shape. Create it once; every
 /// [`Solver::solve`] / [`Solver::solve_warm`] then runs without heap allocation.
 #[derive(Clone, Debug)]
@@ -12,9 +48,11 @@ pub struct Solver {
     pub(crate) settings: Settings,
     pub(crate) ws: Workspace,
     pub(crate) info: Info,
-    /// barrier parameter and merit penalty of the current iterate
+    /// barrier parameter and L1-merit penalty of the current iterate
     pub(crate) mu: f64,
     pub(crate) nu: f64,
+    /// the line-search filter (capacity fixed at construction)
+    pub(crate) filter: Filter,
     /// an iterate from a previous solve exists (duals meaningful)
     pub(crate) has_iterate: bool,
 }
@@ -28,6 +66,7 @@ impl Solver {
             info: Info::default(),
             mu: 0.0,
             nu: 1.0,
+            filter: Filter::with_capacity(FILTER_CAPACITY),
             has_iterate: false,
         })
     }

@@ -33,6 +33,11 @@ pub struct Rows {
     pub zeta: Vec<f64>,
     pub s_trial: Vec<f64>,
     pub t_trial: Vec<f64>,
+    /// copies of `s, lam, t, zeta` while a polishing step is tried
+    pub s_bak: Vec<f64>,
+    pub lam_bak: Vec<f64>,
+    pub t_bak: Vec<f64>,
+    pub zeta_bak: Vec<f64>,
     /// Newton step of the row quantities
     pub ds: Vec<f64>,
     pub dlam: Vec<f64>,
@@ -64,6 +69,10 @@ impl Rows {
             zeta: v(),
             s_trial: v(),
             t_trial: v(),
+            s_bak: v(),
+            lam_bak: v(),
+            t_bak: v(),
+            zeta_bak: v(),
             ds: v(),
             dlam: v(),
             dt: v(),
@@ -116,6 +125,15 @@ pub struct Stage {
     pub v: Vec<f64>,
     pub defect: Vec<f64>,
     pub tmp: Vec<f64>,
+    /// iterative refinement: `hred` before factorisation and saved right-hand sides
+    pub hkeep: Vec<f64>,
+    pub qsave: Vec<f64>,
+    pub dsave: Vec<f64>,
+    pub dzsave: Vec<f64>,
+    pub pisave: Vec<f64>,
+    /// copies of `z` and `pi` while a polishing step is tried
+    pub z_bak: Vec<f64>,
+    pub pi_bak: Vec<f64>,
 }
 
 impl Stage {
@@ -151,6 +169,13 @@ impl Stage {
             v: vec![0.0; nx_next],
             defect: vec![0.0; nx_next],
             tmp: vec![0.0; nz.max(nx_next)],
+            hkeep: vec![0.0; nz * nz],
+            qsave: z(),
+            dsave: vec![0.0; nx_next],
+            dzsave: z(),
+            pisave: vec![0.0; dims.nx],
+            z_bak: z(),
+            pi_bak: vec![0.0; dims.nx],
         }
     }
 
@@ -266,10 +291,10 @@ impl Workspace {
             }
             rows.m = m;
             for i in 0..m {
-                let kind = match elastic_all {
-                    Some(w) => RowKind::Soft { l1: w, l2: 0.0 },
-                    None if i < ng => p.row_kind(k, i),
-                    None => RowKind::Hard,
+                let own = if i < ng { p.row_kind(k, i) } else { RowKind::Hard };
+                let kind = match (elastic_all, own) {
+                    (Some(w), RowKind::Hard) => RowKind::Soft { l1: w, l2: 0.0 },
+                    _ => own,
                 };
                 match kind {
                     RowKind::Hard => {
