@@ -1,0 +1,3 @@
+//! Simulated plants that the planner can drive.
+#[cfg(feature = "mujoco")]
+pub mod mujoco;

@@ -1,0 +1,176 @@
+//! Scenes built from a scenario: a floor, the obstacles as 1.5 m tall prisms (circles as
+//! cylinders, ellipses as elliptic prisms from inline convex meshes) and the robot.
+use super::digit;
+use serde::Deserialize;
+use std::fmt::Write;
+
+/// Height of every obstacle prism (m).
+pub const OBSTACLE_HEIGHT: f64 = 1.5;
+/// Vertices on each ellipse outline.
+const ELLIPSE_VERTICES: usize = 32;
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct Start {
+    pub position: [f64; 2],
+    pub heading: f64,
+}
+
+/// An obstacle as the scenario files write it.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Obstacle {
+    Circle { center: [f64; 2], radius: f64 },
+    Ellipse { center: [f64; 2], semi_axes: [f64; 2], angle: f64 },
+}
+
+/// A scenario file: `{"name", "start": {"position", "heading"}, "goal", "obstacles"}`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct Scenario {
+    pub name: String,
+    pub start: Start,
+    pub goal: [f64; 2],
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+}
+
+impl Scenario {
+    /// Parses and checks a scenario; errors name the offending field.
+    pub fn from_json(text: &str) -> Result<Scenario, String> {
+        let s: Scenario = serde_json::from_str(text).map_err(|e| format!("scenario: {e}"))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    pub fn from_file(path: &std::path::Path) -> Result<Scenario, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("scenario {}: {e}", path.display()))?;
+        Scenario::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// An empty floor with the robot at the origin facing +x.
+    pub fn open_floor() -> Scenario {
+        Scenario {
+            name: "open-floor".into(),
+            start: Start { position: [0.0, 0.0], heading: 0.0 },
+            goal: [10.0, 0.0],
+            obstacles: vec![],
+        }
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.start.position) || !self.start.heading.is_finite() {
+            return Err("scenario: start.position and start.heading must be finite".into());
+        }
+        if !finite(&self.goal) {
+            return Err("scenario: goal must be finite".into());
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            match o {
+                Obstacle::Circle { center, radius } => {
+                    if !finite(center) || !(radius.is_finite() && *radius > 0.0) {
+                        return Err(format!("scenario: obstacles[{i}].circle needs a finite center and radius > 0"));
+                    }
+                }
+                Obstacle::Ellipse { center, semi_axes, angle } => {
+                    if !finite(center) || !angle.is_finite() || !semi_axes.iter().all(|a| a.is_finite() && *a > 0.0) {
+                        return Err(format!(
+                            "scenario: obstacles[{i}].ellipse needs a finite center and angle and semi_axes > 0"
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Everything needed to build a simulation scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneSpec {
+    pub scenario: Scenario,
+    /// Physics time step (s); the controller runs once per step.
+    pub timestep: f64,
+    /// Floor sliding friction coefficient.
+    pub floor_friction: f64,
+}
+
+impl SceneSpec {
+    pub fn new(scenario: Scenario) -> SceneSpec {
+        SceneSpec { scenario, timestep: 0.001, floor_friction: 1.0 }
+    }
+
+    /// The full MJCF document of the scene.
+    pub fn to_mjcf(&self) -> String {
+        let mut assets = String::new();
+        let mut geoms = String::new();
+        for (i, o) in self.scenario.obstacles.iter().enumerate() {
+            match o {
+                Obstacle::Circle { center, radius } => {
+                    let _ = write!(
+                        geoms,
+                        "\n  <geom name=\"obstacle_{i}\" type=\"cylinder\" size=\"{radius} {hh}\" pos=\"{} {} {hh}\" class=\"obstacle\"/>",
+                        center[0],
+                        center[1],
+                        hh = OBSTACLE_HEIGHT / 2.0
+                    );
+                }
+                Obstacle::Ellipse { center, semi_axes, angle } => {
+                    let mut verts = String::new();
+                    for z in [0.0, OBSTACLE_HEIGHT] {
+                        for k in 0..ELLIPSE_VERTICES {
+                            let t = 2.0 * std::f64::consts::PI * k as f64 / ELLIPSE_VERTICES as f64;
+                            let _ = write!(verts, "{:.5} {:.5} {z} ", semi_axes[0] * t.cos(), semi_axes[1] * t.sin());
+                        }
+                    }
+                    let _ = write!(assets, "\n  <mesh name=\"ellipse_{i}\" vertex=\"{}\"/>", verts.trim_end());
+                    let _ = write!(
+                        geoms,
+                        "\n  <geom name=\"obstacle_{i}\" type=\"mesh\" mesh=\"ellipse_{i}\" pos=\"{} {} 0\" euler=\"0 0 {angle}\" class=\"obstacle\"/>",
+                        center[0], center[1]
+                    );
+                }
+            }
+        }
+        format!(
+            r#"<mujoco model="digit-class {name}">
+<compiler angle="radian" autolimits="true"/>
+<option timestep="{dt}" solver="Newton" iterations="50" cone="pyramidal" integrator="Euler">
+  <flag multiccd="enable"/>
+</option>
+<size nconmax="400" njmax="2000"/>
+{defaults}
+<default>
+  <default class="obstacle">
+    <geom contype="0" conaffinity="1" rgba="0.8 0.4 0.3 1"/>
+  </default>
+</default>
+<asset>{assets}
+</asset>
+<worldbody>
+  <geom name="floor" type="plane" size="0 0 1" contype="0" conaffinity="1" friction="{mu} 0.02 0.001"/>{geoms}
+{robot}
+</worldbody>
+{actuators}
+</mujoco>
+"#,
+            name = xml_escape(&self.scenario.name),
+            dt = self.timestep,
+            defaults = digit::robot_defaults(),
+            mu = self.floor_friction,
+            robot = digit::robot_bodies(),
+            actuators = digit::robot_actuators(),
+        )
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            '<' => "&lt;".to_string(),
+            '>' => "&gt;".to_string(),
+            '&' => "&amp;".to_string(),
+            '"' => "&quot;".to_string(),
+            c => c.to_string(),
+        })
+        .collect()
+}

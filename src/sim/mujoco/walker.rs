@@ -1,0 +1,731 @@
+//! `DigitSim`: the simulated robot with its 1 kHz controller, driven by footstep commands.
+//!
+//! Phases: standing in double support; a weight shift onto the first stance foot (the right)
+//! once the first step is commanded; then single-support steps of time T, the swing foot
+//! following a smooth lifted trajectory to the latest commanded landing point (a 20 Hz planner
+//! may move it mid-step). Only joint torques act on the robot, except in an explicit push.
+use super::controller::{self, Foot, Task, Weights, NBASE};
+use super::digit::{self, Side};
+use super::estimator::{tilt_of, yaw_of, EstimatedState};
+use super::model::{MjError, Model, ObjKind, Simulation};
+use super::scene::SceneSpec;
+
+/// Failure to build or run the simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimError(pub String);
+
+impl std::fmt::Display for SimError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for SimError {}
+impl From<MjError> for SimError {
+    fn from(e: MjError) -> Self {
+        SimError(e.0)
+    }
+}
+
+/// Walking parameters: the LIP's H and T plus controller gains.
+#[derive(Debug, Clone)]
+pub struct WalkParams {
+    /// CoM height H held by the controller (m).
+    pub com_height: f64,
+    /// Step time T (s).
+    pub step_time: f64,
+    /// Swing foot apex above the floor (m).
+    pub swing_height: f64,
+    /// Ankle-to-ankle width of the standing pose (m).
+    pub stance_width: f64,
+    /// Duration of the weight shift before the first step (s).
+    pub shift_time: f64,
+    /// Lateral CoM offset toward the first stance foot reached by the weight shift (m).
+    pub shift_offset: f64,
+    pub kp_com: f64,
+    pub kd_com: f64,
+    pub kp_torso: f64,
+    pub kd_torso: f64,
+    pub kp_swing: f64,
+    pub kd_swing: f64,
+    pub weights: Weights,
+}
+
+impl Default for WalkParams {
+    fn default() -> Self {
+        WalkParams {
+            com_height: 1.0,
+            step_time: 0.4,
+            swing_height: 0.08,
+            stance_width: 0.27,
+            shift_time: 0.8,
+            shift_offset: 0.064,
+            kp_com: 100.0,
+            kd_com: 20.0,
+            kp_torso: 300.0,
+            kd_torso: 35.0,
+            kp_swing: 600.0,
+            kd_swing: 50.0,
+            weights: Weights::default(),
+        }
+    }
+}
+
+/// A footstep command for the current swing: where the sole centre lands and how much the
+/// heading turns over the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepTarget {
+    pub landing: [f64; 2],
+    pub heading_change: f64,
+}
+
+/// Things that happened during `step_for`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimEvent {
+    /// The swing foot touched down and became the stance foot.
+    Touchdown { time: f64, step: usize, foot: Side, landing: [f64; 2], target: [f64; 2], error: f64 },
+    /// Torso below 0.6 m or tilted over 45 degrees; the run is over.
+    Fall { time: f64, torso_height: f64, tilt: f64 },
+    /// A robot geom started touching an obstacle.
+    ObstacleContact { time: f64, obstacle: usize },
+}
+
+#[derive(Debug, Clone)]
+enum Phase {
+    Stand,
+    Shift { t: f64, from: [f64; 2] },
+    Single(Swing),
+}
+
+#[derive(Debug, Clone)]
+struct Swing {
+    stance: Side,
+    t: f64,
+    target: StepTarget,
+    commanded: bool,
+    heading_start: f64,
+    yaw_start: f64,
+    z_start: f64,
+    /// Horizontal reference state: position, velocity, acceleration per axis.
+    ref_xy: [[f64; 3]; 2],
+}
+
+/// Index of a side in [left, right] arrays.
+fn ix(s: Side) -> usize {
+    match s {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+/// Fifth-order polynomial from (p, v, a) now to (goal, 0, 0) after `tau`, evaluated `dt` ahead.
+fn quintic_step(s: [f64; 3], goal: f64, tau: f64, dt: f64) -> [f64; 3] {
+    if tau <= dt {
+        return [goal, 0.0, 0.0];
+    }
+    let [p, v, a] = s;
+    let (t2, t3) = (tau * tau, tau * tau * tau);
+    let d = goal - p;
+    let c3 = (10.0 * d - 6.0 * v * tau - 1.5 * a * t2) / t3;
+    let c4 = (-15.0 * d + 8.0 * v * tau + 1.5 * a * t2) / (t3 * tau);
+    let c5 = (6.0 * d - 3.0 * v * tau - 0.5 * a * t2) / (t3 * t2);
+    let t = dt;
+    [
+        p + v * t + 0.5 * a * t * t + c3 * t.powi(3) + c4 * t.powi(4) + c5 * t.powi(5),
+        v + a * t + 3.0 * c3 * t * t + 4.0 * c4 * t.powi(3) + 5.0 * c5 * t.powi(4),
+        a + 6.0 * c3 * t + 12.0 * c4 * t * t + 20.0 * c5 * t.powi(3),
+    ]
+}
+
+/// Minimum-jerk blend s -> [0, 1] with its first two derivatives in s.
+fn min_jerk(s: f64) -> (f64, f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    (
+        10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
+        30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
+        60.0 * s - 180.0 * s * s + 120.0 * s.powi(3),
+    )
+}
+
+/// Lift profile 64 s^3 (1-s)^3 (peak 1 at mid-swing) and its derivatives in s.
+fn lift(s: f64) -> (f64, f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    let u = 1.0 - s;
+    (
+        64.0 * s.powi(3) * u.powi(3),
+        64.0 * (3.0 * s * s * u.powi(3) - 3.0 * s.powi(3) * u * u),
+        64.0 * (6.0 * s * u.powi(3) - 18.0 * s * s * u * u + 6.0 * s.powi(3) * u),
+    )
+}
+
+fn rot_z(yaw: f64) -> [f64; 9] {
+    let (c, s) = (yaw.cos(), yaw.sin());
+    [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]
+}
+
+/// Orientation error (world frame) taking `r` to `rd`, both row-major: ½ Σ r_i × rd_i over columns.
+fn rot_error(r: &[f64; 9], rd: &[f64; 9]) -> [f64; 3] {
+    let mut e = [0.0; 3];
+    for j in 0..3 {
+        let a = [r[j], r[3 + j], r[6 + j]];
+        let b = [rd[j], rd[3 + j], rd[6 + j]];
+        e[0] += 0.5 * (a[1] * b[2] - a[2] * b[1]);
+        e[1] += 0.5 * (a[2] * b[0] - a[0] * b[2]);
+        e[2] += 0.5 * (a[0] * b[1] - a[1] * b[0]);
+    }
+    e
+}
+
+fn wrap(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI
+}
+
+/// Jacobians of the current tick and of the previous one (for `Jdot qd`).
+struct Jacs {
+    com: Vec<f64>,
+    torso: Vec<f64>,
+    feet: [Vec<f64>; 2],
+}
+
+impl Jacs {
+    fn new(nv: usize) -> Jacs {
+        Jacs { com: vec![0.0; 3 * nv], torso: vec![0.0; 3 * nv], feet: [vec![0.0; 6 * nv], vec![0.0; 6 * nv]] }
+    }
+}
+
+/// Robot simulation with the walking controller.
+pub struct DigitSim {
+    sim: Simulation,
+    params: WalkParams,
+    nv: usize,
+    dt: f64,
+    torso: usize,
+    soles: [usize; 2],
+    foot_geoms: [usize; 2],
+    robot_geoms: Vec<bool>,
+    obstacle_of_geom: Vec<Option<usize>>,
+    act_dof: Vec<usize>,
+    limits: Vec<f64>,
+    mass: Vec<f64>,
+    jac: Jacs,
+    jac_prev: Option<Jacs>,
+    phase: Phase,
+    heading: f64,
+    stance_hold: [f64; 2],
+    steps: usize,
+    next_command: Option<StepTarget>,
+    events: Vec<SimEvent>,
+    touching: Vec<bool>,
+    fallen: bool,
+    foot_force: [f64; 2],
+    com_vel: [f64; 3],
+    push: Option<([f64; 3], f64)>,
+    last_tau: Vec<f64>,
+}
+
+impl DigitSim {
+    /// Builds the scene, places the robot standing at the scenario's start with its CoM at H,
+    /// and settles nothing: the first `step_for` runs the controller from rest.
+    pub fn new(scene: &SceneSpec, params: WalkParams) -> Result<DigitSim, SimError> {
+        if !(params.com_height > 0.7 && params.com_height < 1.1) {
+            return Err(SimError(format!("params.com_height {} outside 0.7..1.1 m", params.com_height)));
+        }
+        if !(params.step_time >= 0.2 && params.step_time <= 1.5) {
+            return Err(SimError(format!("params.step_time {} outside 0.2..1.5 s", params.step_time)));
+        }
+        let model = Model::from_xml_str(&scene.to_mjcf())?;
+        let torso = model.id(ObjKind::Body, digit::TORSO)?;
+        let soles = [
+            model.id(ObjKind::Site, &digit::sole_site(Side::Left))?,
+            model.id(ObjKind::Site, &digit::sole_site(Side::Right))?,
+        ];
+        let foot_geoms = [model.id(ObjKind::Geom, "left_foot_g")?, model.id(ObjKind::Geom, "right_foot_g")?];
+        let robot_geoms = (0..model.ngeom()).map(|g| model.body_root(model.geom_body(g)) == torso).collect();
+        let mut obstacle_of_geom = vec![None; model.ngeom()];
+        for i in 0..scene.scenario.obstacles.len() {
+            obstacle_of_geom[model.id(ObjKind::Geom, &format!("obstacle_{i}"))?] = Some(i);
+        }
+        let nv = model.nv();
+        let mut act_dof = Vec::new();
+        let mut limits = Vec::new();
+        for a in 0..model.nu() {
+            let dof = model.jnt_dofadr(model.actuator_joint(a));
+            if dof != NBASE + a {
+                return Err(SimError(format!("actuator {a} drives dof {dof}; expected the leg dofs in order")));
+            }
+            act_dof.push(dof);
+            limits.push(model.actuator_ctrlrange(a)[1]);
+        }
+        let dt = model.timestep();
+        let nobs = scene.scenario.obstacles.len();
+        let mut sim = Simulation::new(model)?;
+        let start = &scene.scenario.start;
+        pose_standing(&mut sim, &params, torso, soles, start.position, start.heading)?;
+        let stance_hold = [0.0, 0.0];
+        Ok(DigitSim {
+            sim,
+            params,
+            nv,
+            dt,
+            torso,
+            soles,
+            foot_geoms,
+            robot_geoms,
+            obstacle_of_geom,
+            act_dof,
+            limits,
+            mass: vec![0.0; nv * nv],
+            jac: Jacs::new(nv),
+            jac_prev: None,
+            phase: Phase::Stand,
+            heading: start.heading,
+            stance_hold,
+            steps: 0,
+            next_command: None,
+            events: Vec::new(),
+            touching: vec![false; nobs],
+            fallen: false,
+            foot_force: [0.0; 2],
+            com_vel: [0.0; 3],
+            push: None,
+            last_tau: vec![0.0; 12],
+        })
+    }
+
+    pub fn params(&self) -> &WalkParams {
+        &self.params
+    }
+    pub fn time(&self) -> f64 {
+        self.sim.time()
+    }
+    pub fn fallen(&self) -> bool {
+        self.fallen
+    }
+    /// Number of completed steps (touchdowns).
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+    /// The underlying MuJoCo simulation (read access, e.g. for logging).
+    pub fn simulation(&self) -> &Simulation {
+        &self.sim
+    }
+    /// Torques sent at the last control tick (left leg then right leg).
+    pub fn last_torques(&self) -> &[f64] {
+        &self.last_tau
+    }
+    /// Sole centre of a foot.
+    pub fn foot_pos(&self, side: Side) -> [f64; 3] {
+        self.sim.site_xpos(self.soles[ix(side)])
+    }
+
+    /// Events since the last call.
+    pub fn take_events(&mut self) -> Vec<SimEvent> {
+        std::mem::take(&mut self.events)
+    }
+
+    /// Sets the target of the current swing. While standing, the first command starts the
+    /// weight shift onto the right foot and becomes the first (left) swing's target.
+    pub fn command_step(&mut self, target: StepTarget) -> Result<(), SimError> {
+        if !(target.landing.iter().all(|v| v.is_finite()) && target.heading_change.is_finite()) {
+            return Err(SimError("command_step: landing and heading_change must be finite".into()));
+        }
+        if target.heading_change.abs() > 0.8 {
+            return Err(SimError(format!("command_step: heading_change {} exceeds 0.8 rad", target.heading_change)));
+        }
+        match &mut self.phase {
+            Phase::Stand => {
+                let c = self.sim.subtree_com(self.torso);
+                self.phase = Phase::Shift { t: 0.0, from: [c[0], c[1]] };
+                self.next_command = Some(target);
+            }
+            Phase::Shift { .. } => self.next_command = Some(target),
+            Phase::Single(sw) => {
+                sw.target = target;
+                sw.commanded = true;
+            }
+        }
+        Ok(())
+    }
+
+    /// Applies an external force (world frame, N) at the torso CoM for `duration` seconds:
+    /// the explicit push test, the only external force this simulation ever applies.
+    pub fn push(&mut self, force: [f64; 3], duration: f64) {
+        self.push = Some((force, self.sim.time() + duration));
+    }
+
+    /// What the robot knows about itself.
+    pub fn estimate(&self) -> EstimatedState {
+        let (stance, t, stepping) = match &self.phase {
+            Phase::Single(sw) => (sw.stance, sw.t, true),
+            _ => (Side::Right, 0.0, false),
+        };
+        EstimatedState {
+            time: self.sim.time(),
+            com: self.sim.subtree_com(self.torso),
+            com_vel: self.com_vel,
+            yaw: yaw_of(&self.sim.body_xmat(self.torso)),
+            stance,
+            stance_foot_pos: self.sim.site_xpos(self.soles[ix(stance)]),
+            time_in_step: t,
+            foot_contact: [self.foot_force[0] > 30.0, self.foot_force[1] > 30.0],
+            stepping,
+        }
+    }
+
+    /// Advances the physics by `duration` (rounded to whole 1 ms ticks), running the controller
+    /// every tick. Stops early at a fall.
+    pub fn step_for(&mut self, duration: f64) -> Result<(), SimError> {
+        let ticks = (duration / self.dt).round() as usize;
+        for _ in 0..ticks {
+            if self.fallen {
+                break;
+            }
+            self.tick()?;
+        }
+        Ok(())
+    }
+
+    fn tick(&mut self) -> Result<(), SimError> {
+        self.sim.step1();
+        let tau = self.control()?;
+        for (a, t) in tau.iter().enumerate() {
+            self.sim.ctrl_mut()[a] = t.clamp(-self.limits[a], self.limits[a]);
+        }
+        self.last_tau.copy_from_slice(self.sim.ctrl());
+        let torso = self.torso;
+        let now = self.sim.time();
+        let force = match self.push {
+            Some((f, until)) if now < until => f,
+            _ => [0.0; 3],
+        };
+        self.sim.xfrc_applied_mut()[6 * torso..6 * torso + 3].copy_from_slice(&force);
+        self.sim.step2();
+        self.after_step();
+        Ok(())
+    }
+
+    /// Contact bookkeeping, fall detection and phase timing after a physics step.
+    fn after_step(&mut self) {
+        let now = self.sim.time();
+        self.foot_force = [0.0; 2];
+        let mut touching = vec![false; self.touching.len()];
+        for i in 0..self.sim.ncon() {
+            let c = self.sim.contact(i);
+            for (g, other) in [(c.geom1, c.geom2), (c.geom2, c.geom1)] {
+                if let Some(f) = self.foot_geoms.iter().position(|&fg| fg == g) {
+                    self.foot_force[f] += self.sim.contact_force(i)[0];
+                }
+                if let Some(o) = self.obstacle_of_geom[g] {
+                    if self.robot_geoms[other] {
+                        touching[o] = true;
+                    }
+                }
+            }
+        }
+        for (o, &t) in touching.iter().enumerate() {
+            if t && !self.touching[o] {
+                self.events.push(SimEvent::ObstacleContact { time: now, obstacle: o });
+            }
+        }
+        self.touching = touching;
+        let r = self.sim.body_xmat(self.torso);
+        let z = self.sim.body_xpos(self.torso)[2];
+        let tilt = tilt_of(&r);
+        if z < 0.6 || tilt > std::f64::consts::FRAC_PI_4 {
+            self.fallen = true;
+            self.events.push(SimEvent::Fall { time: now, torso_height: z, tilt });
+            return;
+        }
+        let dt = self.dt;
+        let step_time = self.params.step_time;
+        let shift_time = self.params.shift_time;
+        match &mut self.phase {
+            Phase::Stand => {}
+            Phase::Shift { t, .. } => {
+                *t += dt;
+                if *t >= shift_time {
+                    let target = self.next_command.take();
+                    self.begin_step(Side::Right, target);
+                }
+            }
+            Phase::Single(sw) => {
+                sw.t += dt;
+                if sw.t >= step_time - 0.5 * dt {
+                    let sw = sw.clone();
+                    self.touchdown(&sw);
+                }
+            }
+        }
+    }
+
+    fn touchdown(&mut self, sw: &Swing) {
+        let swing = sw.stance.other();
+        let p = self.sim.site_xpos(self.soles[ix(swing)]);
+        let target = sw.target.landing;
+        let error = ((p[0] - target[0]).powi(2) + (p[1] - target[1]).powi(2)).sqrt();
+        self.steps += 1;
+        self.events.push(SimEvent::Touchdown {
+            time: self.sim.time(),
+            step: self.steps,
+            foot: swing,
+            landing: [p[0], p[1]],
+            target,
+            error,
+        });
+        self.heading = wrap(sw.heading_start + sw.target.heading_change);
+        self.begin_step(swing, None);
+    }
+
+    /// Starts single support on `stance`; the swing target defaults to stepping in place.
+    fn begin_step(&mut self, stance: Side, target: Option<StepTarget>) {
+        let swing = stance.other();
+        let ps = self.sim.site_xpos(self.soles[ix(stance)]);
+        let pw = self.sim.site_xpos(self.soles[ix(swing)]);
+        let (c, s) = (self.heading.cos(), self.heading.sin());
+        let lat = swing.sign() * self.params.stance_width;
+        let default = StepTarget { landing: [ps[0] - s * lat, ps[1] + c * lat], heading_change: 0.0 };
+        let commanded = target.is_some();
+        self.stance_hold = [ps[0], ps[1]];
+        self.phase = Phase::Single(Swing {
+            stance,
+            t: 0.0,
+            target: target.unwrap_or(default),
+            commanded,
+            heading_start: self.heading,
+            yaw_start: yaw_of(&self.sim.site_xmat(self.soles[ix(swing)])),
+            z_start: pw[2],
+            ref_xy: [[pw[0], 0.0, 0.0], [pw[1], 0.0, 0.0]],
+        });
+    }
+
+    /// One control tick: references for the phase, then the inverse-dynamics solve.
+    fn control(&mut self) -> Result<Vec<f64>, SimError> {
+        let nv = self.nv;
+        let p = self.params.clone();
+        self.sim.mass_matrix(&mut self.mass);
+        {
+            let j = &mut self.jac;
+            let mut scratch = vec![0.0; 3 * nv];
+            self.sim.jac_subtree_com(self.torso, &mut j.com);
+            self.sim.jac_body(self.torso, &mut scratch, &mut j.torso);
+            for f in 0..2 {
+                let (mut jp, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+                self.sim.jac_site(self.soles[f], &mut jp, &mut jr);
+                j.feet[f][..3 * nv].copy_from_slice(&jp);
+                j.feet[f][3 * nv..].copy_from_slice(&jr);
+            }
+        }
+        let qvel = self.sim.qvel().to_vec();
+        let mul = |jm: &[f64], rows: usize| -> Vec<f64> {
+            (0..rows).map(|r| (0..nv).map(|c| jm[r * nv + c] * qvel[c]).sum()).collect()
+        };
+        let jdqd = |cur: &[f64], prev: Option<&Vec<f64>>, rows: usize, dt: f64| -> Vec<f64> {
+            match prev {
+                None => vec![0.0; rows],
+                Some(pj) => {
+                    let d: Vec<f64> = cur.iter().zip(pj.iter()).map(|(a, b)| (a - b) / dt).collect();
+                    (0..rows).map(|r| (0..nv).map(|c| d[r * nv + c] * qvel[c]).sum()).collect()
+                }
+            }
+        };
+        let prev = self.jac_prev.as_ref();
+        let com_bias = jdqd(&self.jac.com, prev.map(|p| &p.com), 3, self.dt);
+        let torso_bias = jdqd(&self.jac.torso, prev.map(|p| &p.torso), 3, self.dt);
+        let feet_bias = [
+            jdqd(&self.jac.feet[0], prev.map(|p| &p.feet[0]), 6, self.dt),
+            jdqd(&self.jac.feet[1], prev.map(|p| &p.feet[1]), 6, self.dt),
+        ];
+        let com = self.sim.subtree_com(self.torso);
+        let com_vel = mul(&self.jac.com, 3);
+        self.com_vel = [com_vel[0], com_vel[1], com_vel[2]];
+        let torso_w = mul(&self.jac.torso, 3);
+        let feet_vel = [mul(&self.jac.feet[0], 6), mul(&self.jac.feet[1], 6)];
+
+        // CoM task: height always; horizontal only with both feet down.
+        let mut com_acc = [0.0; 3];
+        let mut com_w = [0.0, 0.0, 10.0];
+        com_acc[2] = p.kp_com * (p.com_height - com[2]) - p.kd_com * com_vel[2];
+        let (contact, yaw_ref, swing_ref) = match &mut self.phase {
+            Phase::Stand | Phase::Shift { .. } => {
+                let l = self.sim.site_xpos(self.soles[0]);
+                let r = self.sim.site_xpos(self.soles[1]);
+                let mid = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
+                let mut target = mid;
+                if let Phase::Shift { t, from } = &self.phase {
+                    // Move toward the right foot by shift_offset with a minimum-jerk profile.
+                    let (s, _, _) = min_jerk(*t / p.shift_time);
+                    let dir = [r[0] - mid[0], r[1] - mid[1]];
+                    let n = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt().max(1e-9);
+                    let goal = [mid[0] + dir[0] / n * p.shift_offset, mid[1] + dir[1] / n * p.shift_offset];
+                    target = [from[0] + (goal[0] - from[0]) * s, from[1] + (goal[1] - from[1]) * s];
+                }
+                for k in 0..2 {
+                    com_acc[k] = 60.0 * (target[k] - com[k]) - 16.0 * com_vel[k];
+                    com_w[k] = 10.0;
+                }
+                ([true, true], self.heading, None)
+            }
+            Phase::Single(sw) => {
+                let s = sw.t / p.step_time;
+                let (m, md, mdd) = min_jerk(s);
+                let swing = sw.stance.other();
+                let tau = p.step_time - sw.t;
+                let goal = sw.target.landing;
+                for k in 0..2 {
+                    sw.ref_xy[k] = quintic_step(sw.ref_xy[k], goal[k], tau, self.dt);
+                }
+                let (l, ld, ldd) = lift(s);
+                let tt = p.step_time;
+                let z_end = -0.002;
+                let z = sw.z_start + (z_end - sw.z_start) * m + p.swing_height * l;
+                let zd = ((z_end - sw.z_start) * md + p.swing_height * ld) / tt;
+                let zdd = ((z_end - sw.z_start) * mdd + p.swing_height * ldd) / (tt * tt);
+                let yaw_goal = sw.heading_start + sw.target.heading_change;
+                let foot_yaw = sw.yaw_start + wrap(yaw_goal - sw.yaw_start) * m;
+                let torso_yaw = sw.heading_start + sw.target.heading_change * m;
+                let pos = [sw.ref_xy[0][0], sw.ref_xy[1][0], z];
+                let vel = [sw.ref_xy[0][1], sw.ref_xy[1][1], zd];
+                let acc = [sw.ref_xy[0][2], sw.ref_xy[1][2], zdd];
+                let mut contact = [false, false];
+                contact[ix(sw.stance)] = true;
+                (contact, torso_yaw, Some((swing, pos, vel, acc, foot_yaw)))
+            }
+        };
+
+        let r_torso = self.sim.body_xmat(self.torso);
+        let e = rot_error(&r_torso, &rot_z(yaw_ref));
+        let torso_acc: Vec<f64> = (0..3).map(|k| p.kp_torso * e[k] - p.kd_torso * torso_w[k]).collect();
+
+        let zeros6 = [0.0; 6];
+        let mut swing_jac = vec![0.0; 6 * nv];
+        let mut swing_bias = vec![0.0; 6];
+        let mut swing_acc = vec![0.0; 6];
+        let mut swing_w = vec![0.0; 6];
+        if let Some((side, pos, vel, acc, yaw)) = swing_ref {
+            let f = ix(side);
+            let x = self.sim.site_xpos(self.soles[f]);
+            let v = &feet_vel[f];
+            for k in 0..3 {
+                swing_acc[k] = acc[k] + p.kp_swing * (pos[k] - x[k]) + p.kd_swing * (vel[k] - v[k]);
+            }
+            let er = rot_error(&self.sim.site_xmat(self.soles[f]), &rot_z(yaw));
+            for k in 0..3 {
+                swing_acc[3 + k] = p.kp_swing * er[k] - p.kd_swing * v[3 + k];
+            }
+            swing_jac.copy_from_slice(&self.jac.feet[f]);
+            swing_bias.copy_from_slice(&feet_bias[f]);
+            swing_w = vec![10.0, 10.0, 10.0, 3.0, 3.0, 3.0];
+        }
+        // Stance feet: damp any residual sole velocity.
+        let stance_acc = [
+            feet_vel[0].iter().map(|v| -20.0 * v).collect::<Vec<f64>>(),
+            feet_vel[1].iter().map(|v| -20.0 * v).collect::<Vec<f64>>(),
+        ];
+        let feet = [
+            Foot { jac: &self.jac.feet[0], bias: &feet_bias[0], acc: &stance_acc[0], in_contact: contact[0] },
+            Foot { jac: &self.jac.feet[1], bias: &feet_bias[1], acc: &stance_acc[1], in_contact: contact[1] },
+        ];
+        let _ = zeros6;
+        let tasks = [
+            Task { jac: &self.jac.com, bias: &com_bias, acc: &com_acc, weight: &com_w },
+            Task { jac: &self.jac.torso, bias: &torso_bias, acc: &torso_acc, weight: &[10.0, 10.0, 10.0] },
+            Task { jac: &swing_jac, bias: &swing_bias, acc: &swing_acc, weight: &swing_w },
+        ];
+        let bias = self.sim.qfrc_bias().to_vec();
+        let sol = controller::solve(nv, &self.mass, &bias, [&feet[0], &feet[1]], &tasks, &p.weights).map_err(SimError)?;
+        // Keep this tick's Jacobians for the next tick's Jdot qd.
+        let cur = std::mem::replace(&mut self.jac, self.jac_prev.take().unwrap_or_else(|| Jacs::new(nv)));
+        self.jac_prev = Some(cur);
+        // Swap back so `self.jac` is scratch for the next tick and `jac_prev` holds this one.
+        let _ = &self.act_dof;
+        Ok(sol.tau)
+    }
+}
+
+/// Places the robot standing at `position`/`heading` by solving for root height and leg joints
+/// so that both soles rest flat on the floor `stance_width` apart, under a CoM at height H.
+/// This is initialisation: qpos is never written after it.
+fn pose_standing(
+    sim: &mut Simulation,
+    params: &WalkParams,
+    torso: usize,
+    soles: [usize; 2],
+    position: [f64; 2],
+    heading: f64,
+) -> Result<(), SimError> {
+    let nv = sim.model().nv();
+    {
+        let q = sim.qpos_mut();
+        q[0] = 0.0;
+        q[1] = 0.0;
+        q[2] = 1.04;
+        q[3] = 1.0;
+        q[4] = 0.0;
+        q[5] = 0.0;
+        q[6] = 0.0;
+    }
+    sim.forward();
+    // Unknowns: root x, y, z (dofs 0..3) and the 12 leg joints (dofs 6..18; qpos 7..19).
+    let (mut jp, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+    let mut jc = vec![0.0; 3 * nv];
+    for _ in 0..100 {
+        let com = sim.subtree_com(torso);
+        let mut rows: Vec<Vec<f64>> = Vec::new();
+        let mut err: Vec<f64> = Vec::new();
+        for (f, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+            let x = sim.site_xpos(soles[f]);
+            let goal = [com[0], side.sign() * params.stance_width / 2.0, 0.0];
+            sim.jac_site(soles[f], &mut jp, &mut jr);
+            for k in 0..3 {
+                rows.push(jp[k * nv..(k + 1) * nv].to_vec());
+                err.push(goal[k] - x[k]);
+            }
+            let e = rot_error(&sim.site_xmat(soles[f]), &rot_z(0.0));
+            for k in 0..3 {
+                rows.push(jr[k * nv..(k + 1) * nv].to_vec());
+                err.push(e[k]);
+            }
+        }
+        sim.jac_subtree_com(torso, &mut jc);
+        rows.push(jc[2 * nv..3 * nv].to_vec());
+        err.push(params.com_height - com[2]);
+        let norm: f64 = err.iter().map(|e| e * e).sum::<f64>().sqrt();
+        if norm < 1e-9 {
+            break;
+        }
+        // Columns used: root translation (0..3) and joints (6..nv); damped least squares.
+        let cols: Vec<usize> = (0..3).chain(NBASE..nv).collect();
+        let a = nalgebra::DMatrix::from_fn(rows.len(), cols.len(), |r, c| rows[r][cols[c]]);
+        let b = nalgebra::DVector::from_vec(err);
+        let lhs = a.transpose() * &a + nalgebra::DMatrix::identity(cols.len(), cols.len()) * 1e-6;
+        let dx = lhs.lu().solve(&(a.transpose() * b)).ok_or_else(|| SimError("standing pose: singular IK".into()))?;
+        let q = sim.qpos_mut();
+        for (i, &c) in cols.iter().enumerate() {
+            let qi = if c < 3 { c } else { c + 1 };
+            q[qi] += dx[i];
+        }
+        sim.forward();
+    }
+    // Move the whole robot to the start position and heading (the pose above faces +x at the origin).
+    let com = sim.subtree_com(torso);
+    {
+        let q = sim.qpos_mut();
+        let (c, s) = (heading.cos(), heading.sin());
+        let (rx, ry) = (q[0] - com[0], q[1] - com[1]);
+        q[0] = position[0] + c * rx - s * ry;
+        q[1] = position[1] + s * rx + c * ry;
+        q[3] = (heading / 2.0).cos();
+        q[6] = (heading / 2.0).sin();
+        q[4] = 0.0;
+        q[5] = 0.0;
+    }
+    for v in sim.qvel_mut() {
+        *v = 0.0;
+    }
+    sim.forward();
+    let lowest = soles.iter().map(|&s| sim.site_xpos(s)[2]).fold(f64::INFINITY, f64::min);
+    if lowest.abs() > 1e-3 {
+        return Err(SimError(format!("standing pose: soles {lowest} m off the floor")));
+    }
+    Ok(())
+}

@@ -1,0 +1,80 @@
+//! FFI and model checks: loading, error text, named access, masses, Jacobians, contacts.
+#![cfg(feature = "mujoco")]
+use lipmpc::sim::mujoco::digit::{self, Side};
+use lipmpc::sim::mujoco::model::{Model, ObjKind, Simulation};
+use lipmpc::sim::mujoco::scene::{Scenario, SceneSpec};
+
+fn scene_model() -> Model {
+    Model::from_xml_str(&SceneSpec::new(Scenario::open_floor()).to_mjcf()).expect("scene loads")
+}
+
+#[test]
+fn bad_mjcf_reports_mujoco_error_text() {
+    let err = Model::from_xml_str("<mujoco><worldbody><geom type=\"sphere\"/></worldbody>").err().unwrap();
+    assert!(err.0.contains("MuJoCo could not load"), "{err}");
+    assert!(err.0.len() > "MuJoCo could not load the model: ".len(), "{err}");
+    let missing = Model::from_xml_file(std::path::Path::new("/nonexistent/model.xml")).err().unwrap();
+    assert!(missing.0.contains("could not load"), "{missing}");
+}
+
+#[test]
+fn robot_masses_and_sizes_match_the_facts_sheet() {
+    let m = scene_model();
+    assert_eq!(m.nv(), 18, "free joint + 12 leg joints");
+    assert_eq!(m.nu(), 12);
+    let torso = m.id(ObjKind::Body, digit::TORSO).unwrap();
+    let total: f64 = (1..m.nbody()).filter(|&b| m.body_root(b) == torso).map(|b| m.body_mass(b)).sum();
+    assert!((total - digit::TOTAL_MASS).abs() < 0.1, "total mass {total}");
+    let knee = m.id(ObjKind::Actuator, "left_knee").unwrap();
+    assert_eq!(m.actuator_ctrlrange(knee), [-231.3, 231.3]);
+    assert!(m.id(ObjKind::Joint, "no_such_joint").is_err());
+}
+
+#[test]
+fn site_jacobian_matches_finite_difference() {
+    let m = scene_model();
+    let site = m.id(ObjKind::Site, &digit::sole_site(Side::Left)).unwrap();
+    let knee = m.id(ObjKind::Joint, "left_knee").unwrap();
+    let (qa, da) = (m.jnt_qposadr(knee), m.jnt_dofadr(knee));
+    let nv = m.nv();
+    let mut sim = Simulation::new(m).unwrap();
+    let (mut jp, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
+    sim.jac_site(site, &mut jp, &mut jr);
+    let p0 = sim.site_xpos(site);
+    let h = 1e-6;
+    sim.qpos_mut()[qa] += h;
+    sim.forward();
+    let p1 = sim.site_xpos(site);
+    for r in 0..3 {
+        let fd = (p1[r] - p0[r]) / h;
+        assert!((fd - jp[r * nv + da]).abs() < 1e-4, "row {r}: fd {fd} vs {}", jp[r * nv + da]);
+    }
+    let mut mm = vec![0.0; nv * nv];
+    sim.mass_matrix(&mut mm);
+    assert!((mm[0] - digit::TOTAL_MASS).abs() < 0.1, "M[0,0] is the total mass: {}", mm[0]);
+}
+
+#[test]
+fn released_robot_rests_on_both_flat_feet() {
+    let m = scene_model();
+    let floor = m.id(ObjKind::Geom, "floor").unwrap();
+    let mut sim = Simulation::new(m).unwrap();
+    for _ in 0..40 {
+        sim.step();
+    }
+    let feet: Vec<usize> = [Side::Left, Side::Right]
+        .iter()
+        .map(|&s| sim.model().id(ObjKind::Geom, &format!("{}_foot_g", s.name())).unwrap())
+        .collect();
+    let mut touching = 0;
+    let mut normal_force = 0.0;
+    for i in 0..sim.ncon() {
+        let c = sim.contact(i);
+        if (c.geom1 == floor && feet.contains(&c.geom2)) || (c.geom2 == floor && feet.contains(&c.geom1)) {
+            touching += 1;
+            normal_force += sim.contact_force(i)[0];
+        }
+    }
+    assert!(touching >= 8, "four contacts per box foot: {touching}");
+    assert!(normal_force > 0.0);
+}
