@@ -42,7 +42,7 @@ pub struct Weights {
 
 impl Default for Weights {
     fn default() -> Self {
-        Weights { qdd: 1e-4, force: 1e-6, moment: 1e-3, torque: 1e-5 }
+        Weights { qdd: 1e-4, force: 1e-6, moment: 1e-4, torque: 1e-6 }
     }
 }
 

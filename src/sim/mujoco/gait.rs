@@ -68,3 +68,149 @@ pub struct WalkCommand {
     pub turn_per_step: f64,
 }
 
+
+/// A `walk` run: the command, how long, how often the foot-placement law re-plans, and an
+/// optional lateral push (the only external force ever applied).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WalkRun {
+    pub command: WalkCommand,
+    /// Number of steps to walk (touchdowns).
+    pub steps: usize,
+    /// Time over which the speed ramps up from zero (s).
+    pub speed_ramp: f64,
+    /// Re-planning rate of the landing point (Hz); 20 like the MPC planner.
+    pub plan_rate: f64,
+    /// Optional push: world-frame force (N), start time and duration (s).
+    pub push: Option<([f64; 3], f64, f64)>,
+    /// Standing time before the first step is commanded (s).
+    pub stand_time: f64,
+    /// Record a trajectory sample at every re-plan.
+    pub record: bool,
+}
+
+impl WalkRun {
+    pub fn new(command: WalkCommand, steps: usize) -> WalkRun {
+        WalkRun { command, steps, speed_ramp: 2.0, plan_rate: 20.0, push: None, stand_time: 0.5, record: false }
+    }
+}
+
+/// One trajectory sample for plotting.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Sample {
+    pub state: EstimatedState,
+    pub target: [f64; 2],
+    pub left_foot: [f64; 3],
+    pub right_foot: [f64; 3],
+}
+
+/// What a `walk` run measured.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct WalkReport {
+    pub steps: usize,
+    pub fell: bool,
+    pub fall_time: Option<f64>,
+    pub sim_time: f64,
+    pub wall_time: f64,
+    /// Simulated seconds per wall-clock second.
+    pub real_time_factor: f64,
+    /// RMS over touchdowns of |landing - commanded landing| (m).
+    pub landing_rms: f64,
+    pub landing_max: f64,
+    /// RMS and max of |CoM height - H| from the first step on (m).
+    pub com_height_rms: f64,
+    pub com_height_max: f64,
+    /// Final CoM position and torso yaw.
+    pub final_com: [f64; 3],
+    pub final_yaw: f64,
+    /// Distance travelled by the CoM in the plane (m).
+    pub distance: f64,
+    pub obstacle_contacts: usize,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub trajectory: Vec<Sample>,
+}
+
+/// Walks `run.steps` footsteps placed by the LIP law and reports falls, landing errors, CoM
+/// height errors and the real-time factor.
+pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, super::SimError> {
+    use super::SimEvent;
+    let p = sim.params().clone();
+    let lip = Lip { height: p.com_height, step_time: p.step_time, gravity: 9.81, width: p.stance_width };
+    let dt_plan = 1.0 / run.plan_rate;
+    let start = std::time::Instant::now();
+    let t0 = sim.time();
+    sim.step_for(run.stand_time)?;
+    let com0 = sim.estimate().com;
+    let mut heading = sim.estimate().yaw;
+    let mut report = WalkReport::default();
+    let (mut sq_land, mut sq_h, mut n_h) = (0.0, 0.0, 0usize);
+    let walk_start = sim.time();
+    let mut pushed = false;
+    let mut target = [0.0; 2];
+    let max_time = run.stand_time + p.shift_time + (run.steps as f64 + 2.0) * p.step_time + 1.0;
+    while report.steps < run.steps && sim.time() - t0 < max_time {
+        let est = sim.estimate();
+        let ramp = if run.speed_ramp > 0.0 { ((sim.time() - walk_start) / run.speed_ramp).min(1.0) } else { 1.0 };
+        let speed = run.command.speed * ramp;
+        let turn = run.command.turn_per_step * ramp;
+        target = lip.landing(&est, speed, heading + turn);
+        sim.command_step(super::StepTarget { landing: target, heading_change: turn })?;
+        if let Some((force, at, duration)) = run.push {
+            if !pushed && sim.time() - walk_start >= at {
+                sim.push(force, duration);
+                pushed = true;
+            }
+        }
+        if run.record {
+            report.trajectory.push(Sample {
+                state: est,
+                target,
+                left_foot: sim.foot_pos(super::Side::Left),
+                right_foot: sim.foot_pos(super::Side::Right),
+            });
+        }
+        // Advance in 1 ms ticks up to the next re-plan, sampling the CoM height each tick.
+        let ticks = (dt_plan / 0.001).round() as usize;
+        for _ in 0..ticks {
+            sim.step_for(0.001)?;
+            let e = sim.estimate();
+            if e.stepping {
+                let err = e.com[2] - p.com_height;
+                sq_h += err * err;
+                n_h += 1;
+                report.com_height_max = report.com_height_max.max(err.abs());
+            }
+            for ev in sim.take_events() {
+                match ev {
+                    SimEvent::Touchdown { error, .. } => {
+                        report.steps += 1;
+                        sq_land += error * error;
+                        report.landing_max = report.landing_max.max(error);
+                        heading += turn;
+                    }
+                    SimEvent::Fall { time, .. } => {
+                        report.fell = true;
+                        report.fall_time = Some(time);
+                    }
+                    SimEvent::ObstacleContact { .. } => report.obstacle_contacts += 1,
+                }
+            }
+            if report.fell || report.steps >= run.steps {
+                break;
+            }
+        }
+        if report.fell {
+            break;
+        }
+    }
+    let _ = target;
+    report.sim_time = sim.time() - t0;
+    report.wall_time = start.elapsed().as_secs_f64();
+    report.real_time_factor = report.sim_time / report.wall_time.max(1e-9);
+    report.landing_rms = if report.steps > 0 { (sq_land / report.steps as f64).sqrt() } else { 0.0 };
+    report.com_height_rms = if n_h > 0 { (sq_h / n_h as f64).sqrt() } else { 0.0 };
+    let e = sim.estimate();
+    report.final_com = e.com;
+    report.final_yaw = e.yaw;
+    report.distance = ((e.com[0] - com0[0]).powi(2) + (e.com[1] - com0[1]).powi(2)).sqrt();
+    Ok(report)
+}

@@ -47,6 +47,8 @@ pub struct WalkParams {
     pub kd_torso: f64,
     pub kp_swing: f64,
     pub kd_swing: f64,
+    /// Weight of the LIP-consistent horizontal CoM task in single support.
+    pub lip_weight: f64,
     pub weights: Weights,
 }
 
@@ -65,6 +67,7 @@ impl Default for WalkParams {
             kd_torso: 35.0,
             kp_swing: 600.0,
             kd_swing: 50.0,
+            lip_weight: 10.0,
             weights: Weights::default(),
         }
     }
@@ -586,6 +589,14 @@ impl DigitSim {
                 let pos = [sw.ref_xy[0][0], sw.ref_xy[1][0], z];
                 let vel = [sw.ref_xy[0][1], sw.ref_xy[1][1], zd];
                 let acc = [sw.ref_xy[0][2], sw.ref_xy[1][2], zdd];
+                // Make the CoM follow the LIP about the stance sole, so the foot-placement law's
+                // predictions hold; ankle torque absorbs the swing leg's angular momentum.
+                let ps = self.sim.site_xpos(self.soles[ix(sw.stance)]);
+                let w2 = 9.81 / p.com_height;
+                for k in 0..2 {
+                    com_acc[k] = w2 * (com[k] - ps[k]);
+                    com_w[k] = p.lip_weight;
+                }
                 let mut contact = [false, false];
                 contact[ix(sw.stance)] = true;
                 (contact, torso_yaw, Some((swing, pos, vel, acc, foot_yaw)))
