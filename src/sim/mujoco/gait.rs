@@ -86,11 +86,16 @@ pub struct WalkRun {
     pub stand_time: f64,
     /// Record a trajectory sample at every re-plan.
     pub record: bool,
+    /// Turn only on steps `from..from + count` (1-based step numbers), at full rate; `None`
+    /// turns on every step, ramped with the speed.
+    pub turn_steps: Option<(usize, usize)>,
+    /// Stop once the CoM has travelled this far in the plane (m), if sooner than `steps`.
+    pub stop_distance: Option<f64>,
 }
 
 impl WalkRun {
     pub fn new(command: WalkCommand, steps: usize) -> WalkRun {
-        WalkRun { command, steps, speed_ramp: 2.0, plan_rate: 20.0, push: None, stand_time: 0.5, record: false }
+        WalkRun { command, steps, speed_ramp: 2.0, plan_rate: 20.0, push: None, stand_time: 0.5, record: false, turn_steps: None, stop_distance: None }
     }
 }
 
@@ -147,11 +152,17 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
     let mut pushed = false;
     let mut target = [0.0; 2];
     let max_time = run.stand_time + p.shift_time + (run.steps as f64 + 2.0) * p.step_time + 1.0;
-    while report.steps < run.steps && sim.time() - t0 < max_time {
+    let mut done = false;
+    while report.steps < run.steps && !done && sim.time() - t0 < max_time {
         let est = sim.estimate();
         let ramp = if run.speed_ramp > 0.0 { ((sim.time() - walk_start) / run.speed_ramp).min(1.0) } else { 1.0 };
         let speed = run.command.speed * ramp;
-        let turn = run.command.turn_per_step * ramp;
+        let step_no = report.steps + 1;
+        let turn = match run.turn_steps {
+            None => run.command.turn_per_step * ramp,
+            Some((from, count)) if step_no >= from && step_no < from + count => run.command.turn_per_step,
+            Some(_) => 0.0,
+        };
         target = lip.landing(&est, speed, heading + turn);
         sim.command_step(super::StepTarget { landing: target, heading_change: turn })?;
         if let Some((force, at, duration)) = run.push {
@@ -194,7 +205,12 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
                     SimEvent::ObstacleContact { .. } => report.obstacle_contacts += 1,
                 }
             }
-            if report.fell || report.steps >= run.steps {
+            let c = sim.estimate().com;
+            let travelled = ((c[0] - com0[0]).powi(2) + (c[1] - com0[1]).powi(2)).sqrt();
+            if run.stop_distance.is_some_and(|d| travelled >= d) {
+                done = true;
+            }
+            if report.fell || report.steps >= run.steps || done {
                 break;
             }
         }

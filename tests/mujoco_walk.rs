@@ -1,0 +1,159 @@
+//! Walking checks of the Digit-class robot in MuJoCo under the 1 kHz task-space controller:
+//! stand, step in place, walk straight, turn, survive a push, touch an obstacle. Every run must
+//! end without a fall, with RMS landing error under 3 cm and the CoM within 3 cm of H.
+//! Measured figures are printed (run with `--nocapture`); speed is reported, never asserted.
+#![cfg(feature = "mujoco")]
+use lipmpc::sim::mujoco::gait::{walk, WalkCommand, WalkReport, WalkRun};
+use lipmpc::sim::mujoco::*;
+use std::f64::consts::FRAC_PI_2;
+
+fn open_floor_sim() -> DigitSim {
+    DigitSim::new(&SceneSpec::new(Scenario::open_floor()), WalkParams::default()).expect("simulation builds")
+}
+
+fn check(name: &str, r: &WalkReport) {
+    println!(
+        "{name}: steps {} fell {} sim {:.1} s wall {:.2} s real-time factor {:.1} landing RMS {:.4} m (max {:.4}) CoM height RMS {:.4} m (max {:.4}) distance {:.2} m final yaw {:.3}",
+        r.steps, r.fell, r.sim_time, r.wall_time, r.real_time_factor, r.landing_rms, r.landing_max,
+        r.com_height_rms, r.com_height_max, r.distance, r.final_yaw
+    );
+    assert!(!r.fell, "{name}: fell at {:?}", r.fall_time);
+    assert!(r.landing_rms < 0.03, "{name}: landing RMS {}", r.landing_rms);
+    assert!(r.com_height_max < 0.03, "{name}: CoM height error {}", r.com_height_max);
+}
+
+#[test]
+fn stands_for_ten_seconds() {
+    let mut sim = open_floor_sim();
+    let c0 = sim.estimate().com;
+    let h = sim.params().com_height;
+    let mut worst: f64 = 0.0;
+    for _ in 0..200 {
+        sim.step_for(0.05).unwrap();
+        worst = worst.max((sim.estimate().com[2] - h).abs());
+    }
+    let e = sim.estimate();
+    println!("stand: CoM height max error {worst:.5} m, drift {:.5} m", (e.com[0] - c0[0]).hypot(e.com[1] - c0[1]));
+    assert!(!sim.fallen());
+    assert!((sim.time() - 10.0).abs() < 1e-6);
+    assert!(worst < 0.03, "CoM height error {worst}");
+    assert!((e.com[0] - c0[0]).hypot(e.com[1] - c0[1]) < 0.02);
+    assert_eq!(e.foot_contact, [true, true]);
+    assert!(!e.stepping);
+    assert!(sim.take_events().is_empty());
+}
+
+#[test]
+fn steps_in_place_for_thirty_steps() {
+    let mut sim = open_floor_sim();
+    let r = walk(&mut sim, &WalkRun::new(WalkCommand { speed: 0.0, turn_per_step: 0.0 }, 30)).unwrap();
+    check("in place", &r);
+    assert_eq!(r.steps, 30);
+    assert!(r.distance < 0.2, "drifted {} m", r.distance);
+}
+
+#[test]
+fn walks_ten_metres_straight_at_half_a_metre_per_second() {
+    let mut sim = open_floor_sim();
+    let mut run = WalkRun::new(WalkCommand { speed: 0.5, turn_per_step: 0.0 }, 200);
+    run.stop_distance = Some(10.0);
+    let r = walk(&mut sim, &run).unwrap();
+    check("straight 10 m", &r);
+    assert!(r.distance >= 10.0, "walked {} m", r.distance);
+    assert!(r.final_com[1].abs() < 0.5, "veered to y = {}", r.final_com[1]);
+    // Cruise speed: 10 m in the time after standing, weight shift and the 2 s ramp-up.
+    let cruise = r.sim_time - run.stand_time - sim.params().shift_time;
+    let speed = r.distance / cruise;
+    println!("straight 10 m: average speed {speed:.3} m/s over {cruise:.1} s");
+    assert!(speed > 0.4 && speed < 0.55, "average speed {speed}");
+}
+
+#[test]
+fn walks_a_ninety_degree_turn() {
+    let mut sim = open_floor_sim();
+    let yaw0 = sim.estimate().yaw;
+    let mut run = WalkRun::new(WalkCommand { speed: 0.4, turn_per_step: FRAC_PI_2 / 10.0 }, 24);
+    run.turn_steps = Some((6, 10));
+    let r = walk(&mut sim, &run).unwrap();
+    check("90 degree turn", &r);
+    let turned = r.final_yaw - yaw0;
+    assert!((turned - FRAC_PI_2).abs() < 0.1, "turned {turned} rad");
+    // Walking after the turn heads along +y.
+    let e = sim.estimate();
+    assert!(e.com_vel[1] > 0.2 && e.com_vel[0].abs() < 0.25, "velocity after the turn {:?}", e.com_vel);
+}
+
+#[test]
+fn survives_a_lateral_push_while_walking() {
+    let mut sim = open_floor_sim();
+    let mut run = WalkRun::new(WalkCommand { speed: 0.5, turn_per_step: 0.0 }, 30);
+    run.push = Some(([0.0, 100.0, 0.0], 4.0, 0.1));
+    run.record = true;
+    let r = walk(&mut sim, &run).unwrap();
+    check("push 100 N for 0.1 s", &r);
+    assert_eq!(r.steps, 30);
+    // The push really moved the robot sideways: lateral CoM speed peaks well above the gait's sway.
+    let peak = r.trajectory.iter().map(|s| s.state.com_vel[1]).fold(0.0, f64::max);
+    assert!(peak > 0.3, "lateral speed peak {peak}");
+}
+
+#[test]
+fn walking_into_an_obstacle_reports_contact() {
+    let scenario = Scenario::from_json(
+        r#"{"name": "wall", "start": {"position": [0, 0], "heading": 0}, "goal": [5, 0],
+            "obstacles": [{"ellipse": {"center": [1.6, 0], "semi_axes": [0.3, 0.8], "angle": 0}},
+                          {"circle": {"center": [0, 3], "radius": 0.5}}]}"#,
+    )
+    .unwrap();
+    let mut sim = DigitSim::new(&SceneSpec::new(scenario), WalkParams::default()).unwrap();
+    let mut run = WalkRun::new(WalkCommand { speed: 0.4, turn_per_step: 0.0 }, 30);
+    run.speed_ramp = 1.0;
+    let r = walk(&mut sim, &run).unwrap();
+    println!("obstacle: contacts {} fell {} steps {}", r.obstacle_contacts, r.fell, r.steps);
+    assert!(r.obstacle_contacts >= 1, "no robot-obstacle contact reported");
+}
+
+#[test]
+fn scenario_files_build_scenes() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20");
+    let path = std::path::Path::new(dir).join("env-01.json");
+    let scenario = Scenario::from_file(&path).unwrap();
+    assert!(!scenario.obstacles.is_empty());
+    let start = scenario.start.clone();
+    let sim = DigitSim::new(&SceneSpec::new(scenario), WalkParams::default()).unwrap();
+    let e = sim.estimate();
+    assert!((e.com[0] - start.position[0]).abs() < 1e-6 && (e.com[1] - start.position[1]).abs() < 1e-6);
+    assert!((e.yaw - start.heading).abs() < 1e-6);
+}
+
+#[test]
+fn bad_inputs_are_errors_naming_the_field() {
+    let err = Scenario::from_json(r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1, 1],
+        "obstacles": [{"circle": {"center": [1, 1], "radius": -1}}]}"#)
+    .unwrap_err();
+    assert!(err.contains("obstacles[0]"), "{err}");
+    let err = Scenario::from_json(r#"{"name": "x", "goal": [1, 1]}"#).unwrap_err();
+    assert!(err.contains("start"), "{err}");
+    let params = WalkParams { com_height: 3.0, ..WalkParams::default() };
+    let err = DigitSim::new(&SceneSpec::new(Scenario::open_floor()), params).err().unwrap();
+    assert!(err.0.contains("com_height"), "{err}");
+    let mut sim = open_floor_sim();
+    let err = sim.command_step(StepTarget { landing: [f64::NAN, 0.0], heading_change: 0.0 }).unwrap_err();
+    assert!(err.0.contains("landing"), "{err}");
+}
+
+#[test]
+fn torques_stay_within_the_facts_sheet_limits() {
+    let mut sim = open_floor_sim();
+    let limits: Vec<f64> = [Side::Left, Side::Right]
+        .iter()
+        .flat_map(|_| digit::LEG_JOINTS.iter().map(|j| j.2))
+        .collect();
+    let mut run = WalkRun::new(WalkCommand { speed: 0.5, turn_per_step: 0.0 }, 6);
+    run.stand_time = 0.2;
+    walk(&mut sim, &run).unwrap();
+    for (t, l) in sim.last_torques().iter().zip(&limits) {
+        assert!(t.abs() <= *l + 1e-9, "torque {t} over limit {l}");
+    }
+    assert!(sim.last_torques().iter().any(|t| t.abs() > 1.0));
+}
