@@ -15,11 +15,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Walk the MuJoCo Digit-class robot on LIP footsteps (needs the `mujoco` feature).
+    #[cfg(feature = "mujoco")]
+    Walk(cli::walk::WalkArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), String> = match cli.command {
+        #[cfg(feature = "mujoco")]
+        Command::Walk(a) => cli::walk::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
