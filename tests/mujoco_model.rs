@@ -78,3 +78,21 @@ fn released_robot_rests_on_both_flat_feet() {
     assert!(touching >= 8, "four contacts per box foot: {touching}");
     assert!(normal_force > 0.0);
 }
+
+#[test]
+fn imu_sensor_reads_the_torso_orientation() {
+    let m = scene_model();
+    let quat = m.id(ObjKind::Sensor, digit::IMU_QUAT).unwrap();
+    let torso = m.id(ObjKind::Body, digit::TORSO).unwrap();
+    assert_eq!(m.sensor_span(quat).1, 4);
+    let mut sim = Simulation::new(m).unwrap();
+    sim.qpos_mut()[3] = (0.3f64).cos();
+    sim.qpos_mut()[6] = (0.3f64).sin();
+    sim.forward();
+    let q = sim.sensor(quat).to_vec();
+    let x = sim.body_xquat(torso);
+    for k in 0..4 {
+        assert!((q[k] - x[k]).abs() < 1e-9, "{q:?} vs {x:?}");
+    }
+    assert!((lipmpc::sim::mujoco::estimator::yaw_of_quat(&q) - 0.6).abs() < 1e-9);
+}

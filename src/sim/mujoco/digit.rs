@@ -209,6 +209,27 @@ pub fn robot_actuators() -> String {
     out
 }
 
+/// Names of the torso IMU sensors.
+pub const IMU_QUAT: &str = "imu_quat";
+pub const IMU_GYRO: &str = "imu_gyro";
+pub const IMU_ACC: &str = "imu_acc";
+
+/// The sensors a Digit-class robot carries: a torso IMU (orientation, angular rate, specific
+/// force) and joint encoders.
+pub fn robot_sensors() -> String {
+    let mut out = format!(
+        "\n<sensor>\n  <framequat name=\"{IMU_QUAT}\" objtype=\"site\" objname=\"imu\"/>\n  <gyro name=\"{IMU_GYRO}\" site=\"imu\"/>\n  <accelerometer name=\"{IMU_ACC}\" site=\"imu\"/>"
+    );
+    for side in [Side::Left, Side::Right] {
+        for (j, _, _) in LEG_JOINTS {
+            let name = joint_name(side, j);
+            let _ = write!(out, "\n  <jointpos name=\"{name}_enc\" joint=\"{name}\"/>");
+        }
+    }
+    out.push_str("\n</sensor>");
+    out
+}
+
 /// Joint defaults: damping and reflected rotor inertia of the actuated joints.
 pub fn robot_defaults() -> String {
     r#"

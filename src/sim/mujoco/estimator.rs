@@ -30,6 +30,11 @@ pub fn yaw_of(r: &[f64; 9]) -> f64 {
     r[3].atan2(r[0])
 }
 
+/// Yaw of a unit quaternion (w, x, y, z), as read from the IMU.
+pub fn yaw_of_quat(q: &[f64]) -> f64 {
+    (2.0 * (q[0] * q[3] + q[1] * q[2])).atan2(1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
+}
+
 /// Tilt from vertical (rad) of a row-major rotation matrix's z axis.
 pub fn tilt_of(r: &[f64; 9]) -> f64 {
     r[8].clamp(-1.0, 1.0).acos()

@@ -153,10 +153,14 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
     let mut target = [0.0; 2];
     let max_time = run.stand_time + p.shift_time + (run.steps as f64 + 2.0) * p.step_time + 1.0;
     let mut done = false;
+    // Integral correction of the commanded speed from the CoM's measured progress per step,
+    // absorbing the difference between the robot and the ideal LIP.
+    let mut speed_bias = 0.0;
+    let mut com_at_touchdown: Option<[f64; 3]> = None;
     while report.steps < run.steps && !done && sim.time() - t0 < max_time {
         let est = sim.estimate();
         let ramp = if run.speed_ramp > 0.0 { ((sim.time() - walk_start) / run.speed_ramp).min(1.0) } else { 1.0 };
-        let speed = run.command.speed * ramp;
+        let speed = run.command.speed * ramp + speed_bias;
         let step_no = report.steps + 1;
         let turn = match run.turn_steps {
             None => run.command.turn_per_step * ramp,
@@ -194,6 +198,15 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
                 match ev {
                     SimEvent::Touchdown { error, .. } => {
                         report.steps += 1;
+                        let c = sim.estimate().com;
+                        if let Some(prev) = com_at_touchdown {
+                            if ramp >= 1.0 {
+                                let (hc, hs) = (heading.cos(), heading.sin());
+                                let v_step = ((c[0] - prev[0]) * hc + (c[1] - prev[1]) * hs) / p.step_time;
+                                speed_bias = (speed_bias + 0.5 * (run.command.speed - v_step)).clamp(-0.2, 0.2);
+                            }
+                        }
+                        com_at_touchdown = Some(c);
                         sq_land += error * error;
                         report.landing_max = report.landing_max.max(error);
                         heading += turn;

@@ -151,6 +151,7 @@ impl SceneSpec {
 {robot}
 </worldbody>
 {actuators}
+{sensors}
 </mujoco>
 "#,
             name = xml_escape(&self.scenario.name),
@@ -159,6 +160,7 @@ impl SceneSpec {
             mu = self.floor_friction,
             robot = digit::robot_bodies(),
             actuators = digit::robot_actuators(),
+            sensors = digit::robot_sensors(),
         )
     }
 }

@@ -6,7 +6,7 @@
 //! may move it mid-step). Only joint torques act on the robot, except in an explicit push.
 use super::controller::{self, Foot, Task, Weights, NBASE};
 use super::digit::{self, Side};
-use super::estimator::{tilt_of, yaw_of, EstimatedState};
+use super::estimator::{tilt_of, yaw_of, yaw_of_quat, EstimatedState};
 use super::model::{MjError, Model, ObjKind, Simulation};
 use super::scene::SceneSpec;
 
@@ -183,6 +183,26 @@ fn wrap(a: f64) -> f64 {
     (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI
 }
 
+/// Whether a sole wrench (world frame, at the sole centre) has its centre of pressure within
+/// `margin` of the foot's half-length and half-width, with the foot pressed on the floor.
+fn cop_inside(w: &[f64; 6], r: &[f64; 9], margin: f64) -> bool {
+    // Rotate force and moment into the foot frame: v_local = R^T v.
+    let local = |v: [f64; 3]| -> [f64; 3] {
+        [
+            r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
+            r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
+            r[2] * v[0] + r[5] * v[1] + r[8] * v[2],
+        ]
+    };
+    let f = local([w[0], w[1], w[2]]);
+    let m = local([w[3], w[4], w[5]]);
+    if f[2] <= 1.0 {
+        return false;
+    }
+    let (cx, cy) = (-m[1] / f[2], m[0] / f[2]);
+    cx.abs() <= margin * digit::FOOT_HALF[0] && cy.abs() <= margin * digit::FOOT_HALF[1]
+}
+
 /// Jacobians of the current tick and of the previous one (for `Jdot qd`).
 struct Jacs {
     com: Vec<f64>,
@@ -204,10 +224,10 @@ pub struct DigitSim {
     dt: f64,
     torso: usize,
     soles: [usize; 2],
+    imu_quat: usize,
     foot_geoms: [usize; 2],
     robot_geoms: Vec<bool>,
     obstacle_of_geom: Vec<Option<usize>>,
-    act_dof: Vec<usize>,
     limits: Vec<f64>,
     mass: Vec<f64>,
     jac: Jacs,
@@ -218,7 +238,8 @@ pub struct DigitSim {
     steps: usize,
     next_command: Option<StepTarget>,
     events: Vec<SimEvent>,
-    touching: Vec<bool>,
+    /// Ticks since each obstacle was last touched (contact events restart after 50 free ticks).
+    touching: Vec<usize>,
     fallen: bool,
     foot_force: [f64; 2],
     com_vel: [f64; 3],
@@ -242,6 +263,7 @@ impl DigitSim {
             model.id(ObjKind::Site, &digit::sole_site(Side::Left))?,
             model.id(ObjKind::Site, &digit::sole_site(Side::Right))?,
         ];
+        let imu_quat = model.id(ObjKind::Sensor, digit::IMU_QUAT)?;
         let foot_geoms = [model.id(ObjKind::Geom, "left_foot_g")?, model.id(ObjKind::Geom, "right_foot_g")?];
         let robot_geoms = (0..model.ngeom()).map(|g| model.body_root(model.geom_body(g)) == torso).collect();
         let mut obstacle_of_geom = vec![None; model.ngeom()];
@@ -249,14 +271,12 @@ impl DigitSim {
             obstacle_of_geom[model.id(ObjKind::Geom, &format!("obstacle_{i}"))?] = Some(i);
         }
         let nv = model.nv();
-        let mut act_dof = Vec::new();
         let mut limits = Vec::new();
         for a in 0..model.nu() {
             let dof = model.jnt_dofadr(model.actuator_joint(a));
             if dof != NBASE + a {
                 return Err(SimError(format!("actuator {a} drives dof {dof}; expected the leg dofs in order")));
             }
-            act_dof.push(dof);
             limits.push(model.actuator_ctrlrange(a)[1]);
         }
         let dt = model.timestep();
@@ -272,10 +292,10 @@ impl DigitSim {
             dt,
             torso,
             soles,
+            imu_quat,
             foot_geoms,
             robot_geoms,
             obstacle_of_geom,
-            act_dof,
             limits,
             mass: vec![0.0; nv * nv],
             jac: Jacs::new(nv),
@@ -286,7 +306,7 @@ impl DigitSim {
             steps: 0,
             next_command: None,
             events: Vec::new(),
-            touching: vec![false; nobs],
+            touching: vec![usize::MAX; nobs],
             fallen: false,
             foot_force: [0.0; 2],
             com_vel: [0.0; 3],
@@ -366,7 +386,7 @@ impl DigitSim {
             time: self.sim.time(),
             com: self.sim.subtree_com(self.torso),
             com_vel: self.com_vel,
-            yaw: yaw_of(&self.sim.body_xmat(self.torso)),
+            yaw: yaw_of_quat(self.sim.sensor(self.imu_quat)),
             stance,
             stance_foot_pos: self.sim.site_xpos(self.soles[ix(stance)]),
             time_in_step: t,
@@ -426,11 +446,15 @@ impl DigitSim {
             }
         }
         for (o, &t) in touching.iter().enumerate() {
-            if t && !self.touching[o] {
-                self.events.push(SimEvent::ObstacleContact { time: now, obstacle: o });
+            if t {
+                if self.touching[o] > 50 {
+                    self.events.push(SimEvent::ObstacleContact { time: now, obstacle: o });
+                }
+                self.touching[o] = 0;
+            } else {
+                self.touching[o] = self.touching[o].saturating_add(1);
             }
         }
-        self.touching = touching;
         let r = self.sim.body_xmat(self.torso);
         let z = self.sim.body_xpos(self.torso)[2];
         let tilt = tilt_of(&r);
@@ -607,7 +631,6 @@ impl DigitSim {
         let e = rot_error(&r_torso, &rot_z(yaw_ref));
         let torso_acc: Vec<f64> = (0..3).map(|k| p.kp_torso * e[k] - p.kd_torso * torso_w[k]).collect();
 
-        let zeros6 = [0.0; 6];
         let mut swing_jac = vec![0.0; 6 * nv];
         let mut swing_bias = vec![0.0; 6];
         let mut swing_acc = vec![0.0; 6];
@@ -636,19 +659,32 @@ impl DigitSim {
             Foot { jac: &self.jac.feet[0], bias: &feet_bias[0], acc: &stance_acc[0], in_contact: contact[0] },
             Foot { jac: &self.jac.feet[1], bias: &feet_bias[1], acc: &stance_acc[1], in_contact: contact[1] },
         ];
-        let _ = zeros6;
-        let tasks = [
-            Task { jac: &self.jac.com, bias: &com_bias, acc: &com_acc, weight: &com_w },
-            Task { jac: &self.jac.torso, bias: &torso_bias, acc: &torso_acc, weight: &[10.0, 10.0, 10.0] },
-            Task { jac: &swing_jac, bias: &swing_bias, acc: &swing_acc, weight: &swing_w },
-        ];
         let bias = self.sim.qfrc_bias().to_vec();
-        let sol = controller::solve(nv, &self.mass, &bias, [&feet[0], &feet[1]], &tasks, &p.weights).map_err(SimError)?;
-        // Keep this tick's Jacobians for the next tick's Jdot qd.
+        let foot_r = [self.sim.site_xmat(self.soles[0]), self.sim.site_xmat(self.soles[1])];
+        let mut weights = p.weights.clone();
+        let mut sol = None;
+        // If the wrench would put the centre of pressure near a sole edge (the foot would roll),
+        // trade CoM tracking for smaller ankle moments and solve again.
+        for attempt in 0..3 {
+            let tasks = [
+                Task { jac: &self.jac.com, bias: &com_bias, acc: &com_acc, weight: &com_w },
+                Task { jac: &self.jac.torso, bias: &torso_bias, acc: &torso_acc, weight: &[10.0, 10.0, 10.0] },
+                Task { jac: &swing_jac, bias: &swing_bias, acc: &swing_acc, weight: &swing_w },
+            ];
+            let s = controller::solve(nv, &self.mass, &bias, [&feet[0], &feet[1]], &tasks, &weights).map_err(SimError)?;
+            let inside = (0..2).all(|f| !contact[f] || cop_inside(&s.wrench[f], &foot_r[f], 0.8));
+            sol = Some(s);
+            if inside || attempt == 2 {
+                break;
+            }
+            weights.moment *= 100.0;
+            com_w[0] *= 0.1;
+            com_w[1] *= 0.1;
+        }
+        let sol = sol.expect("at least one solve");
+        // Keep this tick's Jacobians for the next tick's Jdot qd; the old ones become scratch.
         let cur = std::mem::replace(&mut self.jac, self.jac_prev.take().unwrap_or_else(|| Jacs::new(nv)));
         self.jac_prev = Some(cur);
-        // Swap back so `self.jac` is scratch for the next tick and `jac_prev` holds this one.
-        let _ = &self.act_dof;
         Ok(sol.tau)
     }
 }
