@@ -96,3 +96,16 @@ fn imu_sensor_reads_the_torso_orientation() {
     }
     assert!((lipmpc::sim::mujoco::estimator::yaw_of_quat(&q) - 0.6).abs() < 1e-9);
 }
+
+#[test]
+fn model_loads_from_a_file_too() {
+    let xml = SceneSpec::new(Scenario::open_floor()).to_mjcf();
+    let path = std::env::temp_dir().join(format!("lipmpc-digit-{}.xml", std::process::id()));
+    std::fs::write(&path, xml).unwrap();
+    let m = Model::from_xml_file(&path);
+    std::fs::remove_file(&path).ok();
+    let m = m.expect("file loads");
+    assert_eq!(m.nu(), 12);
+    assert!((m.timestep() - 0.001).abs() < 1e-12);
+    assert!((m.gravity()[2] + 9.81).abs() < 1e-9);
+}

@@ -13,9 +13,9 @@ fn open_floor_sim() -> DigitSim {
 
 fn check(name: &str, r: &WalkReport) {
     println!(
-        "{name}: steps {} fell {} sim {:.1} s wall {:.2} s real-time factor {:.1} landing RMS {:.4} m (max {:.4}) CoM height RMS {:.4} m (max {:.4}) distance {:.2} m final yaw {:.3}",
+        "{name}: steps {} fell {} sim {:.1} s wall {:.2} s real-time factor {:.1} landing RMS {:.4} m (max {:.4}) CoM height RMS {:.4} m (max {:.4}) distance {:.2} m final yaw {:.3} support violations {}",
         r.steps, r.fell, r.sim_time, r.wall_time, r.real_time_factor, r.landing_rms, r.landing_max,
-        r.com_height_rms, r.com_height_max, r.distance, r.final_yaw
+        r.com_height_rms, r.com_height_max, r.distance, r.final_yaw, r.support_violations
     );
     assert!(!r.fell, "{name}: fell at {:?}", r.fall_time);
     assert!(r.landing_rms < 0.03, "{name}: landing RMS {}", r.landing_rms);

@@ -66,7 +66,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
         println!(
-            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1}\nlanding error RMS {:.4} m (max {:.4})  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}",
+            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1}\nlanding error RMS {:.4} m (max {:.4})  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}  support violations {} ticks",
             report.steps,
             report.fell,
             report.sim_time,
@@ -81,7 +81,8 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             report.final_com[1],
             report.final_com[2],
             report.final_yaw,
-            report.obstacle_contacts
+            report.obstacle_contacts,
+            report.support_violations
         );
     }
     if report.fell {

@@ -130,6 +130,8 @@ pub struct WalkReport {
     /// Distance travelled by the CoM in the plane (m).
     pub distance: f64,
     pub obstacle_contacts: usize,
+    /// Control ticks whose planned stance wrench left the sole or the friction cone.
+    pub support_violations: usize,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub trajectory: Vec<Sample>,
 }
@@ -237,6 +239,7 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
     report.real_time_factor = report.sim_time / report.wall_time.max(1e-9);
     report.landing_rms = if report.steps > 0 { (sq_land / report.steps as f64).sqrt() } else { 0.0 };
     report.com_height_rms = if n_h > 0 { (sq_h / n_h as f64).sqrt() } else { 0.0 };
+    report.support_violations = sim.support_violations();
     let e = sim.estimate();
     report.final_com = e.com;
     report.final_yaw = e.yaw;

@@ -203,6 +203,11 @@ fn cop_inside(w: &[f64; 6], r: &[f64; 9], margin: f64) -> bool {
     cx.abs() <= margin * digit::FOOT_HALF[0] && cy.abs() <= margin * digit::FOOT_HALF[1]
 }
 
+/// Whether a sole force lies inside the friction cone of coefficient `mu`.
+fn in_cone(w: &[f64; 6], mu: f64) -> bool {
+    w[2] > 0.0 && w[0].hypot(w[1]) <= mu * w[2]
+}
+
 /// Jacobians of the current tick and of the previous one (for `Jdot qd`).
 struct Jacs {
     com: Vec<f64>,
@@ -245,6 +250,7 @@ pub struct DigitSim {
     com_vel: [f64; 3],
     push: Option<([f64; 3], f64)>,
     last_tau: Vec<f64>,
+    support_violations: usize,
 }
 
 impl DigitSim {
@@ -312,6 +318,7 @@ impl DigitSim {
             com_vel: [0.0; 3],
             push: None,
             last_tau: vec![0.0; 12],
+            support_violations: 0,
         })
     }
 
@@ -335,6 +342,11 @@ impl DigitSim {
     /// Torques sent at the last control tick (left leg then right leg).
     pub fn last_torques(&self) -> &[f64] {
         &self.last_tau
+    }
+    /// Control ticks whose solved stance wrench left the sole (centre of pressure) or the
+    /// friction cone (floor friction 1.0); MuJoCo's contact then differs from the plan.
+    pub fn support_violations(&self) -> usize {
+        self.support_violations
     }
     /// Sole centre of a foot.
     pub fn foot_pos(&self, side: Side) -> [f64; 3] {
@@ -682,6 +694,10 @@ impl DigitSim {
             com_w[1] *= 0.1;
         }
         let sol = sol.expect("at least one solve");
+        let mu = 1.0;
+        if (0..2).any(|f| contact[f] && !(cop_inside(&sol.wrench[f], &foot_r[f], 1.0) && in_cone(&sol.wrench[f], mu))) {
+            self.support_violations += 1;
+        }
         // Keep this tick's Jacobians for the next tick's Jdot qd; the old ones become scratch.
         let cur = std::mem::replace(&mut self.jac, self.jac_prev.take().unwrap_or_else(|| Jacs::new(nv)));
         self.jac_prev = Some(cur);
