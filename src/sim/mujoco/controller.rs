@@ -56,110 +56,97 @@ pub struct Solution {
     pub tau: Vec<f64>,
 }
 
-/// Solves the weighted least squares with equality constraints through its KKT system.
+/// Solves the weighted least squares with equality constraints. Only feet in contact carry a
+/// wrench variable. The cost Hessian is positive definite (regularised), so the KKT system is
+/// solved through a Cholesky factor and the Schur complement `C H^-1 C^T`.
 /// `mass` is nv x nv row-major, `bias` the bias forces `h`.
 pub fn solve(nv: usize, mass: &[f64], bias: &[f64], feet: [&Foot; 2], tasks: &[Task], w: &Weights) -> Result<Solution, String> {
-    let nf = 12;
+    let active: Vec<usize> = (0..2).filter(|&f| feet[f].in_contact).collect();
+    let nf = 6 * active.len();
     let n = nv + nf;
     let na = nv - NBASE;
     let mut h = DMatrix::<f64>::zeros(n, n);
     let mut g = DVector::<f64>::zeros(n);
+    let add_row = |h: &mut DMatrix<f64>, g: &mut DVector<f64>, row: &[f64], b: f64, wr: f64| {
+        let nz: Vec<usize> = (0..row.len()).filter(|&i| row[i] != 0.0).collect();
+        for &i in &nz {
+            g[i] += wr * row[i] * b;
+            for &j in &nz {
+                h[(i, j)] += wr * row[i] * row[j];
+            }
+        }
+    };
     // Soft tasks on qdd.
+    let mut row = vec![0.0; n];
     for t in tasks {
-        let k = t.acc.len();
-        for r in 0..k {
-            let row = &t.jac[r * nv..(r + 1) * nv];
-            let b = t.acc[r] - t.bias[r];
-            let wr = t.weight[r];
-            if wr == 0.0 {
+        for r in 0..t.acc.len() {
+            if t.weight[r] == 0.0 {
                 continue;
             }
-            for i in 0..nv {
-                if row[i] == 0.0 {
-                    continue;
-                }
-                g[i] += wr * row[i] * b;
-                for j in 0..nv {
-                    h[(i, j)] += wr * row[i] * row[j];
-                }
-            }
+            row.iter_mut().for_each(|v| *v = 0.0);
+            row[..nv].copy_from_slice(&t.jac[r * nv..(r + 1) * nv]);
+            add_row(&mut h, &mut g, &row, t.acc[r] - t.bias[r], t.weight[r]);
         }
     }
     for i in 0..nv {
         h[(i, i)] += w.qdd;
     }
-    for f in 0..2 {
+    for k in 0..active.len() {
         for c in 0..6 {
-            let i = nv + 6 * f + c;
+            let i = nv + 6 * k + c;
             h[(i, i)] += if c < 3 { w.force } else { w.moment };
         }
     }
     // Torque rows: M_a qdd - J_a^T f = -h_a, weighted.
     for a in 0..na {
         let dof = NBASE + a;
-        let mut row = vec![0.0; n];
         row[..nv].copy_from_slice(&mass[dof * nv..(dof + 1) * nv]);
-        for (fi, foot) in feet.iter().enumerate() {
+        for (k, &f) in active.iter().enumerate() {
             for c in 0..6 {
-                row[nv + 6 * fi + c] = -foot.jac[c * nv + dof];
+                row[nv + 6 * k + c] = -feet[f].jac[c * nv + dof];
             }
         }
-        let b = -bias[dof];
-        for i in 0..n {
-            if row[i] == 0.0 {
-                continue;
-            }
-            g[i] += w.torque * row[i] * b;
-            for j in 0..n {
-                h[(i, j)] += w.torque * row[i] * row[j];
-            }
-        }
+        add_row(&mut h, &mut g, &row, -bias[dof], w.torque);
     }
-    // Equality constraints: floating base (6), then per foot 6 rows (contact acceleration or zero wrench).
-    let m = NBASE + 12;
+    // Equality constraints: floating base (6), then zero acceleration of each stance sole (6 each).
+    let m = NBASE + nf;
     let mut c = DMatrix::<f64>::zeros(m, n);
     let mut d = DVector::<f64>::zeros(m);
     for r in 0..NBASE {
         for j in 0..nv {
             c[(r, j)] = mass[r * nv + j];
         }
-        for (fi, foot) in feet.iter().enumerate() {
-            for k in 0..6 {
-                c[(r, nv + 6 * fi + k)] = -foot.jac[k * nv + r];
+        for (k, &f) in active.iter().enumerate() {
+            for q in 0..6 {
+                c[(r, nv + 6 * k + q)] = -feet[f].jac[q * nv + r];
             }
         }
         d[r] = -bias[r];
     }
-    for (fi, foot) in feet.iter().enumerate() {
-        for k in 0..6 {
-            let r = NBASE + 6 * fi + k;
-            if foot.in_contact {
-                for j in 0..nv {
-                    c[(r, j)] = foot.jac[k * nv + j];
-                }
-                d[r] = foot.acc[k] - foot.bias[k];
-            } else {
-                c[(r, nv + 6 * fi + k)] = 1.0;
+    for (k, &f) in active.iter().enumerate() {
+        for q in 0..6 {
+            let r = NBASE + 6 * k + q;
+            for j in 0..nv {
+                c[(r, j)] = feet[f].jac[q * nv + j];
             }
+            d[r] = feet[f].acc[q] - feet[f].bias[q];
         }
     }
-    let mut kkt = DMatrix::<f64>::zeros(n + m, n + m);
-    kkt.view_mut((0, 0), (n, n)).copy_from(&h);
-    kkt.view_mut((n, 0), (m, n)).copy_from(&c);
-    kkt.view_mut((0, n), (n, m)).copy_from(&c.transpose());
-    // A tiny negative diagonal keeps the system solvable if constraints are redundant.
-    for i in 0..m {
-        kkt[(n + i, n + i)] = -1e-10;
-    }
-    let mut rhs = DVector::<f64>::zeros(n + m);
-    rhs.rows_mut(0, n).copy_from(&g);
-    rhs.rows_mut(n, m).copy_from(&d);
-    let sol = kkt.lu().solve(&rhs).ok_or_else(|| "controller: singular KKT system".to_string())?;
-    let qdd: Vec<f64> = sol.rows(0, nv).iter().copied().collect();
+    let chol = h.cholesky().ok_or_else(|| "controller: cost Hessian not positive definite".to_string())?;
+    let y = chol.solve(&c.transpose());
+    let hg = chol.solve(&g);
+    let schur = &c * &y;
+    let rhs = &c * &hg - &d;
+    let lambda = match schur.clone().cholesky() {
+        Some(sc) => sc.solve(&rhs),
+        None => schur.lu().solve(&rhs).ok_or_else(|| "controller: dependent constraints".to_string())?,
+    };
+    let x = hg - y * lambda;
+    let qdd: Vec<f64> = x.rows(0, nv).iter().copied().collect();
     let mut wrench = [[0.0; 6]; 2];
-    for fi in 0..2 {
-        for k in 0..6 {
-            wrench[fi][k] = sol[nv + 6 * fi + k];
+    for (k, &f) in active.iter().enumerate() {
+        for q in 0..6 {
+            wrench[f][q] = x[nv + 6 * k + q];
         }
     }
     let mut tau = vec![0.0; na];
@@ -169,9 +156,9 @@ pub fn solve(nv: usize, mass: &[f64], bias: &[f64], feet: [&Foot; 2], tasks: &[T
         for j in 0..nv {
             t += mass[dof * nv + j] * qdd[j];
         }
-        for (fi, foot) in feet.iter().enumerate() {
-            for k in 0..6 {
-                t -= foot.jac[k * nv + dof] * wrench[fi][k];
+        for &f in &active {
+            for q in 0..6 {
+                t -= feet[f].jac[q * nv + dof] * wrench[f][q];
             }
         }
         tau[a] = t;
