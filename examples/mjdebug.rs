@@ -18,3 +18,5 @@ fn main() {
     r.trajectory.clear();
     println!("{}", serde_json::to_string_pretty(&r).unwrap());
 }
+#[allow(dead_code)]
+fn durations() {}

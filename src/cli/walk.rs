@@ -8,10 +8,10 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug)]
 pub struct WalkArgs {
     /// Forward speed (m/s); 0 steps in place.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
     pub speed: f64,
     /// Heading change per step (degrees); non-zero walks a curve.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub turn: f64,
     /// Number of steps.
     #[arg(long, default_value_t = 30)]
@@ -23,7 +23,7 @@ pub struct WalkArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Lateral push on the torso (N, +y of the world), applied for 0.1 s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub push: Option<f64>,
     /// Time after walking starts at which the push is applied (s).
     #[arg(long, default_value_t = 4.0)]
@@ -66,7 +66,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
         println!(
-            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1}\nlanding error RMS {:.4} m (max {:.4})  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}  support violations {} ticks",
+            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1}\nlanding error RMS {:.4} m (max {:.4})  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}  support violations {} ticks  late touchdowns {}",
             report.steps,
             report.fell,
             report.sim_time,
@@ -82,7 +82,8 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             report.final_com[2],
             report.final_yaw,
             report.obstacle_contacts,
-            report.support_violations
+            report.support_violations,
+            report.late_touchdowns
         );
     }
     if report.fell {

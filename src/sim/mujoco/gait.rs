@@ -132,6 +132,8 @@ pub struct WalkReport {
     pub obstacle_contacts: usize,
     /// Control ticks whose planned stance wrench left the sole or the friction cone.
     pub support_violations: usize,
+    /// Touchdowns that came after T (the foot was still in the air at T).
+    pub late_touchdowns: usize,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub trajectory: Vec<Sample>,
 }
@@ -198,8 +200,11 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
             }
             for ev in sim.take_events() {
                 match ev {
-                    SimEvent::Touchdown { error, .. } => {
+                    SimEvent::Touchdown { error, duration, .. } => {
                         report.steps += 1;
+                        if duration > p.step_time + 0.0015 {
+                            report.late_touchdowns += 1;
+                        }
                         let c = sim.estimate().com;
                         if let Some(prev) = com_at_touchdown {
                             if ramp >= 1.0 {

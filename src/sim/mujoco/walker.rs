@@ -85,7 +85,8 @@ pub struct StepTarget {
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimEvent {
     /// The swing foot touched down and became the stance foot.
-    Touchdown { time: f64, step: usize, foot: Side, landing: [f64; 2], target: [f64; 2], error: f64 },
+    /// `duration` is the swing's length (T, or up to 50 ms more for a late foot).
+    Touchdown { time: f64, step: usize, foot: Side, landing: [f64; 2], target: [f64; 2], error: f64, duration: f64 },
     /// Torso below 0.6 m or tilted over 45 degrees; the run is over.
     Fall { time: f64, torso_height: f64, tilt: f64 },
     /// A robot geom started touching an obstacle.
@@ -111,6 +112,13 @@ struct Swing {
     /// Horizontal reference state: position, velocity, acceleration per axis.
     ref_xy: [[f64; 3]; 2],
 }
+
+/// Final part of a swing during which new landing commands are ignored (s).
+pub const COMMIT_TIME: f64 = 0.08;
+/// Longest extension of a swing whose foot has not touched the floor at T (s).
+const LATE_TOUCHDOWN: f64 = 0.05;
+/// Descent speed of a late swing foot (m/s).
+const LATE_DESCENT: f64 = 0.3;
 
 /// Index of a side in [left, right] arrays.
 fn ix(s: Side) -> usize {
@@ -358,7 +366,7 @@ impl DigitSim {
         std::mem::take(&mut self.events)
     }
 
-    /// Sets the target of the current swing. While standing, the first command starts the
+    /// Sets the target of the current swing (ignored in its last `COMMIT_TIME`). While standing, the first command starts the
     /// weight shift onto the right foot and becomes the first (left) swing's target.
     pub fn command_step(&mut self, target: StepTarget) -> Result<(), SimError> {
         if !(target.landing.iter().all(|v| v.is_finite()) && target.heading_change.is_finite()) {
@@ -374,6 +382,9 @@ impl DigitSim {
                 self.next_command = Some(target);
             }
             Phase::Shift { .. } => self.next_command = Some(target),
+            // In the last COMMIT_TIME of a swing the landing point is frozen: the foot is coming
+            // down and a late move could not be followed smoothly.
+            Phase::Single(sw) if sw.t >= self.params.step_time - COMMIT_TIME => {}
             Phase::Single(sw) => {
                 sw.target = target;
                 sw.commanded = true;
@@ -489,7 +500,10 @@ impl DigitSim {
             }
             Phase::Single(sw) => {
                 sw.t += dt;
-                if sw.t >= step_time - 0.5 * dt {
+                // Touch down at T once the swing sole carries load; a late foot keeps descending
+                // for at most LATE_TOUCHDOWN before the stance switches anyway.
+                let swing_loaded = self.foot_force[ix(sw.stance.other())] > 0.0;
+                if sw.t >= step_time - 0.5 * dt && (swing_loaded || sw.t >= step_time + LATE_TOUCHDOWN) {
                     let sw = sw.clone();
                     self.touchdown(&sw);
                 }
@@ -510,6 +524,7 @@ impl DigitSim {
             landing: [p[0], p[1]],
             target,
             error,
+            duration: sw.t,
         });
         self.heading = wrap(sw.heading_start + sw.target.heading_change);
         self.begin_step(swing, None);
@@ -615,9 +630,10 @@ impl DigitSim {
                 }
                 let (l, ld, ldd) = lift(s);
                 let tt = p.step_time;
-                let z_end = -0.002;
-                let z = sw.z_start + (z_end - sw.z_start) * m + p.swing_height * l;
-                let zd = ((z_end - sw.z_start) * md + p.swing_height * ld) / tt;
+                let z_end = -0.006;
+                let late = (sw.t - tt).max(0.0);
+                let z = sw.z_start + (z_end - sw.z_start) * m + p.swing_height * l - LATE_DESCENT * late;
+                let zd = ((z_end - sw.z_start) * md + p.swing_height * ld) / tt - if late > 0.0 { LATE_DESCENT } else { 0.0 };
                 let zdd = ((z_end - sw.z_start) * mdd + p.swing_height * ldd) / (tt * tt);
                 let yaw_goal = sw.heading_start + sw.target.heading_change;
                 let foot_yaw = sw.yaw_start + wrap(yaw_goal - sw.yaw_start) * m;
