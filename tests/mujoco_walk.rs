@@ -13,13 +13,14 @@ fn open_floor_sim() -> DigitSim {
 
 fn check(name: &str, r: &WalkReport) {
     println!(
-        "{name}: steps {} fell {} sim {:.1} s wall {:.2} s real-time factor {:.1} landing RMS {:.4} m (max {:.4}) CoM height RMS {:.4} m (max {:.4}) distance {:.2} m final yaw {:.3} support violations {}",
+        "{name}: steps {} fell {} sim {:.1} s wall {:.2} s real-time factor {:.1} landing RMS {:.4} m (max {:.4}) CoM height RMS {:.4} m (max {:.4}) distance {:.2} m final yaw {:.3} support violations {} stance slip max {:.4} m",
         r.steps, r.fell, r.sim_time, r.wall_time, r.real_time_factor, r.landing_rms, r.landing_max,
-        r.com_height_rms, r.com_height_max, r.distance, r.final_yaw, r.support_violations
+        r.com_height_rms, r.com_height_max, r.distance, r.final_yaw, r.support_violations, r.max_stance_slip
     );
     assert!(!r.fell, "{name}: fell at {:?}", r.fall_time);
     assert!(r.landing_rms < 0.03, "{name}: landing RMS {}", r.landing_rms);
     assert!(r.com_height_max < 0.03, "{name}: CoM height error {}", r.com_height_max);
+    assert!(r.max_stance_slip < 0.01, "{name}: stance foot slipped {} m", r.max_stance_slip);
 }
 
 #[test]
@@ -156,4 +157,56 @@ fn torques_stay_within_the_facts_sheet_limits() {
         assert!(t.abs() <= *l + 1e-9, "torque {t} over limit {l}");
     }
     assert!(sim.last_torques().iter().any(|t| t.abs() > 1.0));
+}
+
+#[test]
+fn landing_target_moved_mid_step_is_followed() {
+    let mut sim = open_floor_sim();
+    sim.step_for(0.2).unwrap();
+    let first = StepTarget { landing: [0.05, 0.135], heading_change: 0.0 };
+    sim.command_step(first).unwrap();
+    // Weight shift, then 0.15 s into the first (left) swing the planner moves the target.
+    while !sim.estimate().stepping {
+        sim.step_for(0.001).unwrap();
+    }
+    sim.step_for(0.15).unwrap();
+    let moved = StepTarget { landing: [0.15, 0.17], heading_change: 0.1 };
+    sim.command_step(moved).unwrap();
+    let mut touchdown = None;
+    for _ in 0..400 {
+        sim.step_for(0.001).unwrap();
+        for ev in sim.take_events() {
+            if let SimEvent::Touchdown { foot, landing, target, .. } = ev {
+                touchdown = Some((foot, landing, target));
+            }
+        }
+        if touchdown.is_some() {
+            break;
+        }
+    }
+    let (foot, landing, target) = touchdown.expect("the first step touches down");
+    assert_eq!(foot, Side::Left);
+    assert_eq!(target, moved.landing);
+    let err = (landing[0] - 0.15).hypot(landing[1] - 0.17);
+    assert!(err < 0.01, "landed at {landing:?}");
+    assert_eq!(sim.estimate().stance, Side::Left);
+    sim.step_for(0.03).unwrap();
+    let e = sim.estimate();
+    assert!(e.time_in_step < 0.04);
+    assert!(e.foot_contact[0], "new stance foot carries load");
+    assert!(!e.foot_contact[1], "old stance foot lifted");
+    assert!((sim.foot_pos(Side::Left)[2]).abs() < 0.01);
+}
+
+#[test]
+fn a_large_push_is_reported_as_a_fall_and_ends_the_run() {
+    let mut sim = open_floor_sim();
+    let mut run = WalkRun::new(WalkCommand { speed: 0.3, turn_per_step: 0.0 }, 30);
+    run.push = Some(([0.0, 1500.0, 0.0], 2.0, 0.3));
+    let r = walk(&mut sim, &run).unwrap();
+    assert!(r.fell, "a 1500 N push for 0.3 s must topple the robot");
+    assert!(sim.fallen());
+    let t = sim.time();
+    sim.step_for(1.0).unwrap();
+    assert_eq!(sim.time(), t, "no stepping after a fall");
 }

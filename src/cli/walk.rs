@@ -66,7 +66,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
         println!(
-            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1}\nlanding error RMS {:.4} m (max {:.4})  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}  support violations {} ticks  late touchdowns {}",
+            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1}\nlanding error RMS {:.4} m (max {:.4})  stance slip max {:.4} m  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}  support violations {} ticks  late touchdowns {}",
             report.steps,
             report.fell,
             report.sim_time,
@@ -74,6 +74,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             report.real_time_factor,
             report.landing_rms,
             report.landing_max,
+            report.max_stance_slip,
             report.com_height_rms,
             report.com_height_max,
             report.distance,

@@ -132,6 +132,8 @@ pub struct WalkReport {
     pub obstacle_contacts: usize,
     /// Control ticks whose planned stance wrench left the sole or the friction cone.
     pub support_violations: usize,
+    /// Largest stance-foot slip over one step (m).
+    pub max_stance_slip: f64,
     /// Touchdowns that came after T (the foot was still in the air at T).
     pub late_touchdowns: usize,
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -245,6 +247,7 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
     report.landing_rms = if report.steps > 0 { (sq_land / report.steps as f64).sqrt() } else { 0.0 };
     report.com_height_rms = if n_h > 0 { (sq_h / n_h as f64).sqrt() } else { 0.0 };
     report.support_violations = sim.support_violations();
+    report.max_stance_slip = sim.max_stance_slip();
     let e = sim.estimate();
     report.final_com = e.com;
     report.final_yaw = e.yaw;

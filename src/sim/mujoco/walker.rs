@@ -247,6 +247,7 @@ pub struct DigitSim {
     jac_prev: Option<Jacs>,
     phase: Phase,
     heading: f64,
+    /// Stance sole position when the current step began (for slip measurement).
     stance_hold: [f64; 2],
     steps: usize,
     next_command: Option<StepTarget>,
@@ -259,6 +260,7 @@ pub struct DigitSim {
     push: Option<([f64; 3], f64)>,
     last_tau: Vec<f64>,
     support_violations: usize,
+    max_slip: f64,
 }
 
 impl DigitSim {
@@ -327,6 +329,7 @@ impl DigitSim {
             push: None,
             last_tau: vec![0.0; 12],
             support_violations: 0,
+            max_slip: 0.0,
         })
     }
 
@@ -355,6 +358,10 @@ impl DigitSim {
     /// friction cone (floor friction 1.0); MuJoCo's contact then differs from the plan.
     pub fn support_violations(&self) -> usize {
         self.support_violations
+    }
+    /// Largest horizontal displacement of a stance sole over one completed step (m).
+    pub fn max_stance_slip(&self) -> f64 {
+        self.max_slip
     }
     /// Sole centre of a foot.
     pub fn foot_pos(&self, side: Side) -> [f64; 3] {
@@ -513,6 +520,9 @@ impl DigitSim {
 
     fn touchdown(&mut self, sw: &Swing) {
         let swing = sw.stance.other();
+        let ps = self.sim.site_xpos(self.soles[ix(sw.stance)]);
+        let slip = (ps[0] - self.stance_hold[0]).hypot(ps[1] - self.stance_hold[1]);
+        self.max_slip = self.max_slip.max(slip);
         let p = self.sim.site_xpos(self.soles[ix(swing)]);
         let target = sw.target.landing;
         let error = ((p[0] - target[0]).powi(2) + (p[1] - target[1]).powi(2)).sqrt();
