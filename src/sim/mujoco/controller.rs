@@ -168,3 +168,29 @@ pub fn solve(nv: usize, mass: &[f64], bias: &[f64], feet: [&Foot; 2], tasks: &[T
     }
     Ok(Solution { qdd, wrench, tau })
 }
+
+/// Whether a sole wrench (world frame, at the sole centre) has its centre of pressure within
+/// `margin` of the foot's half-length and half-width, with the foot pressed on the floor.
+pub fn cop_inside(w: &[f64; 6], r: &[f64; 9], margin: f64) -> bool {
+    // Rotate force and moment into the foot frame: v_local = R^T v.
+    let local = |v: [f64; 3]| -> [f64; 3] {
+        [
+            r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
+            r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
+            r[2] * v[0] + r[5] * v[1] + r[8] * v[2],
+        ]
+    };
+    let f = local([w[0], w[1], w[2]]);
+    let m = local([w[3], w[4], w[5]]);
+    if f[2] <= 1.0 {
+        return false;
+    }
+    let (cx, cy) = (-m[1] / f[2], m[0] / f[2]);
+    cx.abs() <= margin * super::digit::FOOT_HALF[0] && cy.abs() <= margin * super::digit::FOOT_HALF[1]
+}
+
+/// Whether a sole force lies inside the friction cone of coefficient `mu`.
+pub fn in_cone(w: &[f64; 6], mu: f64) -> bool {
+    w[2] > 0.0 && w[0].hypot(w[1]) <= mu * w[2]
+}
+

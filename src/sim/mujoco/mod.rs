@@ -7,6 +7,8 @@ pub mod scene;
 pub mod controller;
 pub mod estimator;
 pub mod gait;
+mod pose;
+pub mod swing;
 pub mod walker;
 
 pub use digit::Side;

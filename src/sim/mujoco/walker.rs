@@ -4,7 +4,9 @@
 //! once the first step is commanded; then single-support steps of time T, the swing foot
 //! following a smooth lifted trajectory to the latest commanded landing point (a 20 Hz planner
 //! may move it mid-step). Only joint torques act on the robot, except in an explicit push.
-use super::controller::{self, Foot, Task, Weights, NBASE};
+use super::controller::{self, cop_inside, in_cone, Foot, Task, Weights, NBASE};
+use super::pose::pose_standing;
+use super::swing::{lift, min_jerk, quintic_step, rot_error, rot_z, wrap};
 use super::digit::{self, Side};
 use super::estimator::{tilt_of, yaw_of, yaw_of_quat, EstimatedState};
 use super::model::{MjError, Model, ObjKind, Simulation};
@@ -126,94 +128,6 @@ fn ix(s: Side) -> usize {
         Side::Left => 0,
         Side::Right => 1,
     }
-}
-
-/// Fifth-order polynomial from (p, v, a) now to (goal, 0, 0) after `tau`, evaluated `dt` ahead.
-fn quintic_step(s: [f64; 3], goal: f64, tau: f64, dt: f64) -> [f64; 3] {
-    if tau <= dt {
-        return [goal, 0.0, 0.0];
-    }
-    let [p, v, a] = s;
-    let (t2, t3) = (tau * tau, tau * tau * tau);
-    let d = goal - p;
-    let c3 = (10.0 * d - 6.0 * v * tau - 1.5 * a * t2) / t3;
-    let c4 = (-15.0 * d + 8.0 * v * tau + 1.5 * a * t2) / (t3 * tau);
-    let c5 = (6.0 * d - 3.0 * v * tau - 0.5 * a * t2) / (t3 * t2);
-    let t = dt;
-    [
-        p + v * t + 0.5 * a * t * t + c3 * t.powi(3) + c4 * t.powi(4) + c5 * t.powi(5),
-        v + a * t + 3.0 * c3 * t * t + 4.0 * c4 * t.powi(3) + 5.0 * c5 * t.powi(4),
-        a + 6.0 * c3 * t + 12.0 * c4 * t * t + 20.0 * c5 * t.powi(3),
-    ]
-}
-
-/// Minimum-jerk blend s -> [0, 1] with its first two derivatives in s.
-fn min_jerk(s: f64) -> (f64, f64, f64) {
-    let s = s.clamp(0.0, 1.0);
-    (
-        10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
-        30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4),
-        60.0 * s - 180.0 * s * s + 120.0 * s.powi(3),
-    )
-}
-
-/// Lift profile 64 s^3 (1-s)^3 (peak 1 at mid-swing) and its derivatives in s.
-fn lift(s: f64) -> (f64, f64, f64) {
-    let s = s.clamp(0.0, 1.0);
-    let u = 1.0 - s;
-    (
-        64.0 * s.powi(3) * u.powi(3),
-        64.0 * (3.0 * s * s * u.powi(3) - 3.0 * s.powi(3) * u * u),
-        64.0 * (6.0 * s * u.powi(3) - 18.0 * s * s * u * u + 6.0 * s.powi(3) * u),
-    )
-}
-
-fn rot_z(yaw: f64) -> [f64; 9] {
-    let (c, s) = (yaw.cos(), yaw.sin());
-    [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]
-}
-
-/// Orientation error (world frame) taking `r` to `rd`, both row-major: ½ Σ r_i × rd_i over columns.
-fn rot_error(r: &[f64; 9], rd: &[f64; 9]) -> [f64; 3] {
-    let mut e = [0.0; 3];
-    for j in 0..3 {
-        let a = [r[j], r[3 + j], r[6 + j]];
-        let b = [rd[j], rd[3 + j], rd[6 + j]];
-        e[0] += 0.5 * (a[1] * b[2] - a[2] * b[1]);
-        e[1] += 0.5 * (a[2] * b[0] - a[0] * b[2]);
-        e[2] += 0.5 * (a[0] * b[1] - a[1] * b[0]);
-    }
-    e
-}
-
-fn wrap(a: f64) -> f64 {
-    let tau = std::f64::consts::TAU;
-    (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI
-}
-
-/// Whether a sole wrench (world frame, at the sole centre) has its centre of pressure within
-/// `margin` of the foot's half-length and half-width, with the foot pressed on the floor.
-fn cop_inside(w: &[f64; 6], r: &[f64; 9], margin: f64) -> bool {
-    // Rotate force and moment into the foot frame: v_local = R^T v.
-    let local = |v: [f64; 3]| -> [f64; 3] {
-        [
-            r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
-            r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
-            r[2] * v[0] + r[5] * v[1] + r[8] * v[2],
-        ]
-    };
-    let f = local([w[0], w[1], w[2]]);
-    let m = local([w[3], w[4], w[5]]);
-    if f[2] <= 1.0 {
-        return false;
-    }
-    let (cx, cy) = (-m[1] / f[2], m[0] / f[2]);
-    cx.abs() <= margin * digit::FOOT_HALF[0] && cy.abs() <= margin * digit::FOOT_HALF[1]
-}
-
-/// Whether a sole force lies inside the friction cone of coefficient `mu`.
-fn in_cone(w: &[f64; 6], mu: f64) -> bool {
-    w[2] > 0.0 && w[0].hypot(w[1]) <= mu * w[2]
 }
 
 /// Jacobians of the current tick and of the previous one (for `Jdot qd`).
@@ -731,90 +645,3 @@ impl DigitSim {
     }
 }
 
-/// Places the robot standing at `position`/`heading` by solving for root height and leg joints
-/// so that both soles rest flat on the floor `stance_width` apart, under a CoM at height H.
-/// This is initialisation: qpos is never written after it.
-fn pose_standing(
-    sim: &mut Simulation,
-    params: &WalkParams,
-    torso: usize,
-    soles: [usize; 2],
-    position: [f64; 2],
-    heading: f64,
-) -> Result<(), SimError> {
-    let nv = sim.model().nv();
-    {
-        let q = sim.qpos_mut();
-        q[0] = 0.0;
-        q[1] = 0.0;
-        q[2] = 1.04;
-        q[3] = 1.0;
-        q[4] = 0.0;
-        q[5] = 0.0;
-        q[6] = 0.0;
-    }
-    sim.forward();
-    // Unknowns: root x, y, z (dofs 0..3) and the 12 leg joints (dofs 6..18; qpos 7..19).
-    let (mut jp, mut jr) = (vec![0.0; 3 * nv], vec![0.0; 3 * nv]);
-    let mut jc = vec![0.0; 3 * nv];
-    for _ in 0..100 {
-        let com = sim.subtree_com(torso);
-        let mut rows: Vec<Vec<f64>> = Vec::new();
-        let mut err: Vec<f64> = Vec::new();
-        for (f, side) in [Side::Left, Side::Right].into_iter().enumerate() {
-            let x = sim.site_xpos(soles[f]);
-            let goal = [com[0], side.sign() * params.stance_width / 2.0, 0.0];
-            sim.jac_site(soles[f], &mut jp, &mut jr);
-            for k in 0..3 {
-                rows.push(jp[k * nv..(k + 1) * nv].to_vec());
-                err.push(goal[k] - x[k]);
-            }
-            let e = rot_error(&sim.site_xmat(soles[f]), &rot_z(0.0));
-            for k in 0..3 {
-                rows.push(jr[k * nv..(k + 1) * nv].to_vec());
-                err.push(e[k]);
-            }
-        }
-        sim.jac_subtree_com(torso, &mut jc);
-        rows.push(jc[2 * nv..3 * nv].to_vec());
-        err.push(params.com_height - com[2]);
-        let norm: f64 = err.iter().map(|e| e * e).sum::<f64>().sqrt();
-        if norm < 1e-9 {
-            break;
-        }
-        // Columns used: root translation (0..3) and joints (6..nv); damped least squares.
-        let cols: Vec<usize> = (0..3).chain(NBASE..nv).collect();
-        let a = nalgebra::DMatrix::from_fn(rows.len(), cols.len(), |r, c| rows[r][cols[c]]);
-        let b = nalgebra::DVector::from_vec(err);
-        let lhs = a.transpose() * &a + nalgebra::DMatrix::identity(cols.len(), cols.len()) * 1e-6;
-        let dx = lhs.lu().solve(&(a.transpose() * b)).ok_or_else(|| SimError("standing pose: singular IK".into()))?;
-        let q = sim.qpos_mut();
-        for (i, &c) in cols.iter().enumerate() {
-            let qi = if c < 3 { c } else { c + 1 };
-            q[qi] += dx[i];
-        }
-        sim.forward();
-    }
-    // Move the whole robot to the start position and heading (the pose above faces +x at the origin).
-    let com = sim.subtree_com(torso);
-    {
-        let q = sim.qpos_mut();
-        let (c, s) = (heading.cos(), heading.sin());
-        let (rx, ry) = (q[0] - com[0], q[1] - com[1]);
-        q[0] = position[0] + c * rx - s * ry;
-        q[1] = position[1] + s * rx + c * ry;
-        q[3] = (heading / 2.0).cos();
-        q[6] = (heading / 2.0).sin();
-        q[4] = 0.0;
-        q[5] = 0.0;
-    }
-    for v in sim.qvel_mut() {
-        *v = 0.0;
-    }
-    sim.forward();
-    let lowest = soles.iter().map(|&s| sim.site_xpos(s)[2]).fold(f64::INFINITY, f64::min);
-    if lowest.abs() > 1e-3 {
-        return Err(SimError(format!("standing pose: soles {lowest} m off the floor")));
-    }
-    Ok(())
-}
