@@ -13,8 +13,8 @@ fn open_floor_sim() -> DigitSim {
 
 fn check(name: &str, r: &WalkReport) {
     println!(
-        "{name}: steps {} fell {} sim {:.1} s wall {:.2} s real-time factor {:.1} landing RMS {:.4} m (max {:.4}) CoM height RMS {:.4} m (max {:.4}) distance {:.2} m final yaw {:.3} support violations {} stance slip max {:.4} m",
-        r.steps, r.fell, r.sim_time, r.wall_time, r.real_time_factor, r.landing_rms, r.landing_max,
+        "{name}: steps {} fell {} sim {:.1} s wall {:.2} s real-time factor {:.1} (CPU {:.1}) landing RMS {:.4} m (max {:.4}) CoM height RMS {:.4} m (max {:.4}) distance {:.2} m final yaw {:.3} support violations {} stance slip max {:.4} m",
+        r.steps, r.fell, r.sim_time, r.wall_time, r.real_time_factor, r.real_time_factor_cpu.unwrap_or(f64::NAN), r.landing_rms, r.landing_max,
         r.com_height_rms, r.com_height_max, r.distance, r.final_yaw, r.support_violations, r.max_stance_slip
     );
     assert!(!r.fell, "{name}: fell at {:?}", r.fall_time);

@@ -31,6 +31,9 @@ pub struct WalkArgs {
     /// Write the trajectory (20 Hz samples): CSV if the name ends in .csv, JSON otherwise.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the scene's MJCF (floor, obstacles, robot) to this file, e.g. for a MuJoCo viewer.
+    #[arg(long)]
+    pub mjcf: Option<PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -47,7 +50,11 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         Some(p) => Scenario::from_file(p)?,
         None => Scenario::open_floor(),
     };
-    let mut sim = DigitSim::new(&SceneSpec::new(scenario), WalkParams::default()).map_err(|e| e.0)?;
+    let scene = SceneSpec::new(scenario);
+    if let Some(path) = &args.mjcf {
+        std::fs::write(path, scene.to_mjcf()).map_err(|e| format!("--mjcf {}: {e}", path.display()))?;
+    }
+    let mut sim = DigitSim::new(&scene, WalkParams::default()).map_err(|e| e.0)?;
     let mut run = WalkRun::new(WalkCommand { speed: args.speed, turn_per_step: args.turn.to_radians() }, args.steps);
     run.stop_distance = args.distance;
     run.record = args.out.is_some();
@@ -66,12 +73,13 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
         println!(
-            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1}\nlanding error RMS {:.4} m (max {:.4})  stance slip max {:.4} m  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}  support violations {} ticks  late touchdowns {}",
+            "steps {}  fell {}  sim {:.1} s  wall {:.2} s  real-time factor {:.1} (per CPU second of the simulating thread: {})\nlanding error RMS {:.4} m (max {:.4})  stance slip max {:.4} m  CoM height error RMS {:.4} m (max {:.4})\ndistance {:.2} m  final CoM [{:.3}, {:.3}, {:.3}]  final yaw {:.3} rad  obstacle contacts {}  support violations {} ticks  late touchdowns {}  torque-clipped ticks {}",
             report.steps,
             report.fell,
             report.sim_time,
             report.wall_time,
             report.real_time_factor,
+            report.real_time_factor_cpu.map_or("n/a".to_string(), |f| format!("{f:.1}")),
             report.landing_rms,
             report.landing_max,
             report.max_stance_slip,
@@ -84,7 +92,8 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
             report.final_yaw,
             report.obstacle_contacts,
             report.support_violations,
-            report.late_touchdowns
+            report.late_touchdowns,
+            report.torque_saturations
         );
     }
     if report.fell {

@@ -65,48 +65,51 @@ pub fn solve(nv: usize, mass: &[f64], bias: &[f64], feet: [&Foot; 2], tasks: &[T
     let nf = 6 * active.len();
     let n = nv + nf;
     let na = nv - NBASE;
-    let mut h = DMatrix::<f64>::zeros(n, n);
-    let mut g = DVector::<f64>::zeros(n);
-    let add_row = |h: &mut DMatrix<f64>, g: &mut DVector<f64>, row: &[f64], b: f64, wr: f64| {
-        let nz: Vec<usize> = (0..row.len()).filter(|&i| row[i] != 0.0).collect();
-        for &i in &nz {
-            g[i] += wr * row[i] * b;
-            for &j in &nz {
-                h[(i, j)] += wr * row[i] * row[j];
-            }
-        }
-    };
-    // Soft tasks on qdd.
-    let mut row = vec![0.0; n];
+    // Stack the weighted rows of every soft term into A x ≈ b; H = A^T W A, g = A^T W b.
+    let ntask: usize = tasks.iter().map(|t| t.weight.iter().filter(|&&w| w != 0.0).count()).sum();
+    let k = ntask + na;
+    let mut a_mat = DMatrix::<f64>::zeros(k, n);
+    let mut b_vec = DVector::<f64>::zeros(k);
+    let mut r = 0;
     for t in tasks {
-        for r in 0..t.acc.len() {
-            if t.weight[r] == 0.0 {
+        for q in 0..t.acc.len() {
+            let wr = t.weight[q];
+            if wr == 0.0 {
                 continue;
             }
-            row.iter_mut().for_each(|v| *v = 0.0);
-            row[..nv].copy_from_slice(&t.jac[r * nv..(r + 1) * nv]);
-            add_row(&mut h, &mut g, &row, t.acc[r] - t.bias[r], t.weight[r]);
+            let sw = wr.sqrt();
+            for j in 0..nv {
+                a_mat[(r, j)] = sw * t.jac[q * nv + j];
+            }
+            b_vec[r] = sw * (t.acc[q] - t.bias[q]);
+            r += 1;
         }
     }
+    // Torque rows: M_a qdd - J_a^T f = -h_a.
+    let st = w.torque.sqrt();
+    for a in 0..na {
+        let dof = NBASE + a;
+        for j in 0..nv {
+            a_mat[(r, j)] = st * mass[dof * nv + j];
+        }
+        for (kf, &f) in active.iter().enumerate() {
+            for c in 0..6 {
+                a_mat[(r, nv + 6 * kf + c)] = -st * feet[f].jac[c * nv + dof];
+            }
+        }
+        b_vec[r] = -st * bias[dof];
+        r += 1;
+    }
+    let mut h = a_mat.tr_mul(&a_mat);
+    let g = a_mat.tr_mul(&b_vec);
     for i in 0..nv {
         h[(i, i)] += w.qdd;
     }
-    for k in 0..active.len() {
+    for kf in 0..active.len() {
         for c in 0..6 {
-            let i = nv + 6 * k + c;
+            let i = nv + 6 * kf + c;
             h[(i, i)] += if c < 3 { w.force } else { w.moment };
         }
-    }
-    // Torque rows: M_a qdd - J_a^T f = -h_a, weighted.
-    for a in 0..na {
-        let dof = NBASE + a;
-        row[..nv].copy_from_slice(&mass[dof * nv..(dof + 1) * nv]);
-        for (k, &f) in active.iter().enumerate() {
-            for c in 0..6 {
-                row[nv + 6 * k + c] = -feet[f].jac[c * nv + dof];
-            }
-        }
-        add_row(&mut h, &mut g, &row, -bias[dof], w.torque);
     }
     // Equality constraints: floating base (6), then zero acceleration of each stance sole (6 each).
     let m = NBASE + nf;
@@ -132,16 +135,24 @@ pub fn solve(nv: usize, mass: &[f64], bias: &[f64], feet: [&Foot; 2], tasks: &[T
             d[r] = feet[f].acc[q] - feet[f].bias[q];
         }
     }
+    // With H = L L^T and Z = L^-1 C^T: S = Z^T Z, lambda = S^-1 (Z^T L^-1 g - d),
+    // x = L^-T (L^-1 g - Z lambda).
     let chol = h.cholesky().ok_or_else(|| "controller: cost Hessian not positive definite".to_string())?;
-    let y = chol.solve(&c.transpose());
-    let hg = chol.solve(&g);
-    let schur = &c * &y;
-    let rhs = &c * &hg - &d;
+    let l = chol.l();
+    let mut z = c.transpose();
+    if !l.solve_lower_triangular_mut(&mut z) {
+        return Err("controller: singular Cholesky factor".into());
+    }
+    let mut lg = g;
+    l.solve_lower_triangular_mut(&mut lg);
+    let schur = z.tr_mul(&z);
+    let rhs = z.tr_mul(&lg) - &d;
     let lambda = match schur.clone().cholesky() {
         Some(sc) => sc.solve(&rhs),
         None => schur.lu().solve(&rhs).ok_or_else(|| "controller: dependent constraints".to_string())?,
     };
-    let x = hg - y * lambda;
+    let mut x = lg - z * lambda;
+    l.tr_solve_lower_triangular_mut(&mut x);
     let qdd: Vec<f64> = x.rows(0, nv).iter().copied().collect();
     let mut wrench = [[0.0; 6]; 2];
     for (k, &f) in active.iter().enumerate() {

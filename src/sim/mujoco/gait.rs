@@ -118,6 +118,11 @@ pub struct WalkReport {
     pub wall_time: f64,
     /// Simulated seconds per wall-clock second.
     pub real_time_factor: f64,
+    /// CPU time of the simulating thread (s), where the OS reports it (Linux); on a shared
+    /// machine this is the fairer speed measure.
+    pub cpu_time: Option<f64>,
+    /// Simulated seconds per CPU second of the simulating thread.
+    pub real_time_factor_cpu: Option<f64>,
     /// RMS over touchdowns of |landing - commanded landing| (m).
     pub landing_rms: f64,
     pub landing_max: f64,
@@ -132,6 +137,8 @@ pub struct WalkReport {
     pub obstacle_contacts: usize,
     /// Control ticks whose planned stance wrench left the sole or the friction cone.
     pub support_violations: usize,
+    /// Control ticks with a joint torque clipped to its limit.
+    pub torque_saturations: usize,
     /// Largest stance-foot slip over one step (m).
     pub max_stance_slip: f64,
     /// Touchdowns that came after T (the foot was still in the air at T).
@@ -148,6 +155,7 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
     let lip = Lip { height: p.com_height, step_time: p.step_time, gravity: 9.81, width: p.stance_width };
     let dt_plan = 1.0 / run.plan_rate;
     let start = std::time::Instant::now();
+    let cpu0 = thread_cpu_time();
     let t0 = sim.time();
     sim.step_for(run.stand_time)?;
     let com0 = sim.estimate().com;
@@ -244,13 +252,25 @@ pub fn walk(sim: &mut super::DigitSim, run: &WalkRun) -> Result<WalkReport, supe
     report.sim_time = sim.time() - t0;
     report.wall_time = start.elapsed().as_secs_f64();
     report.real_time_factor = report.sim_time / report.wall_time.max(1e-9);
+    if let (Some(a), Some(b)) = (cpu0, thread_cpu_time()) {
+        report.cpu_time = Some(b - a);
+        report.real_time_factor_cpu = Some(report.sim_time / (b - a).max(1e-9));
+    }
     report.landing_rms = if report.steps > 0 { (sq_land / report.steps as f64).sqrt() } else { 0.0 };
     report.com_height_rms = if n_h > 0 { (sq_h / n_h as f64).sqrt() } else { 0.0 };
     report.support_violations = sim.support_violations();
     report.max_stance_slip = sim.max_stance_slip();
+    report.torque_saturations = sim.saturated_ticks();
     let e = sim.estimate();
     report.final_com = e.com;
     report.final_yaw = e.yaw;
     report.distance = ((e.com[0] - com0[0]).powi(2) + (e.com[1] - com0[1]).powi(2)).sqrt();
     Ok(report)
+}
+
+/// CPU time consumed by the calling thread (s), from `/proc/thread-self/schedstat` (Linux).
+pub fn thread_cpu_time() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }

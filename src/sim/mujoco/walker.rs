@@ -175,6 +175,7 @@ pub struct DigitSim {
     last_tau: Vec<f64>,
     support_violations: usize,
     max_slip: f64,
+    saturated_ticks: usize,
 }
 
 impl DigitSim {
@@ -244,6 +245,7 @@ impl DigitSim {
             last_tau: vec![0.0; 12],
             support_violations: 0,
             max_slip: 0.0,
+            saturated_ticks: 0,
         })
     }
 
@@ -272,6 +274,10 @@ impl DigitSim {
     /// friction cone (floor friction 1.0); MuJoCo's contact then differs from the plan.
     pub fn support_violations(&self) -> usize {
         self.support_violations
+    }
+    /// Control ticks at which some joint torque had to be clipped to its limit.
+    pub fn saturated_ticks(&self) -> usize {
+        self.saturated_ticks
     }
     /// Largest horizontal displacement of a stance sole over one completed step (m).
     pub fn max_stance_slip(&self) -> f64 {
@@ -355,6 +361,9 @@ impl DigitSim {
     fn tick(&mut self) -> Result<(), SimError> {
         self.sim.step1();
         let tau = self.control()?;
+        if tau.iter().zip(&self.limits).any(|(t, l)| t.abs() > *l) {
+            self.saturated_ticks += 1;
+        }
         for (a, t) in tau.iter().enumerate() {
             self.sim.ctrl_mut()[a] = t.clamp(-self.limits[a], self.limits[a]);
         }
@@ -615,8 +624,9 @@ impl DigitSim {
         let foot_r = [self.sim.site_xmat(self.soles[0]), self.sim.site_xmat(self.soles[1])];
         let mut weights = p.weights.clone();
         let mut sol = None;
-        // If the wrench would put the centre of pressure near a sole edge (the foot would roll),
-        // trade CoM tracking for smaller ankle moments and solve again.
+        // If the wrench would put the centre of pressure near a sole edge (the foot would roll)
+        // or a torque over its limit (mostly the 42 Nm ankles), trade horizontal CoM tracking
+        // for smaller ankle moments and solve again.
         for attempt in 0..3 {
             let tasks = [
                 Task { jac: &self.jac.com, bias: &com_bias, acc: &com_acc, weight: &com_w },
@@ -625,8 +635,9 @@ impl DigitSim {
             ];
             let s = controller::solve(nv, &self.mass, &bias, [&feet[0], &feet[1]], &tasks, &weights).map_err(SimError)?;
             let inside = (0..2).all(|f| !contact[f] || cop_inside(&s.wrench[f], &foot_r[f], 0.8));
+            let within = s.tau.iter().zip(&self.limits).all(|(t, l)| t.abs() <= *l);
             sol = Some(s);
-            if inside || attempt == 2 {
+            if (inside && within) || attempt == 2 {
                 break;
             }
             weights.moment *= 100.0;
