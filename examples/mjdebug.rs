@@ -1,22 +1,34 @@
+//! Scratch: per-millisecond trace of a pushed walk (not part of the test suite).
 use lipmpc::sim::mujoco::gait::*;
 use lipmpc::sim::mujoco::*;
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    let speed: f64 = a.get(1).map(|s| s.parse().unwrap()).unwrap_or(0.0);
-    let turn: f64 = a.get(2).map(|s| s.parse().unwrap()).unwrap_or(0.0);
-    let steps: usize = a.get(3).map(|s| s.parse().unwrap()).unwrap_or(30);
-    let push: f64 = a.get(4).map(|s| s.parse().unwrap()).unwrap_or(0.0);
+    let push: f64 = a.get(1).map(|s| s.parse().unwrap()).unwrap_or(-100.0);
+    let (t_from, t_to): (f64, f64) = (a.get(2).map(|s| s.parse().unwrap()).unwrap_or(5.15), a.get(3).map(|s| s.parse().unwrap()).unwrap_or(5.35));
     let mut sim = DigitSim::new(&SceneSpec::new(Scenario::open_floor()), WalkParams::default()).unwrap();
-    let mut run = WalkRun::new(WalkCommand { speed, turn_per_step: turn }, steps);
-    run.record = true;
-    if push != 0.0 { run.push = Some(([0.0, push, 0.0], 4.0, 0.1)); }
-    let mut r = walk(&mut sim, &run).unwrap();
-    for s in r.trajectory.iter().step_by(4) {
-        let e = &s.state;
-        println!("t {:.2} com [{:.3} {:.3} {:.3}] v [{:.2} {:.2}] yaw {:.2} st {:?} tgt [{:.3} {:.3}] sf [{:.3} {:.3}]", e.time, e.com[0], e.com[1], e.com[2], e.com_vel[0], e.com_vel[1], e.yaw, e.stance, s.target[0], s.target[1], e.stance_foot_pos[0], e.stance_foot_pos[1]);
+    let lip = Lip { height: 1.0, step_time: 0.4, gravity: 9.81, width: 0.27 };
+    sim.step_for(0.5).unwrap();
+    let mut heading = 0.0;
+    let mut k = 0usize;
+    let mut turn = 0.0;
+    while sim.time() < t_to {
+        if k % 50 == 0 {
+            let e = sim.estimate();
+            let ramp = ((sim.time() - 0.5) / 2.0).min(1.0);
+            let tgt = lip.landing(&e, 0.5 * ramp, heading + turn);
+            sim.command_step(StepTarget { landing: tgt, heading_change: 0.0 }).unwrap();
+            turn = 0.0;
+        }
+        if k == 4000 { sim.push([0.0, push, 0.0], 0.1); }
+        sim.step_for(0.001).unwrap();
+        k += 1;
+        for ev in sim.take_events() { println!("{ev:?}"); if let SimEvent::Touchdown{..} = ev { heading += 0.0; } }
+        let t = sim.time();
+        if t >= t_from && k % 5 == 0 {
+            let e = sim.estimate();
+            let l = sim.foot_pos(Side::Left);
+            let r = sim.foot_pos(Side::Right);
+            println!("t {t:.3} st {:?} ts {:.3} L [{:.4} {:.4} {:.4}] R [{:.4} {:.4} {:.4}] contact {:?} tau {:?}", e.stance, e.time_in_step, l[0], l[1], l[2], r[0], r[1], r[2], e.foot_contact, sim.last_torques().iter().map(|x| x.round() as i64).collect::<Vec<_>>());
+        }
     }
-    r.trajectory.clear();
-    println!("{}", serde_json::to_string_pretty(&r).unwrap());
 }
-#[allow(dead_code)]
-fn durations() {}

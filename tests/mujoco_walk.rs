@@ -86,16 +86,19 @@ fn walks_a_ninety_degree_turn() {
 
 #[test]
 fn survives_a_lateral_push_while_walking() {
-    let mut sim = open_floor_sim();
-    let mut run = WalkRun::new(WalkCommand { speed: 0.5, turn_per_step: 0.0 }, 30);
-    run.push = Some(([0.0, 100.0, 0.0], 4.0, 0.1));
-    run.record = true;
-    let r = walk(&mut sim, &run).unwrap();
-    check("push 100 N for 0.1 s", &r);
-    assert_eq!(r.steps, 30);
-    // The push really moved the robot sideways: lateral CoM speed peaks well above the gait's sway.
-    let peak = r.trajectory.iter().map(|s| s.state.com_vel[1]).fold(0.0, f64::max);
-    assert!(peak > 0.3, "lateral speed peak {peak}");
+    // 100 N for 0.1 s at the torso CoM, to the left and to the right, in mid-walk.
+    for force in [100.0, -100.0] {
+        let mut sim = open_floor_sim();
+        let mut run = WalkRun::new(WalkCommand { speed: 0.5, turn_per_step: 0.0 }, 30);
+        run.push = Some(([0.0, force, 0.0], 4.0, 0.1));
+        run.record = true;
+        let r = walk(&mut sim, &run).unwrap();
+        check(&format!("push {force} N for 0.1 s"), &r);
+        assert_eq!(r.steps, 30);
+        // The push really moved the robot sideways: lateral CoM speed peaks well above the sway.
+        let peak = r.trajectory.iter().map(|s| s.state.com_vel[1] * force.signum()).fold(0.0, f64::max);
+        assert!(peak > 0.3, "lateral speed peak {peak} along the push");
+    }
 }
 
 #[test]
@@ -141,6 +144,32 @@ fn bad_inputs_are_errors_naming_the_field() {
     let mut sim = open_floor_sim();
     let err = sim.command_step(StepTarget { landing: [f64::NAN, 0.0], heading_change: 0.0 }).unwrap_err();
     assert!(err.0.contains("landing"), "{err}");
+}
+
+#[test]
+fn walk_command_reports_json_and_writes_a_trajectory() {
+    let out = std::env::temp_dir().join(format!("lipmpc-walk-{}.csv", std::process::id()));
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_lipmpc"))
+        .args(["walk", "--speed", "0.3", "--steps", "6", "--json", "--out"])
+        .arg(&out)
+        .output()
+        .expect("lipmpc runs");
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&status.stdout).expect("JSON report");
+    assert_eq!(report["steps"], 6);
+    assert_eq!(report["fell"], false);
+    assert!(report["real_time_factor"].as_f64().unwrap() > 0.0);
+    let csv = std::fs::read_to_string(&out).unwrap();
+    std::fs::remove_file(&out).ok();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("t,com_x,com_y,com_z"));
+    assert!(lines.len() > 40, "20 Hz samples over the run: {}", lines.len());
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_lipmpc"))
+        .args(["walk", "--speed", "5"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--speed"));
 }
 
 #[test]

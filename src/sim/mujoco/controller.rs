@@ -37,12 +37,15 @@ pub struct Weights {
     pub qdd: f64,
     pub force: f64,
     pub moment: f64,
+    /// The sole's moment about the floor normal: a flat foot resists spinning only through
+    /// friction at its corners, so it is kept smaller than the tilting moments.
+    pub yaw_moment: f64,
     pub torque: f64,
 }
 
 impl Default for Weights {
     fn default() -> Self {
-        Weights { qdd: 1e-4, force: 1e-6, moment: 1e-4, torque: 1e-6 }
+        Weights { qdd: 1e-4, force: 1e-6, moment: 1e-4, yaw_moment: 1e-4, torque: 1e-6 }
     }
 }
 
@@ -108,7 +111,11 @@ pub fn solve(nv: usize, mass: &[f64], bias: &[f64], feet: [&Foot; 2], tasks: &[T
     for kf in 0..active.len() {
         for c in 0..6 {
             let i = nv + 6 * kf + c;
-            h[(i, i)] += if c < 3 { w.force } else { w.moment };
+            h[(i, i)] += match c {
+                0..=2 => w.force,
+                5 => w.yaw_moment,
+                _ => w.moment,
+            };
         }
     }
     // Equality constraints: floating base (6), then zero acceleration of each stance sole (6 each).
@@ -181,7 +188,8 @@ pub fn solve(nv: usize, mass: &[f64], bias: &[f64], feet: [&Foot; 2], tasks: &[T
 }
 
 /// Whether a sole wrench (world frame, at the sole centre) has its centre of pressure within
-/// `margin` of the foot's half-length and half-width, with the foot pressed on the floor.
+/// `margin` of the foot's half-length and half-width, with the foot pressed on the floor and
+/// the moment about the normal within what corner friction holds.
 pub fn cop_inside(w: &[f64; 6], r: &[f64; 9], margin: f64) -> bool {
     // Rotate force and moment into the foot frame: v_local = R^T v.
     let local = |v: [f64; 3]| -> [f64; 3] {
@@ -197,7 +205,9 @@ pub fn cop_inside(w: &[f64; 6], r: &[f64; 9], margin: f64) -> bool {
         return false;
     }
     let (cx, cy) = (-m[1] / f[2], m[0] / f[2]);
-    cx.abs() <= margin * super::digit::FOOT_HALF[0] && cy.abs() <= margin * super::digit::FOOT_HALF[1]
+    // Torsion a box sole can hold by corner friction (mu = 1), with a 4 cm effective radius.
+    let spin_ok = m[2].abs() <= margin * 0.04 * f[2];
+    spin_ok && cx.abs() <= margin * super::digit::FOOT_HALF[0] && cy.abs() <= margin * super::digit::FOOT_HALF[1]
 }
 
 /// Whether a sole force lies inside the friction cone of coefficient `mu`.

@@ -3,6 +3,12 @@
 //! periodic gait's boundary velocity (sagittal speed and lateral sway) in the new heading frame.
 use super::estimator::EstimatedState;
 
+/// Longest forward or backward step from the stance foot (m).
+pub const MAX_STRIDE: f64 = 0.5;
+/// Narrowest and widest sideways placement from the stance foot (m).
+pub const MIN_WIDTH: f64 = 0.14;
+pub const MAX_WIDTH: f64 = 0.7;
+
 /// Gait parameters of the LIP.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lip {
@@ -56,7 +62,19 @@ impl Lip {
         if sigma * lat < 0.05 {
             lat = sigma * 0.05;
         }
-        [com_end[0] + c * fwd - s * lat, com_end[1] + s * fwd + c * lat]
+        let landing = [com_end[0] + c * fwd - s * lat, com_end[1] + s * fwd + c * lat];
+        self.reachable(landing, p, heading_next, sigma)
+    }
+
+    /// Clamps a landing point to what the leg can reach from the stance foot `p`, in the
+    /// heading frame: forward within ±MAX_STRIDE, sideways on the swing side between MIN_WIDTH
+    /// and MAX_WIDTH (sigma is +1 when the left foot swings).
+    pub fn reachable(&self, landing: [f64; 2], p: [f64; 3], heading: f64, sigma: f64) -> [f64; 2] {
+        let (c, s) = (heading.cos(), heading.sin());
+        let (dx, dy) = (landing[0] - p[0], landing[1] - p[1]);
+        let fwd = (c * dx + s * dy).clamp(-MAX_STRIDE, MAX_STRIDE);
+        let lat = sigma * (sigma * (-s * dx + c * dy)).clamp(MIN_WIDTH, MAX_WIDTH);
+        [p[0] + c * fwd - s * lat, p[1] + s * fwd + c * lat]
     }
 }
 

@@ -134,7 +134,7 @@ impl SceneSpec {
         format!(
             r#"<mujoco model="digit-class {name}">
 <compiler angle="radian" autolimits="true"/>
-<option timestep="{dt}" solver="Newton" iterations="50" cone="pyramidal" integrator="Euler">
+<option timestep="{dt}" solver="Newton" iterations="50" cone="pyramidal" impratio="10" integrator="Euler">
   <flag multiccd="enable"/>
 </option>
 <size nconmax="400" njmax="2000"/>

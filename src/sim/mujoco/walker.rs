@@ -641,6 +641,7 @@ impl DigitSim {
                 break;
             }
             weights.moment *= 100.0;
+            weights.yaw_moment *= 100.0;
             com_w[0] *= 0.1;
             com_w[1] *= 0.1;
         }
