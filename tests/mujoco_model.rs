@@ -109,3 +109,42 @@ fn model_loads_from_a_file_too() {
     assert!((m.timestep() - 0.001).abs() < 1e-12);
     assert!((m.gravity()[2] + 9.81).abs() < 1e-9);
 }
+
+#[test]
+fn nominal_stand_geometry_matches_the_facts_sheet() {
+    let m = scene_model();
+    let body = |n: &str| m.id(ObjKind::Body, n).unwrap();
+    let (torso, lthigh, rthigh, lhip, rhip) =
+        (body("torso"), body("left_thigh"), body("right_thigh"), body("left_hip_roll"), body("right_hip_roll"));
+    let (lank, lfoot) = (body("left_ankle"), body("left_foot"));
+    let arms: Vec<usize> = ["left_upper_arm", "left_forearm", "right_upper_arm", "right_forearm"].iter().map(|n| body(n)).collect();
+    let sole = m.id(ObjKind::Site, &digit::sole_site(Side::Left)).unwrap();
+    let upper_mass: f64 = m.body_mass(torso) + arms.iter().map(|&b| m.body_mass(b)).sum::<f64>();
+    let leg_mass: f64 = (1..m.nbody()).filter(|&b| m.body_root(b) == torso).map(|b| m.body_mass(b)).sum::<f64>() - upper_mass;
+    let mut sim = Simulation::new(m).unwrap();
+    // All joints at zero: the nominal stand, pelvis origin 1.04 m up.
+    let com = sim.subtree_com(torso);
+    assert!(com[2] > 0.97 && com[2] < 0.99, "standing CoM height {}", com[2]);
+    assert!(sim.site_xpos(sole)[2].abs() < 0.002, "sole on the floor: {}", sim.site_xpos(sole)[2]);
+    let (lt, rt) = (sim.body_xpos(lthigh), sim.body_xpos(rthigh));
+    assert!((lt[2] - 0.92).abs() < 0.005, "hip pitch height {}", lt[2]);
+    assert!((lt[1] - rt[1] - 0.201).abs() < 1e-6);
+    assert!((sim.body_xpos(lhip)[1] - sim.body_xpos(rhip)[1] - 0.182).abs() < 1e-6);
+    let ank = sim.body_xpos(lank);
+    let hip_to_ankle = ((ank[0] - lt[0]).powi(2) + (ank[1] - lt[1]).powi(2) + (ank[2] - lt[2]).powi(2)).sqrt();
+    assert!((hip_to_ankle - 0.857).abs() < 0.002, "hip pitch to ankle {hip_to_ankle}");
+    assert!((sim.body_xpos(lfoot)[2] - digit::ANKLE_TO_SOLE).abs() < 0.002);
+    assert!((upper_mass - 22.2).abs() < 0.05, "torso with arms {upper_mass}");
+    assert!((leg_mass / 2.0 - 12.86).abs() < 0.05, "leg mass {}", leg_mass / 2.0);
+    // Torso with arms: CoM 0.26 m up and about 0.03 m back from the pelvis origin.
+    let p = sim.body_xpos(torso);
+    let mut c = [0.0; 3];
+    for b in std::iter::once(torso).chain(arms.iter().copied()) {
+        let x = sim.body_xipos(b);
+        let mb = sim.model().body_mass(b);
+        for k in 0..3 {
+            c[k] += mb * (x[k] - p[k]) / upper_mass;
+        }
+    }
+    assert!((c[2] - 0.26).abs() < 0.01 && (c[0] + 0.03).abs() < 0.01, "upper-body CoM offset {c:?}");
+}
