@@ -38,8 +38,8 @@ impl Side {
 
 /// Leg joints from the pelvis down, with range and joint-side torque limit. Ranges and limits
 /// are the facts sheet's, except the serial "knee" (knee and tarsus in one): its zero is the
-/// stand (hip pitch → ankle 0.857 m) and −1.0..0.7 spans about 0.62..0.96 m of hip–ankle
-/// length, the range the sheet gives; positive extends. Each ankle axis gets the full 42 Nm of
+/// stand (hip pitch → ankle 0.857 m) and −1.0..0.7 spans about 0.54..0.96 m of hip–ankle
+/// length (the sheet: 0.58–0.96 m); positive extends. Each ankle axis gets the full 42 Nm of
 /// one toe motor (on Digit the two motors share pitch and roll).
 pub const LEG_JOINTS: [(&str, [f64; 2], f64); 6] = [
     ("hip_roll", [-1.047, 1.047], 126.7),

@@ -107,7 +107,6 @@ struct Swing {
     stance: Side,
     t: f64,
     target: StepTarget,
-    commanded: bool,
     heading_start: f64,
     yaw_start: f64,
     z_start: f64,
@@ -314,7 +313,6 @@ impl DigitSim {
             Phase::Single(sw) if sw.t >= self.params.step_time - COMMIT_TIME => {}
             Phase::Single(sw) => {
                 sw.target = target;
-                sw.commanded = true;
             }
         }
         Ok(())
@@ -471,13 +469,11 @@ impl DigitSim {
         let (c, s) = (self.heading.cos(), self.heading.sin());
         let lat = swing.sign() * self.params.stance_width;
         let default = StepTarget { landing: [ps[0] - s * lat, ps[1] + c * lat], heading_change: 0.0 };
-        let commanded = target.is_some();
         self.stance_hold = [ps[0], ps[1]];
         self.phase = Phase::Single(Swing {
             stance,
             t: 0.0,
             target: target.unwrap_or(default),
-            commanded,
             heading_start: self.heading,
             yaw_start: yaw_of(&self.sim.site_xmat(self.soles[ix(swing)])),
             z_start: pw[2],
@@ -528,7 +524,8 @@ impl DigitSim {
         let torso_w = mul(&self.jac.torso, 3);
         let feet_vel = [mul(&self.jac.feet[0], 6), mul(&self.jac.feet[1], 6)];
 
-        // CoM task: height always; horizontal only with both feet down.
+        // CoM task: height always; horizontally a PD to the support centre (or the weight-shift
+        // goal) in double support, the LIP about the stance sole in single support.
         let mut com_acc = [0.0; 3];
         let mut com_w = [0.0, 0.0, 10.0];
         com_acc[2] = p.kp_com * (p.com_height - com[2]) - p.kd_com * com_vel[2];
