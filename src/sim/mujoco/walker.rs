@@ -89,7 +89,7 @@ pub enum SimEvent {
     /// The swing foot touched down and became the stance foot.
     /// `duration` is the swing's length (T, or up to 50 ms more for a late foot).
     Touchdown { time: f64, step: usize, foot: Side, landing: [f64; 2], target: [f64; 2], error: f64, duration: f64 },
-    /// Torso below 0.6 m or tilted over 45 degrees; the run is over.
+    /// Pelvis (torso body origin) below 0.6 m or torso tilted over 45 degrees; the run is over.
     Fall { time: f64, torso_height: f64, tilt: f64 },
     /// A robot geom started touching an obstacle.
     ObstacleContact { time: f64, obstacle: usize },
