@@ -58,15 +58,17 @@ fn walks_ten_metres_straight_at_half_a_metre_per_second() {
     let mut sim = open_floor_sim();
     let mut run = WalkRun::new(WalkCommand { speed: 0.5, turn_per_step: 0.0 }, 200);
     run.stop_distance = Some(10.0);
+    run.record = true;
     let r = walk(&mut sim, &run).unwrap();
     check("straight 10 m", &r);
     assert!(r.distance >= 10.0, "walked {} m", r.distance);
     assert!(r.final_com[1].abs() < 0.5, "veered to y = {}", r.final_com[1]);
-    // Cruise speed: 10 m in the time after standing, weight shift and the 2 s ramp-up.
-    let cruise = r.sim_time - run.stand_time - sim.params().shift_time;
-    let speed = r.distance / cruise;
-    println!("straight 10 m: average speed {speed:.3} m/s over {cruise:.1} s");
-    assert!(speed > 0.4 && speed < 0.55, "average speed {speed}");
+    // Cruise speed over the second half, after the ramp-up: the commanded 0.5 m/s.
+    let half: Vec<_> = r.trajectory.iter().filter(|s| s.state.com[0] >= 5.0).collect();
+    let (a, b) = (half.first().unwrap().state, half.last().unwrap().state);
+    let cruise = (b.com[0] - a.com[0]) / (b.time - a.time);
+    println!("straight 10 m: cruise speed {cruise:.3} m/s over the last {:.1} m", b.com[0] - a.com[0]);
+    assert!((cruise - 0.5).abs() < 0.03, "cruise speed {cruise}");
 }
 
 #[test]
