@@ -148,3 +148,22 @@ fn nominal_stand_geometry_matches_the_facts_sheet() {
     }
     assert!((c[2] - 0.26).abs() < 0.01 && (c[0] + 0.03).abs() < 0.01, "upper-body CoM offset {c:?}");
 }
+
+#[test]
+fn joint_encoders_read_the_joint_angles_by_name() {
+    let m = scene_model();
+    let knee = m.id(ObjKind::Joint, "right_knee").unwrap();
+    let enc = m.id(ObjKind::Sensor, "right_knee_enc").unwrap();
+    let act = m.id(ObjKind::Actuator, "right_knee").unwrap();
+    assert_eq!(m.actuator_joint(act), knee);
+    assert_eq!(m.actuator_gear(act), 1.0);
+    let adr = m.jnt_qposadr(knee);
+    let mut sim = Simulation::new(m).unwrap();
+    sim.qpos_mut()[adr] = 0.3;
+    sim.forward();
+    assert_eq!(sim.joint_pos(knee), 0.3);
+    assert!((sim.sensor(enc)[0] - 0.3).abs() < 1e-12);
+    assert_eq!(sim.joint_vel(knee), 0.0);
+    let range = sim.model().jnt_range(knee);
+    assert_eq!(range, digit::LEG_JOINTS[3].1);
+}

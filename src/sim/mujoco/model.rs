@@ -307,6 +307,14 @@ impl Simulation {
     pub fn geom_xpos(&self, geom: usize) -> [f64; 3] {
         self.vec3(unsafe { ffi::lm_geom_xpos(self.data) }, geom, self.model.ngeom())
     }
+    /// Position of a hinge or slide joint (its single `qpos` entry).
+    pub fn joint_pos(&self, joint: usize) -> f64 {
+        self.qpos()[self.model.jnt_qposadr(joint)]
+    }
+    /// Velocity of a hinge or slide joint.
+    pub fn joint_vel(&self, joint: usize) -> f64 {
+        self.qvel()[self.model.jnt_dofadr(joint)]
+    }
     /// A sensor's current reading.
     pub fn sensor(&self, sensor: usize) -> &[f64] {
         let (adr, dim) = self.model.sensor_span(sensor);
