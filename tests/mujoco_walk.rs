@@ -241,3 +241,14 @@ fn a_large_push_is_reported_as_a_fall_and_ends_the_run() {
     sim.step_for(1.0).unwrap();
     assert_eq!(sim.time(), t, "no stepping after a fall");
 }
+
+#[test]
+fn replanning_out_of_phase_with_the_steps_still_lands_on_target() {
+    // 17 Hz re-planning drifts against the 0.4 s steps, so updates arrive at every phase of a swing.
+    let mut sim = open_floor_sim();
+    let mut run = WalkRun::new(WalkCommand { speed: 0.5, turn_per_step: 0.0 }, 20);
+    run.plan_rate = 17.0;
+    let r = walk(&mut sim, &run).unwrap();
+    check("17 Hz re-planning", &r);
+    assert_eq!(r.steps, 20);
+}
