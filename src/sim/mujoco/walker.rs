@@ -116,6 +116,8 @@ struct Swing {
 
 /// Final part of a swing during which new landing commands are ignored (s).
 pub const COMMIT_TIME: f64 = 0.08;
+/// The swing reference ends this far below the floor so the sole is loaded by T (m).
+const LANDING_DEPTH: f64 = 0.006;
 /// Longest extension of a swing whose foot has not touched the floor at T (s).
 const LATE_TOUCHDOWN: f64 = 0.05;
 /// Descent speed of a late swing foot (m/s).
@@ -173,6 +175,8 @@ pub struct DigitSim {
     push: Option<([f64; 3], f64)>,
     last_tau: Vec<f64>,
     support_violations: usize,
+    /// Floor friction coefficient, for the friction-cone check.
+    friction: f64,
     max_slip: f64,
     saturated_ticks: usize,
 }
@@ -243,6 +247,7 @@ impl DigitSim {
             push: None,
             last_tau: vec![0.0; 12],
             support_violations: 0,
+            friction: scene.floor_friction,
             max_slip: 0.0,
             saturated_ticks: 0,
         })
@@ -270,7 +275,7 @@ impl DigitSim {
         &self.last_tau
     }
     /// Control ticks whose solved stance wrench left the sole (centre of pressure) or the
-    /// friction cone (floor friction 1.0); MuJoCo's contact then differs from the plan.
+    /// friction cone of the floor; MuJoCo's contact then differs from the plan.
     pub fn support_violations(&self) -> usize {
         self.support_violations
     }
@@ -560,7 +565,7 @@ impl DigitSim {
                 }
                 let (l, ld, ldd) = lift(s);
                 let tt = p.step_time;
-                let z_end = -0.006;
+                let z_end = -LANDING_DEPTH;
                 let late = (sw.t - tt).max(0.0);
                 let z = sw.z_start + (z_end - sw.z_start) * m + p.swing_height * l - LATE_DESCENT * late;
                 let zd = ((z_end - sw.z_start) * md + p.swing_height * ld) / tt - if late > 0.0 { LATE_DESCENT } else { 0.0 };
@@ -620,30 +625,31 @@ impl DigitSim {
         let bias = self.sim.qfrc_bias().to_vec();
         let foot_r = [self.sim.site_xmat(self.soles[0]), self.sim.site_xmat(self.soles[1])];
         let mut weights = p.weights.clone();
-        let mut sol = None;
-        // If the wrench would put the centre of pressure near a sole edge (the foot would roll)
-        // or a torque over its limit (mostly the 42 Nm ankles), trade horizontal CoM tracking
-        // for smaller ankle moments and solve again.
-        for attempt in 0..3 {
+        let solve = |com_w: &[f64; 3], weights: &Weights| {
             let tasks = [
-                Task { jac: &self.jac.com, bias: &com_bias, acc: &com_acc, weight: &com_w },
+                Task { jac: &self.jac.com, bias: &com_bias, acc: &com_acc, weight: com_w },
                 Task { jac: &self.jac.torso, bias: &torso_bias, acc: &torso_acc, weight: &[10.0, 10.0, 10.0] },
                 Task { jac: &swing_jac, bias: &swing_bias, acc: &swing_acc, weight: &swing_w },
             ];
-            let s = controller::solve(nv, &self.mass, &bias, [&feet[0], &feet[1]], &tasks, &weights).map_err(SimError)?;
-            let inside = (0..2).all(|f| !contact[f] || cop_inside(&s.wrench[f], &foot_r[f], 0.8));
-            let within = s.tau.iter().zip(&self.limits).all(|(t, l)| t.abs() <= *l);
-            sol = Some(s);
-            if (inside && within) || attempt == 2 {
+            controller::solve(nv, &self.mass, &bias, [&feet[0], &feet[1]], &tasks, weights).map_err(SimError)
+        };
+        // If the wrench would put the centre of pressure near a sole edge (the foot would roll),
+        // twist the sole, or ask a torque over its limit (mostly the 42 Nm ankles), trade
+        // horizontal CoM tracking for smaller sole moments and solve again, at most twice.
+        let mut sol = solve(&com_w, &weights)?;
+        for _ in 0..2 {
+            let inside = (0..2).all(|f| !contact[f] || cop_inside(&sol.wrench[f], &foot_r[f], 0.8));
+            let within = sol.tau.iter().zip(&self.limits).all(|(t, l)| t.abs() <= *l);
+            if inside && within {
                 break;
             }
             weights.moment *= 100.0;
             weights.yaw_moment *= 100.0;
             com_w[0] *= 0.1;
             com_w[1] *= 0.1;
+            sol = solve(&com_w, &weights)?;
         }
-        let sol = sol.expect("at least one solve");
-        let mu = 1.0;
+        let mu = self.friction;
         if (0..2).any(|f| contact[f] && !(cop_inside(&sol.wrench[f], &foot_r[f], 1.0) && in_cone(&sol.wrench[f], mu))) {
             self.support_violations += 1;
         }
