@@ -11,3 +11,4 @@ pub mod obstacle;
 pub mod params;
 pub mod scenario;
 pub mod mpc;
+pub mod sim;

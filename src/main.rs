@@ -17,12 +17,17 @@ struct Cli {
 enum Command {
     /// Solve one LIP-MPC problem file and print the solution as JSON.
     Solve(cli::solve::SolveArgs),
+    /// Walk the MuJoCo Digit-class robot on LIP footsteps (needs the `mujoco` feature).
+    #[cfg(feature = "mujoco")]
+    Walk(cli::walk::WalkArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), String> = match cli.command {
         Command::Solve(a) => cli::solve::run(a),
+        #[cfg(feature = "mujoco")]
+        Command::Walk(a) => cli::walk::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

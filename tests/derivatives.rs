@@ -193,8 +193,30 @@ proptest! {
             }
             let (mut xl, mut xu, mut ul, mut uu) = (vec![0.0; NX], vec![0.0; NX], vec![0.0; d.nu], vec![0.0; d.nu]);
             p.bounds(k, &mut xl, &mut xu, &mut ul, &mut uu);
-            for i in 0..d.nu {
-                worst = worst.max(ul[i] - u[i]).max(u[i] - uu[i]);
+            // Only omega is bounded: by Omega_max, and on stage 0 also by the folded
+            // maneuverability rows, whose violation the spec measures in its own units.
+            prop_assert!(ul.iter().chain(&uu).take(2).all(|b| b.is_infinite()));
+            prop_assert!(xl.iter().chain(&xu).all(|b| b.is_infinite()));
+            if k < n {
+                let w = p.omega_bound(k);
+                prop_assert_eq!((ul[2], uu[2]), (-w, w));
+                let omega_max = c.mpc.turn_rate_max.max(lipmpc::mpc::problem::OMEGA_MIN_HALF_WIDTH);
+                worst = worst.max(u[2].abs() - c.mpc.turn_rate_max);
+                if k == 0 {
+                    let x0 = &xs[0];
+                    let lon0 = x0[4].cos() * x0[1] + x0[4].sin() * x0[3];
+                    let folded = if c.mpc.maneuverability && c.mpc.alpha > 0.0 {
+                        omega_max.min((c.mpc.vx[1] - lon0) * std::f64::consts::PI / c.mpc.alpha)
+                    } else {
+                        omega_max
+                    };
+                    prop_assert_eq!(w, folded.max(lipmpc::mpc::problem::OMEGA_MIN_HALF_WIDTH));
+                    if c.mpc.maneuverability {
+                        worst = worst.max(c.mpc.alpha / std::f64::consts::PI * u[2].abs() + lon0 - c.mpc.vx[1]);
+                    }
+                } else {
+                    prop_assert_eq!(w, omega_max);
+                }
             }
             objective += p.cost(k, &xs[k], u);
         }

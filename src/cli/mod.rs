@@ -1,6 +1,8 @@
 //! Subcommands of the `lipmpc` binary (one file each).
 
 pub mod solve;
+#[cfg(feature = "mujoco")]
+pub mod walk;
 
 /// Refused input: the message (naming the field) on stderr, nothing on stdout, exit code 2.
 pub fn exit_input_error(source: &str, msg: &str) -> ! {

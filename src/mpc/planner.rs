@@ -256,6 +256,8 @@ impl Planner {
             && info.complementarity <= ACCEPTABLE_TOL
             && ev.objective.is_finite();
         let status = match info.status {
+            // x_0 alone violates a row: no control can help, the plan is the least-violating one.
+            _ if self.problem.x0_violation() > FEASIBILITY_TOL => Status::Infeasible,
             Status::Optimal if !feasible => Status::NumericalError,
             Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
             s => s,
