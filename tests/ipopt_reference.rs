@@ -124,7 +124,7 @@ fn agrees_with_ipopt_on_paper20_states() {
         extra: vec![("bound_relax_factor".into(), 0.0.into())],
         ..IpoptOptions::default()
     };
-    let (mut n_confirm, mut n_neither) = (0, 0);
+    let (mut n_confirm, mut n_neither, mut n_inf_x0) = (0, 0, 0);
     let (mut n_opt, mut n_inf, mut n_right, mut n_near_obstacle, mut n_heading) = (0, 0, 0, 0, 0);
     let mut worst_rel: f64 = f64::NEG_INFINITY;
     let mut failures = Vec::new();
@@ -160,6 +160,7 @@ fn agrees_with_ipopt_on_paper20_states() {
             .iter()
             .filter(|r| r.status == IpoptStatus::SolveSucceeded)
             .min_by(|a, b| a.objective.total_cmp(&b.objective));
+        let x0_infeasible = problem.x0_violation() > 1e-6;
         let ipopt_infeasible = runs.iter().any(|r| r.status == IpoptStatus::InfeasibleProblemDetected);
         n_right += (case.request.stance == Stance::Right) as usize;
         n_heading += case.mpc.heading_cost as usize;
@@ -179,6 +180,17 @@ fn agrees_with_ipopt_on_paper20_states() {
                 }
             }
             (Status::Infeasible, None) if ipopt_infeasible => n_inf += 1,
+            // x_0 alone violates the stage-0 maneuverability row (folded into the omega_0 bound,
+            // which is then pinned to [-1e-9, 1e-9]): the spec's problem is infeasible, IPOPT
+            // solves what remains, and our least-violating plan must be as good.
+            (Status::Infeasible, Some(r)) if x0_infeasible => {
+                n_inf_x0 += 1;
+                let rel = (ours.objective - r.objective) / r.objective.abs().max(1e-12);
+                worst_rel = worst_rel.max(rel);
+                if rel > 1e-6 || ours.max_violation > problem.x0_violation() + 1e-8 {
+                    failures.push(format!("{}: x_0 infeasible; ours {} (viol {:.2e}) vs ipopt {}", case.label, ours.objective, ours.max_violation, r.objective));
+                }
+            }
             (Status::MaxIterations, None) if !ipopt_infeasible => {
                 // Neither converges (the heading term's bearing is singular at the goal and the
                 // infimum is approached, not attained): fine, as long as our point is feasible.
@@ -200,11 +212,12 @@ fn agrees_with_ipopt_on_paper20_states() {
         }
     }
     eprintln!(
-"{} problems: {} optimal, {} infeasible, {} neither converges (both agree; IPOPT needed our point as start for {} of the optimal ones); {} right stance, {} modified variant, {} near an obstacle; \
+"{} problems: {} optimal, {} infeasible ({} more where x_0 alone violates a row), {} neither converges (both agree; IPOPT needed our point as start for {} of the optimal ones); {} right stance, {} modified variant, {} near an obstacle; \
          worst relative objective excess over IPOPT {:.2e}; our total solve time {:.3} s; generation {:.1} s, IPOPT {:.1} s; {} failures",
         cases.len(),
         n_opt,
         n_inf,
+        n_inf_x0,
         n_neither,
         n_confirm,
         n_right,
