@@ -11,7 +11,7 @@
 //! | bounds | turning rate `|omega_k| <= Omega_max` on `u_k`; on `u_0` also the maneuverability rows ([`MpcProblem::omega_bound`]) |
 //!
 //! The report (objective, `max_violation`) never relies on this placement: it is recomputed
-//! on every row of the spec by [`crate::mpc::evaluate`].
+//! on every row of the spec by [`crate::mpc::evaluate()`].
 //!
 //! The DCBF row needs `x_{k+1}`; since the dynamics are linear and an equality of the problem,
 //! we substitute `p_{k+1} = c p_k + (s/beta) v_k + (1 - c) f_k` and the row becomes a function
