@@ -58,6 +58,8 @@ fn closed_loop_warm_starts_stay_optimal() {
                 assert_eq!((ev.objective, ev.max_violation), (plan.objective, plan.max_violation));
                 assert_eq!(plan.states[0], x0);
                 assert_eq!(plan.states.len(), mpc.horizon + 1);
+                assert_eq!(plan.footsteps().next(), Some([plan.controls[0][0], plan.controls[0][1]]));
+                assert_eq!(plan.turn_rates().count(), mpc.horizon);
                 command = Some(plan.controls[0]);
             }
             // End of step: the CoM follows the pendulum, the swing foot lands at the command.

@@ -37,6 +37,16 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Planned footsteps `(fx_k, fy_k)`, `k = 0..N-1` (`u_0` is the next landing position).
+    pub fn footsteps(&self) -> impl Iterator<Item = [f64; 2]> + '_ {
+        self.controls.iter().map(|u| [u[0], u[1]])
+    }
+
+    /// Planned heading changes `omega_k` per step.
+    pub fn turn_rates(&self) -> impl Iterator<Item = f64> + '_ {
+        self.controls.iter().map(|u| u[2])
+    }
+
     /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`) is not
     /// in the spec's list and is reported as `max_iterations`: both mean "stopped early".
     pub fn status_str(&self) -> &'static str {
