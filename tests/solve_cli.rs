@@ -228,6 +228,9 @@ fn bad_input_names_the_field() {
     with(&|p| p["state"] = json!([0.0, 0.45, 0.0, 0.2]), "state");
     with(&|p| p["state"][2] = json!(null), "state[2]");
     with(&|p| p["goal"] = json!("home"), "goal");
+    with(&|p| p["state"][0] = json!(1e150), "state[0]");
+    with(&|p| p["state"][1] = json!(1e8), "state[1]");
+    with(&|p| p["obstacles"][0]["circle"]["center"] = json!([1e9, 0.0]), "obstacles[0]");
     with(&|p| { p.as_object_mut().unwrap().remove("goal"); }, "goal");
     with(&|p| p["mpc"]["gamma"] = json!(0.0), "mpc.gamma");
     with(&|p| p["mpc"]["safety_margin"] = json!(-1.0), "mpc.safety_margin");

@@ -178,7 +178,14 @@ impl Planner {
                 self.solver.as_mut().expect("sized above").settings_mut().mu_strategy = given;
             }
         }
-        let best = best.expect("at least one attempt");
+        let mut best = best.expect("at least one attempt");
+        if !(best.objective.is_finite() && best.max_violation.is_finite()) {
+            // Every attempt diverged: report the (finite) first cold guess rather than NaN,
+            // which JSON cannot carry.
+            cold_guess(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut best.controls);
+            let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &best.controls);
+            best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation, controls: best.controls };
+        }
         let states = rollout(&self.robot, &req.state, &best.controls);
         if best.status != Status::NumericalError {
             self.previous = Some(Previous { stance: req.stance, controls: best.controls.clone() });

@@ -19,24 +19,44 @@ pub struct PlanRequest {
 }
 
 impl PlanRequest {
-    /// Refuses non-finite numbers and invalid obstacles.
+    /// Refuses non-finite numbers, magnitudes no walking robot has (positions beyond
+    /// [`MAX_COORDINATE`], speeds beyond [`MAX_SPEED`], headings beyond [`MAX_COORDINATE`] rad),
+    /// and invalid obstacles.
     pub fn validate(&self) -> Result<(), FieldError> {
-        for (i, x) in self.state.iter().enumerate() {
+        let limits = [MAX_COORDINATE, MAX_SPEED, MAX_COORDINATE, MAX_SPEED, MAX_COORDINATE];
+        for (i, (x, lim)) in self.state.iter().zip(limits).enumerate() {
             if !x.is_finite() {
                 return Err(FieldError::new(format!("state[{i}]"), "must be finite"));
+            }
+            if x.abs() > lim {
+                return Err(FieldError::new(format!("state[{i}]"), format!("|{x}| exceeds {lim}")));
             }
         }
         for (i, x) in self.goal.iter().enumerate() {
             if !x.is_finite() {
                 return Err(FieldError::new(format!("goal[{i}]"), "must be finite"));
             }
+            if x.abs() > MAX_COORDINATE {
+                return Err(FieldError::new(format!("goal[{i}]"), format!("|{x}| exceeds {MAX_COORDINATE}")));
+            }
         }
         for (i, o) in self.obstacles.iter().enumerate() {
-            o.validate(&format!("obstacles[{i}]"))?;
+            let path = format!("obstacles[{i}]");
+            o.validate(&path)?;
+            let c = o.center();
+            if c[0].abs().max(c[1].abs()) > MAX_COORDINATE {
+                return Err(FieldError::new(path, format!("centre beyond {MAX_COORDINATE} m")));
+            }
         }
         Ok(())
     }
 }
+
+/// Largest accepted coordinate (m) or heading (rad) magnitude: beyond it squares lose all
+/// precision and no map of a walking robot reaches.
+pub const MAX_COORDINATE: f64 = 1e6;
+/// Largest accepted CoM speed component (m/s).
+pub const MAX_SPEED: f64 = 100.0;
 
 /// A whole problem file: parameters plus one request.
 #[derive(Clone, Debug, PartialEq)]
