@@ -806,6 +806,20 @@ impl Solver {
     pub fn debug_newton_step<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
         self.settings.mu_init = mu;
         self.prepare(p, false)?;
+        self.debug_step(p, mu, delta)
+    }
+
+    /// As [`Solver::debug_newton_step`], but from the stored primal-dual iterate the way
+    /// `solve_warm` starts (stored states, so dynamics defects can be non-zero, and stored
+    /// multipliers). Test support.
+    #[doc(hidden)]
+    pub fn debug_newton_step_warm<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
+        self.settings.mu_init_warm = mu;
+        self.prepare(p, true)?;
+        self.debug_step(p, mu, delta)
+    }
+
+    fn debug_step<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
         if !eval_derivatives(p, &mut self.ws.stages) || !eval_hessian(p, &mut self.ws.stages) {
             return Err(Status::NumericalError);
         }

@@ -1,5 +1,7 @@
 //! Test problems shared by the solver's integration tests.
 #![allow(dead_code)]
+pub mod check;
+pub mod random;
 use stageipm::{RowKind, StageDims, StageProblem};
 
 /// Linear-quadratic problem: `x+ = A x + B u`, cost `1/2 z^T W z + w^T z` per stage,
