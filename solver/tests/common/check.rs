@@ -110,6 +110,9 @@ pub struct Kkt {
     pub complementarity: f64,
 }
 
+/// Largest complementarity product accepted for an (unreported) bound multiplier.
+pub const BOUND_COMPL: f64 = 1e-6;
+
 pub fn kkt<P: StageProblem + ?Sized>(p: &P, s: &Solver) -> Kkt {
     let n = p.horizon();
     let t = Trajectory::of(s);
@@ -155,14 +158,11 @@ pub fn kkt<P: StageProblem + ?Sized>(p: &P, s: &Solver) -> Kkt {
         p.bounds(k, &mut xl, &mut xu, &mut ul, &mut uu);
         for a in (if k == 0 { nx } else { 0 })..nz {
             let (lb, ub, z) = if a < nx { (xl[a], xu[a], x[a]) } else { (ul[a - nx], uu[a - nx], u[a - nx]) };
-            let near = |b: f64| b.is_finite() && (z - b).abs() <= 1e-6 * (1.0 + b.abs());
-            // grad + nu_ub - nu_lb = 0 with nu >= 0
-            let err = match (near(lb), near(ub)) {
-                (true, true) => 0.0,
-                (true, false) => (-r[a]).max(0.0),
-                (false, true) => r[a].max(0.0),
-                (false, false) => r[a].abs(),
-            };
+            // grad + nu_ub - nu_lb = 0 with nu >= 0: a residual is explained by a bound
+            // multiplier of the right sign whose complementarity product is small
+            let explained_lb = lb.is_finite() && r[a] > 0.0 && r[a] * (z - lb).max(0.0) <= BOUND_COMPL;
+            let explained_ub = ub.is_finite() && r[a] < 0.0 && -r[a] * (ub - z).max(0.0) <= BOUND_COMPL;
+            let err = if explained_lb || explained_ub { 0.0 } else { r[a].abs() };
             raw_stat = raw_stat.max(err);
         }
         for i in 0..ng {
@@ -243,4 +243,20 @@ impl<P: StageProblem> StageProblem for AllElastic<'_, P> {
     fn row_kind(&self, _k: usize, _i: usize) -> RowKind {
         RowKind::Soft { l1: self.l1, l2: 0.0 }
     }
+}
+
+/// `sum_k l_k` plus the soft-row penalties at `t = max(g, 0)` (the optimal elastic value
+/// for a given trajectory): the objective IPOPT and the solver both minimise.
+pub fn penalised_objective<P: StageProblem + ?Sized>(p: &P, t: &Trajectory) -> f64 {
+    let g = rows(p, t);
+    let mut obj = objective(p, t);
+    for k in 0..=p.horizon() {
+        for (i, gi) in g[k].iter().enumerate() {
+            if let RowKind::Soft { l1, l2 } = p.row_kind(k, i) {
+                let e = gi.max(0.0);
+                obj += l1 * e + 0.5 * l2 * e * e;
+            }
+        }
+    }
+    obj
 }

@@ -222,7 +222,7 @@ impl RandomProblem {
         let a: Vec<f64> = (0..nz).map(|_| rng.range(-1.0, 1.0)).collect();
         let ng = st.dims.ng;
         let ng2 = ng + 2;
-        let mut push_rows = |old: &Vec<f64>, extra: [&[f64]; 2]| -> Vec<f64> {
+        let push_rows = |old: &Vec<f64>, extra: [&[f64]; 2]| -> Vec<f64> {
             // rebuild an ng x nz column-major matrix with two more rows
             let mut out = vec![0.0; ng2 * nz];
             for c in 0..nz {
