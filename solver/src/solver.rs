@@ -119,13 +119,20 @@ impl Solver {
                 a.z[nx..nx + nu].copy_from_slice(&b.z[nx..nx + nu]);
             }
             a.pi.copy_from_slice(&b.pi);
-            if a.rows.m == b.rows.m {
-                let m = a.rows.m;
-                a.rows.s[..m].copy_from_slice(&b.rows.s[..m]);
-                a.rows.lam[..m].copy_from_slice(&b.rows.lam[..m]);
-                a.rows.t[..m].copy_from_slice(&b.rows.t[..m]);
-                a.rows.zeta[..m].copy_from_slice(&b.rows.zeta[..m]);
-            }
+            // all rows when the stages have the same rows; else only the user rows (the
+            // terminal stage usually has other bound rows than the controls' stages)
+            let same_user_rows = a.dims.ng == b.dims.ng;
+            let m = if same_user_rows && a.rows.m == b.rows.m {
+                a.rows.m
+            } else if same_user_rows {
+                a.dims.ng
+            } else {
+                0
+            };
+            a.rows.s[..m].copy_from_slice(&b.rows.s[..m]);
+            a.rows.lam[..m].copy_from_slice(&b.rows.lam[..m]);
+            a.rows.t[..m].copy_from_slice(&b.rows.t[..m]);
+            a.rows.zeta[..m].copy_from_slice(&b.rows.zeta[..m]);
         }
     }
 }

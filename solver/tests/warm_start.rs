@@ -1,0 +1,109 @@
+//! Warm starts from the previous primal-dual solution, shifted one stage for a receding
+//! horizon, must reach the same optimum as a cold start in fewer iterations.
+
+mod common;
+
+use common::check::Trajectory;
+use common::{DiskProblem, LqProblem};
+use stageipm::{Settings, Solver, StageProblem, Status};
+
+/// Cold solve of `p` with a fresh solver: (iterations, trajectory).
+fn cold<P: StageProblem>(p: &P) -> (usize, Trajectory) {
+    let mut s = Solver::new(p, Settings::default()).unwrap();
+    let info = s.solve(p);
+    assert_eq!(info.status, Status::Optimal, "cold: {info:?}");
+    (info.iterations, Trajectory::of(&s))
+}
+
+/// Receding horizon: apply the first control, shift, warm-solve the problem from the new
+/// state; compare with cold solves of the same problems. Returns total (warm, cold).
+fn receding<P: StageProblem>(p: &mut P, steps: usize, set_x0: impl Fn(&mut P, &[f64])) -> (usize, usize) {
+    let mut s = Solver::new(&*p, Settings::default()).unwrap();
+    let info = s.solve(&*p);
+    assert_eq!(info.status, Status::Optimal);
+    let (mut warm_total, mut cold_total) = (0, 0);
+    for step in 0..steps {
+        let x1 = s.x(1).to_vec();
+        set_x0(p, &x1);
+        s.shift();
+        let info = s.solve_warm(&*p);
+        assert_eq!(info.status, Status::Optimal, "step {step}: {info:?}");
+        let (ci, ct) = cold(&*p);
+        let d = Trajectory::of(&s).distance(&ct);
+        assert!(d < 1e-4, "step {step}: warm and cold optima {d} apart");
+        eprintln!("step {step}: warm {} vs cold {ci} iterations", info.iterations);
+        warm_total += info.iterations;
+        cold_total += ci;
+    }
+    (warm_total, cold_total)
+}
+
+#[test]
+fn receding_horizon_disk_problem_warm_start_saves_iterations() {
+    let mut p = DiskProblem::new(16);
+    let (warm, cold) = receding(&mut p, 8, |p, x| p.x0 = [x[0], x[1]]);
+    eprintln!("disk: warm {warm} vs cold {cold} iterations over 8 steps");
+    assert!(warm * 10 <= cold * 7, "warm {warm} vs cold {cold}: less than 30% saved");
+}
+
+#[test]
+fn lq_tracking_with_rows_warm_start_saves_iterations() {
+    let mut p = LqProblem::double_integrator(25);
+    p.x0 = vec![2.0, 0.0];
+    // velocity floor -v <= 0.4 and |u| <= 1 as rows, tracking the origin
+    p.ng = 2;
+    p.c = vec![0.0, 0.0, -1.0, 0.0, 0.0, 1.0];
+    p.d = vec![0.4, 1.0];
+    p.ulb = vec![-1.0];
+    p.uub = vec![1.0];
+    let (warm, cold) = receding(&mut p, 10, |p, x| p.x0 = x.to_vec());
+    eprintln!("lq: warm {warm} vs cold {cold} iterations over 10 steps");
+    assert!(warm * 10 <= cold * 7, "warm {warm} vs cold {cold}: less than 30% saved");
+}
+
+#[test]
+fn warm_start_at_the_solution_converges_at_once() {
+    let p = DiskProblem::new(16);
+    let mut s = Solver::new(&p, Settings::default()).unwrap();
+    let cold = s.solve(&p);
+    let before = Trajectory::of(&s);
+    let info = s.solve_warm(&p);
+    assert_eq!(info.status, Status::Optimal);
+    assert!(info.iterations * 3 <= cold.iterations, "warm {} vs cold {}", info.iterations, cold.iterations);
+    assert!(Trajectory::of(&s).distance(&before) < 1e-5);
+}
+
+#[test]
+fn solve_warm_without_a_previous_solve_is_a_cold_start() {
+    let p = DiskProblem::new(16);
+    let mut a = Solver::new(&p, Settings::default()).unwrap();
+    let mut b = Solver::new(&p, Settings::default()).unwrap();
+    let (ia, ib) = (a.solve_warm(&p), b.solve(&p));
+    assert_eq!(ia.status, Status::Optimal);
+    assert_eq!(ia.iterations, ib.iterations);
+    assert_eq!(Trajectory::of(&a).distance(&Trajectory::of(&b)), 0.0);
+}
+
+#[test]
+fn shift_moves_every_stage_one_earlier() {
+    let p = DiskProblem::new(6);
+    let mut s = Solver::new(&p, Settings::default()).unwrap();
+    s.solve(&p);
+    let before = Trajectory::of(&s);
+    let pi: Vec<Vec<f64>> = (0..=6).map(|k| s.pi(k).to_vec()).collect();
+    let lam: Vec<Vec<f64>> = (0..=6).map(|k| s.lambda(k).to_vec()).collect();
+    s.shift();
+    for k in 0..6 {
+        assert_eq!(s.x(k), &before.x[k + 1][..]);
+        assert_eq!(s.lambda(k), &lam[k + 1][..]);
+        if k >= 1 {
+            assert_eq!(s.pi(k), &pi[k + 1][..]);
+        }
+        if k < 5 {
+            assert_eq!(s.u(k), &before.u[k + 1][..]);
+        }
+    }
+    // the last control is repeated, the last stage kept
+    assert_eq!(s.u(5), &before.u[5][..]);
+    assert_eq!(s.x(6), &before.x[6][..]);
+}
