@@ -61,6 +61,10 @@ struct Handle(ffi::IpoptProblem);
 
 impl Drop for Handle {
     fn drop(&mut self) {
+        // The handle owns IPOPT's application and with it the MUMPS instance, which is
+        // terminated here: that must not overlap a solve in another thread (seen as
+        // "Instance Error 1 in DMUMPS_F77" + MPI_ABORT with parallel tests).
+        let _guard = IPOPT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         // SAFETY: created by CreateIpoptProblem and freed exactly once.
         unsafe { ffi::FreeIpoptProblem(self.0) }
     }

@@ -294,7 +294,13 @@ impl Solver {
             }
         }
         self.nu = 1.0;
-        let status = match self.iterate(p, start, iters) {
+        // the all-elastic problem is feasible by construction: slow progress there is not
+        // local infeasibility, so its stall test is off (else it stops far from the optimum)
+        let stall = self.settings.infeasible_stall_iter;
+        self.settings.infeasible_stall_iter = usize::MAX;
+        let outcome = self.iterate(p, start, iters);
+        self.settings.infeasible_stall_iter = stall;
+        let status = match outcome {
             Outcome::Done(s) => s,
             Outcome::LooksInfeasible => Status::Infeasible,
         };
