@@ -290,7 +290,8 @@ impl Solver {
             for i in 0..r.m {
                 let lam = r.lam[i];
                 init_row(r, i, push, self.mu);
-                r.lam[i] = lam.clamp(self.mu / r.s[i], 0.5 * w);
+                // not `clamp`: it panics when mu / s > w / 2 (small elastic_penalty or bound_push)
+                r.lam[i] = lam.min(0.5 * w).max(self.mu / r.s[i]);
             }
         }
         self.nu = 1.0;

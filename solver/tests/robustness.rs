@@ -414,3 +414,64 @@ fn small_time_limit_stops_a_slow_solve() {
     s.settings_mut().time_limit = f64::INFINITY;
     assert_eq!(s.solve(&p).status, Status::Optimal);
 }
+
+/// An infeasible problem (a contradictory pair of rows at stage 3).
+fn infeasible() -> RandomProblem {
+    let mut p = RandomProblem::new(77, RandomOptions { horizon: 5, soft: 0.0, bounds: 0.0, ..RandomOptions::default() });
+    p.make_infeasible(3, 5);
+    p
+}
+
+/// Regression: the elastic phase clamped its starting multipliers with `f64::clamp(mu / s,
+/// w / 2)`, which panics when `mu / s > w / 2`, i.e. for a small `elastic_penalty` or a
+/// small `bound_push`.
+#[test]
+fn small_elastic_penalty_or_bound_push_do_not_panic() {
+    for settings in [
+        Settings { elastic_penalty: 1.0, ..Settings::default() },
+        Settings { bound_push: 1e-8, ..Settings::default() },
+    ] {
+        let p = infeasible();
+        let mut s = Solver::new(&p, settings.clone()).unwrap();
+        let info = s.solve(&p);
+        assert_eq!(info.status, Status::Infeasible, "{settings:?}: {info:?}");
+        assert!(info.elastic);
+    }
+}
+
+#[test]
+fn without_elastic_fallback_infeasibility_is_reported_directly() {
+    let p = infeasible();
+    let mut s = Solver::new(&p, Settings { elastic_fallback: false, ..Settings::default() }).unwrap();
+    let info = s.solve(&p);
+    assert_eq!(info.status, Status::Infeasible, "{info:?}");
+    assert!(!info.elastic && info.iterations < 40, "{info:?}");
+    assert_sane(&s, "no fallback");
+}
+
+/// A row on `x_0` alone that `x_0` violates: nothing can be done, least violation is 0.5.
+#[test]
+fn row_violated_by_the_fixed_initial_state_is_infeasible() {
+    let mut p = LqProblem::double_integrator(5);
+    p.ng = 1;
+    p.c = vec![1.0, 0.0, 0.0];
+    p.d = vec![0.5]; // position - 0.5 <= 0, but x_0 = (1, 0.5)
+    let mut s = Solver::new(&p, Settings::default()).unwrap();
+    let info = s.solve(&p);
+    assert_eq!(info.status, Status::Infeasible, "{info:?}");
+    assert!((info.primal_infeasibility - 0.5).abs() < 1e-9, "{info:?}");
+}
+
+/// `lb == ub` fixes a control through two bound rows.
+#[test]
+fn equal_bounds_fix_the_variable() {
+    let mut p = LqProblem::double_integrator(10);
+    p.ulb = vec![0.3];
+    p.uub = vec![0.3];
+    let mut s = Solver::new(&p, Settings::default()).unwrap();
+    let info = s.solve(&p);
+    assert_eq!(info.status, Status::Optimal, "{info:?}");
+    for k in 0..10 {
+        assert!((s.u(k)[0] - 0.3).abs() < 1e-7, "u[{k}] = {}", s.u(k)[0]);
+    }
+}
