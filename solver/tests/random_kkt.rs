@@ -5,11 +5,11 @@
 
 mod common;
 
-use common::check::{hard_violation, ipopt_solve, kkt, l1_row_violation, rows, AllElastic, Trajectory};
+use common::check::{penalised_objective, hard_violation, ipopt_solve, kkt, l1_row_violation, rows, AllElastic, Trajectory};
 use common::random::{RandomOptions, RandomProblem};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
-use stageipm::{RowKind, Settings, Solver, StageProblem, Status};
+use stageipm::{MuStrategy, RowKind, Settings, Solver, StageProblem, Status};
 use stageipm_ipopt::IpoptStatus;
 
 fn config(cases: u32) -> ProptestConfig {
@@ -18,7 +18,7 @@ fn config(cases: u32) -> ProptestConfig {
 }
 
 proptest! {
-    #![proptest_config(config(48))]
+    #![proptest_config(config(96))]
 
     #[test]
     fn well_posed_problems_reach_a_kkt_point(
@@ -56,6 +56,59 @@ proptest! {
         let expected = hard_violation(&p, &t).max(soft_violation);
         prop_assert!((info.primal_infeasibility - expected).abs() <= 1e-9, "{} vs {}", info.primal_infeasibility, expected);
         prop_assert!(info.iterations < 60, "{} iterations", info.iterations);
+    }
+
+    /// The adaptive barrier strategy reaches the same kind of point.
+    #[test]
+    fn adaptive_barrier_reaches_a_kkt_point(
+        seed in any::<u64>(),
+        horizon in 1usize..10,
+        soft in 0.0f64..0.6,
+        bounds in 0.0f64..0.6,
+        nonlinearity in 0.0f64..0.5,
+    ) {
+        let o = RandomOptions { horizon, soft, bounds, nonlinearity, ..RandomOptions::default() };
+        let p = RandomProblem::new(seed, o);
+        let mut s = Solver::new(&p, Settings { mu_strategy: MuStrategy::Adaptive, ..Settings::default() }).unwrap();
+        let info = s.solve(&p);
+        prop_assert_eq!(info.status, Status::Optimal, "{:?}", info);
+        let e = kkt(&p, &s);
+        prop_assert!(e.primal <= 1e-7 && e.stationarity <= 1e-5 && e.dual <= 1e-8 && e.complementarity <= 1e-5, "{:?}", e);
+        prop_assert!(info.iterations < 60, "{} iterations", info.iterations);
+    }
+
+    /// Warm start after a small change of `x_0`: the same optimum as a cold start.
+    #[test]
+    fn warm_start_after_a_perturbed_initial_state_is_correct(
+        seed in any::<u64>(),
+        horizon in 1usize..10,
+        soft in 0.0f64..0.6,
+        bounds in 0.0f64..0.6,
+        nonlinearity in 0.0f64..0.3,
+        shift in any::<bool>(),
+    ) {
+        let o = RandomOptions { horizon, soft, bounds, nonlinearity, ..RandomOptions::default() };
+        let mut p = RandomProblem::new(seed, o);
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        prop_assert_eq!(s.solve(&p).status, Status::Optimal);
+        for v in p.x0.iter_mut() {
+            *v += 0.05;
+        }
+        if shift {
+            s.shift();
+        }
+        let info = s.solve_warm(&p);
+        prop_assert_eq!(info.status, Status::Optimal, "{:?}", info);
+        let e = kkt(&p, &s);
+        prop_assert!(e.primal <= 1e-7 && e.stationarity <= 1e-5 && e.dual <= 1e-8 && e.complementarity <= 1e-5, "{:?}", e);
+        let mut c = Solver::new(&p, Settings::default()).unwrap();
+        prop_assert_eq!(c.solve(&p).status, Status::Optimal);
+        let (tw, tc) = (Trajectory::of(&s), Trajectory::of(&c));
+        let (fw, fc) = (penalised_objective(&p, &tw), penalised_objective(&p, &tc));
+        prop_assert!((fw - fc).abs() <= 1e-6 * (1.0 + fc.abs()), "objective warm {} vs cold {}", fw, fc);
+        // both stop at tol 1e-6; soft-row kinks leave flat directions (seen 1.4e-4 apart)
+        let d = tw.distance(&tc);
+        prop_assert!(d < 1e-3, "warm and cold solutions {} apart", d);
     }
 
     #[test]
