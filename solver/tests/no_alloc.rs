@@ -90,6 +90,9 @@ fn solves_do_not_allocate() {
         Settings { mu_strategy: stageipm::MuStrategy::Adaptive, ..Settings::default() },
         Status::Optimal,
     );
+    check("filter", &q, Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() }, Status::Optimal);
+    check("no polish, 3 refinements", &q, Settings { polish: false, refinement_steps: 3, ..Settings::default() }, Status::Optimal);
+    check("filter, infeasible", &p, Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() }, Status::Infeasible);
     check("max_iter", &q, Settings { max_iter: 2, ..Settings::default() }, Status::MaxIterations);
     check("time limit", &q, Settings { time_limit: 0.0, ..Settings::default() }, Status::TimeLimit);
     let mut bad = DiskProblem::new(8);

@@ -9,7 +9,7 @@ use common::check::{penalised_objective, hard_violation, ipopt_solve, kkt, l1_ro
 use common::random::{RandomOptions, RandomProblem};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
-use stageipm::{MuStrategy, RowKind, Settings, Solver, StageProblem, Status};
+use stageipm::{LineSearch, MuStrategy, RowKind, Settings, Solver, StageProblem, Status};
 use stageipm_ipopt::IpoptStatus;
 
 fn config(cases: u32) -> ProptestConfig {
@@ -30,10 +30,12 @@ proptest! {
         soft in 0.0f64..0.6,
         bounds in 0.0f64..0.6,
         nonlinearity in 0.0f64..0.5,
+        filter in any::<bool>(),
     ) {
         let o = RandomOptions { horizon, max_nx, max_nu, max_ng, soft, bounds, nonlinearity, pull: 3.0 };
         let p = RandomProblem::new(seed, o);
-        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        let line_search = if filter { LineSearch::Filter } else { LineSearch::Merit };
+        let mut s = Solver::new(&p, Settings { line_search, ..Settings::default() }).unwrap();
         let info = s.solve(&p);
         prop_assert_eq!(info.status, Status::Optimal, "{:?}", info);
         prop_assert!(!info.elastic);
@@ -119,8 +121,10 @@ proptest! {
         max_ng in 0usize..3,
         nonlinearity in 0.0f64..0.3,
         stage_pick in 0usize..100,
+        filter in any::<bool>(),
     ) {
-        infeasible_case(seed, horizon, max_nx, max_ng, nonlinearity, stage_pick, Settings::default(), 1e-2, 1e-4)?;
+        let line_search = if filter { LineSearch::Filter } else { LineSearch::Merit };
+        infeasible_case(seed, horizon, max_nx, max_ng, nonlinearity, stage_pick, Settings { line_search, ..Settings::default() }, 1e-2, 1e-4)?;
     }
 
     /// At a tight tolerance the least-violation point is IPOPT's to 1e-4.

@@ -8,7 +8,7 @@ use std::cell::Cell;
 
 use common::random::{RandomOptions, RandomProblem};
 use common::{DiskProblem, LqProblem};
-use stageipm::{RowKind, Settings, ShapeError, Solver, StageDims, StageProblem, Status};
+use stageipm::{LineSearch, RowKind, Settings, ShapeError, Solver, StageDims, StageProblem, Status};
 
 /// Which evaluation gets a bad number.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -195,12 +195,12 @@ fn bad_number_during_the_solve_is_a_numerical_error() {
         Site::ConstraintsJacobian,
         Site::Hessian,
     ] {
-        for from in [15, 40, 100] {
+        for (from, line_search) in [(15, LineSearch::Merit), (40, LineSearch::Filter), (100, LineSearch::Merit)] {
             for bad in [f64::NAN, f64::INFINITY] {
                 let p = Poisoned::new(base(), site, 3, bad, from);
-                let mut s = Solver::new(&p, Settings::default()).unwrap();
+                let mut s = Solver::new(&p, Settings { line_search, ..Settings::default() }).unwrap();
                 let info = s.solve(&p);
-                let what = format!("{site:?} = {bad} from call {from}");
+                let what = format!("{site:?} = {bad} from call {from} ({line_search:?})");
                 assert!(p.calls.get() > from, "{what}: never reached ({} calls)", p.calls.get());
                 assert_eq!(info.status, Status::NumericalError, "{what}: {info:?}");
                 // a point with bad numbers is never accepted: the stored iterate stays finite
@@ -216,7 +216,7 @@ fn bad_number_during_the_solve_is_a_numerical_error() {
 /// the line search must step back, and the solve still succeeds.
 #[test]
 fn nan_at_a_rejected_trial_point_is_survived() {
-    struct Undefined(DiskProblem);
+    struct Undefined(DiskProblem, f64, Cell<usize>);
     impl StageProblem for Undefined {
         fn horizon(&self) -> usize {
             self.0.horizon()
@@ -228,8 +228,13 @@ fn nan_at_a_rejected_trial_point_is_survived() {
             self.0.initial_state(x0)
         }
         fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
-            // undefined above y = 1.5 (the optimum stays below)
-            if x[1] > 1.5 { f64::NAN } else { self.0.cost(k, x, u) }
+            // undefined above y = self.1 (the optimum stays below)
+            if x[1] > self.1 {
+                self.2.set(self.2.get() + 1);
+                f64::NAN
+            } else {
+                self.0.cost(k, x, u)
+            }
         }
         fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
             self.0.cost_gradient(k, x, u, g)
@@ -253,11 +258,23 @@ fn nan_at_a_rejected_trial_point_is_survived() {
             self.0.bounds(k, a, b, c, d)
         }
     }
-    let p = Undefined(base());
-    let mut s = Solver::new(&p, Settings::default()).unwrap();
-    let info = s.solve(&p);
-    assert_eq!(info.status, Status::Optimal, "{info:?}");
-    assert!((info.objective - clean_solution()).abs() < 1e-6 * (1.0 + info.objective.abs()));
+    // the optimum's highest point, plus a margin
+    let top = {
+        let p = base();
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        s.solve(&p);
+        (0..=p.n).map(|k| s.x(k)[1]).fold(f64::NEG_INFINITY, f64::max)
+    };
+    let p = Undefined(base(), top + 0.02, Cell::new(0));
+    for line_search in [LineSearch::Merit, LineSearch::Filter] {
+        let mut s = Solver::new(&p, Settings { line_search, ..Settings::default() }).unwrap();
+        let info = s.solve(&p);
+        assert_eq!(info.status, Status::Optimal, "{line_search:?}: {info:?}");
+        assert!((info.objective - clean_solution()).abs() < 1e-6 * (1.0 + info.objective.abs()));
+        eprintln!("{line_search:?}: {} NaN costs met", p.2.get());
+        assert!(p.2.get() > 0, "{line_search:?}: no trial point was in the undefined region");
+        p.2.set(0);
+    }
 }
 
 #[test]
