@@ -16,6 +16,9 @@ use faer::prelude::*;
 use faer::Mat;
 use stageipm::{RowKind, Settings, Solver, StageProblem};
 
+/// Unknowns of one row: `ds`, `dlam`, and `(dt, dzeta)` for a soft row.
+type RowUnknowns = (usize, usize, Option<(usize, usize)>);
+
 /// Index of every unknown of the dense system.
 struct Layout {
     /// `z[k][a]`: index of `dz_k[a]` (None for `x_0`)
@@ -23,7 +26,7 @@ struct Layout {
     /// `pi[k][i]`: index of `dpi_k[i]` (empty at k = 0)
     pi: Vec<Vec<usize>>,
     /// per stage and row: (ds, dlam, Some((dt, dzeta)) for soft rows)
-    rows: Vec<Vec<(usize, usize, Option<(usize, usize)>)>>,
+    rows: Vec<Vec<RowUnknowns>>,
     n: usize,
 }
 

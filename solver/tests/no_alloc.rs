@@ -2,6 +2,8 @@
 //! the solving thread and only around the calls, on problems whose evaluations do not
 //! allocate (the random generator's problems and the disk problem).
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -1,6 +1,8 @@
 //! Tests exposing open solver bugs (allowed to fail until the lead fixes them; then move
 //! them to the suite they belong to, e.g. `robustness.rs`).
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::check::{ipopt_solve, kkt, penalised_objective, Trajectory};

@@ -41,15 +41,18 @@ fn random_lq(seed: u64, n: usize, nx: usize, nu: usize) -> LqProblem {
     p
 }
 
+/// States, controls and costates of an LQR solution, one column vector per stage.
+type Rollout = (Vec<Mat<f64>>, Vec<Mat<f64>>, Vec<Mat<f64>>);
+
 /// Backward Riccati recursion with linear terms, then the forward roll-out. Returns the
 /// states, controls and costates `pi_k = P_k x_k + p_k` (k = 1..=N).
-fn riccati(p: &LqProblem) -> (Vec<Mat<f64>>, Vec<Mat<f64>>, Vec<Mat<f64>>) {
+fn riccati(p: &LqProblem) -> Rollout {
     let (n, nx, nu) = (p.n, p.nx, p.nu);
     let nz = nx + nu;
     let a = Mat::<f64>::from_fn(nx, nx, |i, j| p.a[i + j * nx]);
     let b = Mat::<f64>::from_fn(nx, nu, |i, j| p.b[i + j * nx]);
     let w = |i: usize, j: usize| p.w[i + j * nz];
-    let qxx = Mat::<f64>::from_fn(nx, nx, |i, j| w(i, j));
+    let qxx = Mat::<f64>::from_fn(nx, nx, w);
     let quu = Mat::<f64>::from_fn(nu, nu, |i, j| w(nx + i, nx + j));
     let qux = Mat::<f64>::from_fn(nu, nx, |i, j| w(nx + i, j));
     let qx = Mat::<f64>::from_fn(nx, 1, |i, _| p.wlin[i]);

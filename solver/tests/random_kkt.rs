@@ -3,6 +3,8 @@
 //! infeasible ones are reported `Infeasible`, quickly, at the least-violation point (the
 //! same point IPOPT finds for the all-elastic formulation).
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::check::{penalised_objective, hard_violation, ipopt_solve, kkt, l1_row_violation, rows, AllElastic, Trajectory};

@@ -2,6 +2,8 @@
 //! `Status::NumericalError` (never a panic, never a NaN answer reported as a success);
 //! `time_limit` gives `TimeLimit`, `max_iter` gives `MaxIterations`; bad shapes are errors.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use std::cell::Cell;

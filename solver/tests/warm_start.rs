@@ -1,6 +1,8 @@
 //! Warm starts from the previous primal-dual solution, shifted one stage for a receding
 //! horizon, must reach the same optimum as a cold start in fewer iterations.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::check::Trajectory;

@@ -1,5 +1,5 @@
 //! Test problems shared by the solver's integration tests.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 pub mod check;
 pub mod random;
 use stageipm::{RowKind, StageDims, StageProblem};
