@@ -7,11 +7,11 @@ mod common;
 
 use common::check::Trajectory;
 use common::{DiskProblem, LqProblem};
-use stageipm::{Settings, Solver, StageProblem, Status};
+use stageipm::{LineSearch, Settings, Solver, StageProblem, Status};
 
 /// Cold solve of `p` with a fresh solver: (iterations, trajectory).
-fn cold<P: StageProblem>(p: &P) -> (usize, Trajectory) {
-    let mut s = Solver::new(p, Settings::default()).unwrap();
+fn cold<P: StageProblem>(p: &P, settings: &Settings) -> (usize, Trajectory) {
+    let mut s = Solver::new(p, settings.clone()).unwrap();
     let info = s.solve(p);
     assert_eq!(info.status, Status::Optimal, "cold: {info:?}");
     (info.iterations, Trajectory::of(&s))
@@ -19,8 +19,13 @@ fn cold<P: StageProblem>(p: &P) -> (usize, Trajectory) {
 
 /// Receding horizon: apply the first control, shift, warm-solve the problem from the new
 /// state; compare with cold solves of the same problems. Returns total (warm, cold).
-fn receding<P: StageProblem>(p: &mut P, steps: usize, set_x0: impl Fn(&mut P, &[f64])) -> (usize, usize) {
-    let mut s = Solver::new(&*p, Settings::default()).unwrap();
+fn receding<P: StageProblem>(
+    p: &mut P,
+    steps: usize,
+    settings: &Settings,
+    set_x0: impl Fn(&mut P, &[f64]),
+) -> (usize, usize) {
+    let mut s = Solver::new(&*p, settings.clone()).unwrap();
     let info = s.solve(&*p);
     assert_eq!(info.status, Status::Optimal);
     let (mut warm_total, mut cold_total) = (0, 0);
@@ -30,7 +35,7 @@ fn receding<P: StageProblem>(p: &mut P, steps: usize, set_x0: impl Fn(&mut P, &[
         s.shift();
         let info = s.solve_warm(&*p);
         assert_eq!(info.status, Status::Optimal, "step {step}: {info:?}");
-        let (ci, ct) = cold(&*p);
+        let (ci, ct) = cold(&*p, settings);
         let d = Trajectory::of(&s).distance(&ct);
         assert!(d < 1e-4, "step {step}: warm and cold optima {d} apart");
         eprintln!("step {step}: warm {} vs cold {ci} iterations", info.iterations);
@@ -42,10 +47,13 @@ fn receding<P: StageProblem>(p: &mut P, steps: usize, set_x0: impl Fn(&mut P, &[
 
 #[test]
 fn receding_horizon_disk_problem_warm_start_saves_iterations() {
-    let mut p = DiskProblem::new(16);
-    let (warm, cold) = receding(&mut p, 8, |p, x| p.x0 = [x[0], x[1]]);
-    eprintln!("disk: warm {warm} vs cold {cold} iterations over 8 steps");
-    assert!(warm * 10 <= cold * 7, "warm {warm} vs cold {cold}: less than 30% saved");
+    for line_search in [LineSearch::Merit, LineSearch::Filter] {
+        let mut p = DiskProblem::new(16);
+        let settings = Settings { line_search, ..Settings::default() };
+        let (warm, cold) = receding(&mut p, 8, &settings, |p, x| p.x0 = [x[0], x[1]]);
+        eprintln!("disk ({line_search:?}): warm {warm} vs cold {cold} iterations over 8 steps");
+        assert!(warm * 10 <= cold * 7, "{line_search:?}: warm {warm} vs cold {cold}: less than 30% saved");
+    }
 }
 
 #[test]
@@ -58,9 +66,13 @@ fn lq_tracking_with_rows_warm_start_saves_iterations() {
     p.d = vec![0.4, 1.0];
     p.ulb = vec![-1.0];
     p.uub = vec![1.0];
-    let (warm, cold) = receding(&mut p, 10, |p, x| p.x0 = x.to_vec());
-    eprintln!("lq: warm {warm} vs cold {cold} iterations over 10 steps");
-    assert!(warm * 10 <= cold * 7, "warm {warm} vs cold {cold}: less than 30% saved");
+    for line_search in [LineSearch::Merit, LineSearch::Filter] {
+        let mut p = p.clone();
+        let settings = Settings { line_search, ..Settings::default() };
+        let (warm, cold) = receding(&mut p, 10, &settings, |p, x| p.x0 = x.to_vec());
+        eprintln!("lq ({line_search:?}): warm {warm} vs cold {cold} iterations over 10 steps");
+        assert!(warm * 10 <= cold * 7, "{line_search:?}: warm {warm} vs cold {cold}: less than 30% saved");
+    }
 }
 
 #[test]
