@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::check::{ipopt_solve, kkt, penalised_objective, Trajectory};
+use common::check::{ipopt_solve, kkt, penalised_objective, CostScaled, Trajectory};
 use common::random::{RandomOptions, RandomProblem};
 use common::DiskProblem;
 use stageipm::{Settings, Solver, Status};
@@ -73,4 +73,23 @@ fn worse_local_optimum_than_ipopt() {
     let r = ipopt_solve(&p);
     let (fo, fi) = (penalised_objective(&p, &Trajectory::of(&s)), penalised_objective(&p, &Trajectory::of_ipopt(&r)));
     assert!(fo <= fi + 1e-6 * (1.0 + fi.abs()), "ours {fo} worse than IPOPT {fi}");
+}
+
+/// The default merit line search depends on the objective's scale. The generator's
+/// problems 0..100 (default options, all feasible) with the objective multiplied by c:
+/// c = 1e-2: 0 failures; c = 1e-3: 2 failures, mean 49.6 iterations (15 at c = 1);
+/// c = 1e-4: 45 failures, mean 158.8 iterations, mostly reported `Infeasible` after 200
+/// iterations via the elastic phase. `LineSearch::Filter`: 0 failures at every c (mean
+/// 19.8 iterations at 1e-4); IPOPT solves them. Problem 0 at c = 1e-4: got `Infeasible`
+/// after 200 iterations (elastic phase); expected `Optimal` (Filter: 16 iterations, IPOPT:
+/// 27). Its hard phase stalls with theta near 1.8e-2 and steps 1e-2..1e-5 from iteration 6. Likely the merit penalty `nu` starting
+/// at 1 (never decreased) dwarfs a small objective, so the merit is ruled by `|c|_1`, whose
+/// curvature along the step then limits it (Maratos effect; no second-order correction).
+#[test]
+fn merit_line_search_fails_on_a_small_objective() {
+    let p = CostScaled { inner: RandomProblem::new(0, RandomOptions::default()), c: 1e-4 };
+    let mut s = Solver::new(&p, Settings::default()).unwrap();
+    let info = s.solve(&p);
+    assert_eq!(info.status, Status::Optimal, "{info:?}");
+    assert!(kkt(&p, &s).primal < 1e-7);
 }

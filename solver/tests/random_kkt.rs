@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::check::{penalised_objective, hard_violation, ipopt_solve, kkt, l1_row_violation, rows, AllElastic, Trajectory};
+use common::check::{penalised_objective, hard_violation, CostScaled, ipopt_solve, kkt, l1_row_violation, rows, AllElastic, Trajectory};
 use common::random::{RandomOptions, RandomProblem};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -194,4 +194,27 @@ fn infeasible_case(
 #[test]
 fn elastic_phase_from_a_stalled_iterate_reaches_the_least_violation_point() {
     infeasible_case(14982963155655459275, 6, 2, 2, 0.21591471636447535, 6, Settings::default(), 1e-2, 1e-4).unwrap();
+}
+
+/// The filter line search does not care about the objective's scale (the merit search does:
+/// see `open_bugs.rs`): the same optimum with the objective scaled by 1e-4 and 1e4.
+#[test]
+fn filter_line_search_is_insensitive_to_the_objective_scale() {
+    for seed in 0..20 {
+        let p = RandomProblem::new(seed, RandomOptions::default());
+        let settings = Settings { line_search: LineSearch::Filter, tol: 1e-9, ..Settings::default() };
+        let mut s = Solver::new(&p, settings.clone()).unwrap();
+        assert_eq!(s.solve(&p).status, Status::Optimal);
+        let reference = Trajectory::of(&s);
+        for c in [1e-4, 1e4] {
+            let q = CostScaled { inner: p.clone(), c };
+            let mut s = Solver::new(&q, settings.clone()).unwrap();
+            let info = s.solve(&q);
+            assert_eq!(info.status, Status::Optimal, "seed {seed}, scale {c}: {info:?}");
+            let e = kkt(&q, &s);
+            assert!(e.primal <= 1e-7, "seed {seed}, scale {c}: {e:?}");
+            let d = Trajectory::of(&s).distance(&reference);
+            assert!(d < 1e-4, "seed {seed}, scale {c}: {d} from the unscaled optimum");
+        }
+    }
 }

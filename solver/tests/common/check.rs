@@ -260,3 +260,53 @@ pub fn penalised_objective<P: StageProblem + ?Sized>(p: &P, t: &Trajectory) -> f
     }
     obj
 }
+
+/// The problem with its objective (stage costs and soft-row penalties) multiplied by `c`:
+/// the same minimisers, a differently scaled Lagrangian.
+pub struct CostScaled<P: StageProblem> {
+    pub inner: P,
+    pub c: f64,
+}
+
+impl<P: StageProblem> StageProblem for CostScaled<P> {
+    fn horizon(&self) -> usize {
+        self.inner.horizon()
+    }
+    fn dims(&self, k: usize) -> stageipm::StageDims {
+        self.inner.dims(k)
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        self.inner.initial_state(x0)
+    }
+    fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
+        self.c * self.inner.cost(k, x, u)
+    }
+    fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
+        self.inner.cost_gradient(k, x, u, g);
+        g.iter_mut().for_each(|v| *v *= self.c);
+    }
+    fn dynamics(&self, k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
+        self.inner.dynamics(k, x, u, next)
+    }
+    fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+        self.inner.dynamics_jacobian(k, x, u, jac)
+    }
+    fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
+        self.inner.constraints(k, x, u, g)
+    }
+    fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+        self.inner.constraints_jacobian(k, x, u, jac)
+    }
+    fn lagrangian_hessian(&self, k: usize, x: &[f64], u: &[f64], sigma: f64, pi: &[f64], lam: &[f64], h: &mut [f64]) {
+        self.inner.lagrangian_hessian(k, x, u, sigma * self.c, pi, lam, h)
+    }
+    fn bounds(&self, k: usize, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
+        self.inner.bounds(k, xlb, xub, ulb, uub)
+    }
+    fn row_kind(&self, k: usize, i: usize) -> RowKind {
+        match self.inner.row_kind(k, i) {
+            RowKind::Hard => RowKind::Hard,
+            RowKind::Soft { l1, l2 } => RowKind::Soft { l1: l1 * self.c, l2: l2 * self.c },
+        }
+    }
+}
