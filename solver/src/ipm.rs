@@ -89,7 +89,7 @@ impl Solver {
 
     /// Loads bounds and row kinds, sets `x_0`, builds the starting point.
     fn prepare<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool) -> Result<(), Status> {
-        if !self.ws.fits(p) || !self.ws.load_rows(p, None) {
+        if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, None) {
             return Err(Status::NumericalError);
         }
         let st0 = &mut self.ws.stages[0];

@@ -48,8 +48,8 @@ pub struct Settings {
     pub kappa_epsilon: f64,
     /// Fraction-to-boundary minimum. Default 0.99 (IPOPT `tau_min`).
     pub tau_min: f64,
-    /// Line-search globalisation. Default [`LineSearch::Merit`] (on the LIP-MPC reference
-    /// set it reaches IPOPT's local optimum more often than the filter).
+    /// Line-search globalisation. Default [`LineSearch::Filter`]: unlike the merit function
+    /// it does not depend on the objective's scale (see `solver/tests/line_search.rs`).
     pub line_search: LineSearch,
     /// Armijo constant of the merit line search. Default 1e-8.
     pub armijo: f64,
@@ -82,6 +82,42 @@ pub struct Settings {
     pub verbose: bool,
 }
 
+impl Settings {
+    /// Names the first setting that is out of its range (NaN counts as out of range).
+    pub fn validate(&self) -> Result<(), &'static str> {
+        let pos = |v: f64| v > 0.0 && v.is_finite();
+        let frac = |v: f64| v > 0.0 && v < 1.0;
+        if !pos(self.tol) {
+            return Err("tol must be positive and finite");
+        }
+        if !pos(self.tol_primal) {
+            return Err("tol_primal must be positive and finite");
+        }
+        if !(self.time_limit > 0.0) {
+            return Err("time_limit must be positive (infinite for none)");
+        }
+        if !pos(self.mu_init) || !pos(self.mu_init_warm) {
+            return Err("mu_init and mu_init_warm must be positive and finite");
+        }
+        if !frac(self.kappa_mu) || !(self.theta_mu > 1.0 && self.theta_mu < 2.0) || !pos(self.kappa_epsilon) {
+            return Err("barrier decrease: need 0 < kappa_mu < 1, 1 < theta_mu < 2, kappa_epsilon > 0");
+        }
+        if !frac(self.tau_min) || !(self.armijo > 0.0 && self.armijo < 0.5) || !frac(self.alpha_min) {
+            return Err("line search: need 0 < tau_min < 1, 0 < armijo < 0.5, 0 < alpha_min < 1");
+        }
+        if !(self.delta_w_min >= 0.0 && pos(self.delta_w_first) && self.delta_w_max > self.delta_w_first) {
+            return Err("regularisation: need 0 <= delta_w_min, 0 < delta_w_first < delta_w_max");
+        }
+        if !frac(self.bound_push) {
+            return Err("bound_push must be in (0, 1)");
+        }
+        if !pos(self.elastic_penalty) {
+            return Err("elastic_penalty must be positive and finite");
+        }
+        Ok(())
+    }
+}
+
 impl Default for Settings {
     fn default() -> Self {
         Settings {
@@ -96,7 +132,7 @@ impl Default for Settings {
             theta_mu: 1.5,
             kappa_epsilon: 10.0,
             tau_min: 0.99,
-            line_search: LineSearch::Merit,
+            line_search: LineSearch::Filter,
             armijo: 1e-8,
             alpha_min: 1e-12,
             delta_w_first: 1e-4,
