@@ -4,3 +4,6 @@
 //! heading state picks the next footstep and turn, keeping the robot out of inflated obstacles
 //! with discrete-time control barrier functions (DCBF). The optimisation runs on [`stageipm`],
 //! our stage-wise interior-point solver. The problem is specified in `../shared/spec/lip-mpc.md`.
+
+pub mod nav;
+pub mod sim;

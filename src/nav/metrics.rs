@@ -1,0 +1,182 @@
+//! Per-run metrics and the suite's Table I (the paper's counts, plus distances and timings).
+
+use serde::{Deserialize, Serialize};
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// CoM within the goal tolerance.
+    Finished,
+    /// Touched a true obstacle.
+    Collision,
+    Fell,
+    /// Simulated time ran out.
+    Timeout,
+    /// The planner returned an error (see `reason`).
+    PlannerError,
+}
+
+/// Metrics of one run (the spec's section 5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunMetrics {
+    pub scenario: String,
+    pub planner: String,
+    pub outcome: Outcome,
+    /// Why the run failed, when it did.
+    pub reason: Option<String>,
+    /// Reached the goal.
+    pub finish: bool,
+    /// Some cycle returned no solution meeting every constraint.
+    pub violate: bool,
+    /// The CoM entered some inflated obstacle (`h < 0`).
+    pub enter: bool,
+    /// The robot touched a true obstacle (LIP world: CoM inside the true obstacle grown by 0.2 m).
+    pub collide: bool,
+    pub fell: bool,
+    /// Length of the CoM path (m).
+    pub path_length: f64,
+    /// Simulated time at which the goal was reached.
+    pub time_to_goal: Option<f64>,
+    /// Simulated time of the run.
+    pub sim_time: f64,
+    /// Smallest signed distance (m) of the CoM to a true obstacle and to an inflated one.
+    pub min_clearance: f64,
+    pub min_clearance_inflated: f64,
+    /// Planner solve-time percentiles over the run's cycles (s).
+    pub solve_time_p50: f64,
+    pub solve_time_p99: f64,
+    pub solve_time_max: f64,
+    pub iterations_mean: f64,
+    pub iterations_max: usize,
+    pub cycles: usize,
+    /// Cycles whose solution did not meet every constraint.
+    pub violating_cycles: usize,
+    pub steps: usize,
+}
+
+/// Nearest-rank percentile of `v` (sorted in place); 0 for an empty slice.
+pub fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let rank = ((p / 100.0) * v.len() as f64).ceil() as usize;
+    v[rank.clamp(1, v.len()) - 1]
+}
+
+/// One row of Table I.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TableRow {
+    pub planner: String,
+    pub runs: usize,
+    pub finish: usize,
+    pub violate: usize,
+    pub enter: usize,
+    pub collide: usize,
+    pub fell: usize,
+    pub planner_errors: usize,
+    /// Mean over finished runs.
+    pub mean_time_to_goal: Option<f64>,
+    pub mean_path_length: Option<f64>,
+    /// Smallest over all runs.
+    pub min_clearance: f64,
+    pub min_clearance_inflated: f64,
+    /// Over all cycles of all runs.
+    pub solve_time_p50: f64,
+    pub solve_time_p99: f64,
+    pub solve_time_max: f64,
+    pub iterations_mean: f64,
+    pub iterations_max: usize,
+}
+
+/// Table I over runs (grouped by planner, in the order `planners` gives; the solve times of all
+/// cycles come in `solve_times[i]` for `runs[i]`).
+pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]]) -> Vec<TableRow> {
+    planners
+        .iter()
+        .map(|p| {
+            let idx: Vec<usize> = (0..runs.len()).filter(|&i| &runs[i].planner == p).collect();
+            let count = |f: &dyn Fn(&RunMetrics) -> bool| idx.iter().filter(|&&i| f(runs[i])).count();
+            let fin: Vec<&RunMetrics> = idx.iter().map(|&i| runs[i]).filter(|r| r.finish).collect();
+            let mean = |f: &dyn Fn(&RunMetrics) -> f64| {
+                (!fin.is_empty()).then(|| fin.iter().map(|r| f(r)).sum::<f64>() / fin.len() as f64)
+            };
+            let mut times: Vec<f64> = idx.iter().flat_map(|&i| solve_times[i].iter().copied()).collect();
+            let cycles: usize = idx.iter().map(|&i| runs[i].cycles).sum();
+            let iters: f64 = idx.iter().map(|&i| runs[i].iterations_mean * runs[i].cycles as f64).sum();
+            TableRow {
+                planner: p.clone(),
+                runs: idx.len(),
+                finish: count(&|r| r.finish),
+                violate: count(&|r| r.violate),
+                enter: count(&|r| r.enter),
+                collide: count(&|r| r.collide),
+                fell: count(&|r| r.fell),
+                planner_errors: count(&|r| r.outcome == Outcome::PlannerError),
+                mean_time_to_goal: mean(&|r| r.time_to_goal.unwrap_or(f64::NAN)),
+                mean_path_length: mean(&|r| r.path_length),
+                min_clearance: idx.iter().map(|&i| runs[i].min_clearance).fold(f64::INFINITY, f64::min),
+                min_clearance_inflated: idx
+                    .iter()
+                    .map(|&i| runs[i].min_clearance_inflated)
+                    .fold(f64::INFINITY, f64::min),
+                solve_time_p50: percentile(&mut times, 50.0),
+                solve_time_p99: percentile(&mut times, 99.0),
+                solve_time_max: percentile(&mut times, 100.0),
+                iterations_mean: if cycles > 0 { iters / cycles as f64 } else { 0.0 },
+                iterations_max: idx.iter().map(|&i| runs[i].iterations_max).max().unwrap_or(0),
+            }
+        })
+        .collect()
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("-".to_string(), |x| format!("{x:.digits$}"))
+}
+
+/// Table I as plain text (the paper's four counts first).
+pub fn format_table(rows: &[TableRow]) -> String {
+    let mut s = format!(
+        "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>6}\n",
+        "Planner", "Runs", "Finish", "Violate", "Enter", "Collide", "Fell", "Errors", "T_goal/s", "Path/m",
+        "Clr/m", "ClrInf", "p50/ms", "p99/ms", "max/ms", "Iters"
+    );
+    for r in rows {
+        s += &format!(
+            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>4} {:>6} {:>8} {:>7} {:>7.3} {:>7.3} {:>9.3} {:>9.3} {:>9.3} {:>6.1}\n",
+            r.planner,
+            r.runs,
+            r.finish,
+            r.violate,
+            r.enter,
+            r.collide,
+            r.fell,
+            r.planner_errors,
+            opt(r.mean_time_to_goal, 1),
+            opt(r.mean_path_length, 2),
+            r.min_clearance,
+            r.min_clearance_inflated,
+            r.solve_time_p50 * 1e3,
+            r.solve_time_p99 * 1e3,
+            r.solve_time_max * 1e3,
+            r.iterations_mean
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let mut v: Vec<f64> = (1..=100).rev().map(|i| i as f64).collect();
+        assert_eq!(percentile(&mut v, 50.0), 50.0);
+        assert_eq!(percentile(&mut v, 99.0), 99.0);
+        assert_eq!(percentile(&mut v, 100.0), 100.0);
+        assert_eq!(percentile(&mut [3.0], 50.0), 3.0);
+        assert_eq!(percentile(&mut [], 50.0), 0.0);
+    }
+}

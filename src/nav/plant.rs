@@ -1,0 +1,80 @@
+//! What the navigation loop needs from a walking robot (the "plant"): a measured state, a way to
+//! command the next landing, and time advance with events. The exact LIP world
+//! ([`crate::sim::lip::LipPlant`]) implements it; a physics simulation can too.
+
+use serde::{Deserialize, Serialize};
+
+/// A foot. The stance foot supports the robot during a step; the other one swings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Foot {
+    Left,
+    Right,
+}
+
+impl Foot {
+    /// The other foot.
+    pub fn other(self) -> Foot {
+        match self {
+            Foot::Left => Foot::Right,
+            Foot::Right => Foot::Left,
+        }
+    }
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Foot::Left => "left",
+            Foot::Right => "right",
+        }
+    }
+}
+
+/// What the robot's estimator reports (possibly noisy).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// CoM `[px, vx, py, vy]` in the global frame.
+    pub com: [f64; 4],
+    /// Current heading.
+    pub heading: f64,
+    /// Heading change per second commanded for the current step (the heading is linear in time
+    /// over a step, so the end-of-step heading is `heading + heading_rate * time_left`).
+    pub heading_rate: f64,
+    /// Foot on the ground in the current step and where it is.
+    pub stance: Foot,
+    pub stance_position: [f64; 2],
+    /// Time since the current step began, in `[0, step_duration)`.
+    pub time_in_step: f64,
+}
+
+/// Ground truth used only for metrics and pictures, never by a planner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Truth {
+    pub com: [f64; 4],
+    pub heading: f64,
+}
+
+/// Something that happened while the plant advanced.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlantEvent {
+    /// The swing foot touched down: the stance switched to `foot` at `position`.
+    /// `com` and `heading` are the true state at touchdown (the end-of-step state).
+    Landed { time: f64, foot: Foot, position: [f64; 2], com: [f64; 4], heading: f64, heading_change: f64 },
+    /// The robot touched a true obstacle (index into the scenario's obstacles).
+    Collision { time: f64, obstacle: usize },
+    /// The robot fell; the reason says how it was detected.
+    Fell { time: f64, reason: String },
+}
+
+/// A walking robot the navigation loop can drive.
+pub trait Plant {
+    /// Simulated time since the start of the run.
+    fn time(&self) -> f64;
+    /// The estimator's view of the robot now.
+    fn measure(&mut self) -> Measurement;
+    /// The true state (for metrics).
+    fn truth(&self) -> Truth;
+    /// Where the swing foot should land at the end of the current step, and the heading change
+    /// over the step that follows. The latest command before touchdown is used.
+    fn command(&mut self, landing: [f64; 2], heading_change: f64);
+    /// Advance simulated time by `dt`, appending what happened to `events`.
+    fn advance(&mut self, dt: f64, events: &mut Vec<PlantEvent>);
+}

@@ -1,0 +1,310 @@
+//! The closed navigation loop (spec section 5): at 20 Hz of simulated time, predict the
+//! end-of-step state from the measured state and the time left in the step, ask the planner for
+//! the next footstep, send it to the plant; measure the true path for the metrics.
+
+use super::geometry::Shape;
+use super::metrics::{percentile, Outcome, RunMetrics};
+use super::plant::{Foot, Measurement, Plant, PlantEvent};
+use super::planner::{NavPlanner, PlanContext};
+use crate::sim::lip::lip_flow;
+use serde::{Deserialize, Serialize};
+
+/// A navigation task: start, goal and true obstacles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NavScenario {
+    pub name: String,
+    pub start: [f64; 2],
+    pub heading: f64,
+    pub goal: [f64; 2],
+    pub obstacles: Vec<Shape>,
+}
+
+/// Timing and judging of a run.
+#[derive(Clone, Debug)]
+pub struct LoopConfig {
+    /// Planner rate (Hz of simulated time). Spec: 20.
+    pub planner_rate: f64,
+    /// Plant sub-steps per planner cycle (metrics are sampled at every sub-step).
+    pub substeps: usize,
+    /// Spec: 120 s.
+    pub max_time: f64,
+    /// Spec: 0.5 m.
+    pub goal_tolerance: f64,
+    /// The planner's model, used to predict the end-of-step state.
+    pub com_height: f64,
+    pub gravity: f64,
+    pub step_duration: f64,
+    /// Safety margin `d` of the inflated obstacles (for `enter` and the inflated clearance).
+    pub safety_margin: f64,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        LoopConfig {
+            planner_rate: 20.0,
+            substeps: 5,
+            max_time: 120.0,
+            goal_tolerance: 0.5,
+            com_height: 1.0,
+            gravity: 9.81,
+            step_duration: 0.4,
+            safety_margin: 0.4,
+        }
+    }
+}
+
+/// One sample of the true motion.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    pub t: f64,
+    /// `[px, vx, py, vy]`
+    pub com: [f64; 4],
+    pub heading: f64,
+}
+
+impl Sample {
+    /// Speed along the heading.
+    pub fn forward_speed(&self) -> f64 {
+        self.heading.cos() * self.com[1] + self.heading.sin() * self.com[3]
+    }
+    pub fn lateral_speed(&self) -> f64 {
+        -self.heading.sin() * self.com[1] + self.heading.cos() * self.com[3]
+    }
+}
+
+/// An executed step: the foot that landed, where, and the true state at touchdown.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Footstep {
+    pub t: f64,
+    pub foot: Foot,
+    pub position: [f64; 2],
+    /// True CoM `[px, vx, py, vy]` and heading at touchdown (end of the previous step).
+    pub com: [f64; 4],
+    pub heading: f64,
+    /// Heading change commanded for the step on this foot.
+    pub heading_change: f64,
+}
+
+/// One planner cycle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cycle {
+    pub t: f64,
+    pub stance: Foot,
+    pub status: String,
+    pub feasible: bool,
+    pub iterations: usize,
+    pub solve_time_s: f64,
+    pub max_violation: f64,
+    pub landing: [f64; 2],
+    pub heading_change: f64,
+}
+
+/// Everything a run produced: what is judged and what is drawn.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunTrace {
+    /// The true motion, one sample per planner cycle (plus the final state).
+    pub samples: Vec<Sample>,
+    /// Executed steps, the initial stance foot first (at `t = 0`).
+    pub footsteps: Vec<Footstep>,
+    pub cycles: Vec<Cycle>,
+    /// The planner's predicted CoM path at the first cycle of each step.
+    pub plans: Vec<Vec<[f64; 2]>>,
+}
+
+/// A run: its metrics and its trace.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub metrics: RunMetrics,
+    pub scenario: NavScenario,
+    pub trace: RunTrace,
+}
+
+/// The planner's `x_0`: the measured state flowed to the end of the current step about the
+/// stance foot (continuous LIP of the planner's model), the heading at its current rate.
+pub fn predict_end_of_step(m: &Measurement, cfg: &LoopConfig) -> [f64; 5] {
+    let beta = (cfg.gravity / cfg.com_height).sqrt();
+    let left = (cfg.step_duration - m.time_in_step).max(0.0);
+    let (px, vx) = lip_flow(m.com[0], m.com[1], m.stance_position[0], beta, left);
+    let (py, vy) = lip_flow(m.com[2], m.com[3], m.stance_position[1], beta, left);
+    [px, vx, py, vy, m.heading + m.heading_rate * left]
+}
+
+/// Running judgement of the true motion.
+struct Judge<'a> {
+    true_shapes: &'a [Shape],
+    inflated: Vec<Shape>,
+    min_clear: f64,
+    min_clear_inflated: f64,
+    enter: bool,
+    path_length: f64,
+    last: Option<[f64; 2]>,
+}
+
+impl<'a> Judge<'a> {
+    fn new(obstacles: &'a [Shape], margin: f64) -> Self {
+        Judge {
+            true_shapes: obstacles,
+            inflated: obstacles.iter().map(|s| s.grown(margin)).collect(),
+            min_clear: f64::INFINITY,
+            min_clear_inflated: f64::INFINITY,
+            enter: false,
+            path_length: 0.0,
+            last: None,
+        }
+    }
+    fn see(&mut self, p: [f64; 2]) {
+        for s in self.true_shapes {
+            self.min_clear = self.min_clear.min(s.signed_distance(p));
+        }
+        for s in &self.inflated {
+            self.min_clear_inflated = self.min_clear_inflated.min(s.signed_distance(p));
+            self.enter |= s.barrier(p) < 0.0;
+        }
+        if let Some(q) = self.last {
+            self.path_length += ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+        }
+        self.last = Some(p);
+    }
+}
+
+/// Drive `plant` with `planner` on `scenario` until the goal, a failure, or the time limit.
+pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn Plant, cfg: &LoopConfig) -> RunResult {
+    let period = 1.0 / cfg.planner_rate;
+    let dt = period / cfg.substeps as f64;
+    let mut judge = Judge::new(&scenario.obstacles, cfg.safety_margin);
+    let mut trace = RunTrace { samples: Vec::new(), footsteps: Vec::new(), cycles: Vec::new(), plans: Vec::new() };
+    let mut events = Vec::new();
+    let first = plant.measure();
+    let truth = plant.truth();
+    trace.footsteps.push(Footstep {
+        t: 0.0,
+        foot: first.stance,
+        position: first.stance_position,
+        com: truth.com,
+        heading: truth.heading,
+        heading_change: 0.0,
+    });
+    judge.see([truth.com[0], truth.com[2]]);
+    let mut outcome = None;
+    let mut reason = None;
+    let mut time_to_goal = None;
+    let mut collide = false;
+    let mut fell = false;
+    let mut cycle = 0usize;
+    let mut plan_this_step = true;
+    while outcome.is_none() {
+        let t = cycle as f64 * period;
+        if t >= cfg.max_time - 1e-9 {
+            outcome = Some(Outcome::Timeout);
+            reason = Some(format!("goal not reached in {} s", cfg.max_time));
+            break;
+        }
+        let truth = plant.truth();
+        trace.samples.push(Sample { t: plant.time(), com: truth.com, heading: truth.heading });
+        let m = plant.measure();
+        let ctx = PlanContext {
+            state: predict_end_of_step(&m, cfg),
+            stance: m.stance.other(),
+            goal: scenario.goal,
+            obstacles: &scenario.obstacles,
+            time: t,
+        };
+        match planner.plan(&ctx) {
+            Ok(cmd) => {
+                plant.command(cmd.landing, cmd.heading_change);
+                let s = &cmd.stats;
+                trace.cycles.push(Cycle {
+                    t,
+                    stance: ctx.stance,
+                    status: s.status.clone(),
+                    feasible: s.feasible,
+                    iterations: s.iterations,
+                    solve_time_s: s.solve_time_s,
+                    max_violation: s.max_violation,
+                    landing: cmd.landing,
+                    heading_change: cmd.heading_change,
+                });
+                if plan_this_step {
+                    trace.plans.push(cmd.predicted);
+                    plan_this_step = false;
+                }
+            }
+            Err(e) => {
+                outcome = Some(Outcome::PlannerError);
+                reason = Some(format!("planner error at t = {t:.2} s: {e}"));
+                break;
+            }
+        }
+        for _ in 0..cfg.substeps {
+            events.clear();
+            plant.advance(dt, &mut events);
+            let truth = plant.truth();
+            let p = [truth.com[0], truth.com[2]];
+            judge.see(p);
+            for e in &events {
+                match e {
+                    PlantEvent::Landed { time, foot, position, com, heading, heading_change } => {
+                        trace.footsteps.push(Footstep {
+                            t: *time,
+                            foot: *foot,
+                            position: *position,
+                            com: *com,
+                            heading: *heading,
+                            heading_change: *heading_change,
+                        });
+                        plan_this_step = true;
+                    }
+                    PlantEvent::Collision { time, obstacle } => {
+                        collide = true;
+                        outcome.get_or_insert(Outcome::Collision);
+                        reason.get_or_insert(format!("collision with obstacle {obstacle} at t = {time:.2} s"));
+                    }
+                    PlantEvent::Fell { time, reason: why } => {
+                        fell = true;
+                        outcome.get_or_insert(Outcome::Fell);
+                        reason.get_or_insert(format!("fell at t = {time:.2} s: {why}"));
+                    }
+                }
+            }
+            if outcome.is_some() {
+                break;
+            }
+            if ((p[0] - scenario.goal[0]).powi(2) + (p[1] - scenario.goal[1]).powi(2)).sqrt() < cfg.goal_tolerance {
+                time_to_goal = Some(plant.time());
+                outcome = Some(Outcome::Finished);
+                break;
+            }
+        }
+        cycle += 1;
+    }
+    let truth = plant.truth();
+    trace.samples.push(Sample { t: plant.time(), com: truth.com, heading: truth.heading });
+    let outcome = outcome.unwrap_or(Outcome::Timeout);
+    let mut times: Vec<f64> = trace.cycles.iter().map(|c| c.solve_time_s).collect();
+    let n = trace.cycles.len();
+    let metrics = RunMetrics {
+        scenario: scenario.name.clone(),
+        planner: planner.name().to_string(),
+        outcome,
+        reason,
+        finish: outcome == Outcome::Finished,
+        violate: trace.cycles.iter().any(|c| !c.feasible),
+        enter: judge.enter,
+        collide,
+        fell,
+        path_length: judge.path_length,
+        time_to_goal,
+        sim_time: plant.time(),
+        min_clearance: judge.min_clear,
+        min_clearance_inflated: judge.min_clear_inflated,
+        solve_time_p50: percentile(&mut times, 50.0),
+        solve_time_p99: percentile(&mut times, 99.0),
+        solve_time_max: percentile(&mut times, 100.0),
+        iterations_mean: if n > 0 { trace.cycles.iter().map(|c| c.iterations as f64).sum::<f64>() / n as f64 } else { 0.0 },
+        iterations_max: trace.cycles.iter().map(|c| c.iterations).max().unwrap_or(0),
+        cycles: n,
+        violating_cycles: trace.cycles.iter().filter(|c| !c.feasible).count(),
+        steps: trace.footsteps.len() - 1,
+    };
+    RunResult { metrics, scenario: scenario.clone(), trace }
+}
