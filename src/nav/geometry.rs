@@ -1,65 +1,51 @@
-//! Obstacle shapes in the plane for what the loop measures: signed distances in metres (for the
-//! clearance metric), membership (for `enter` and `collide`), and the spec's barrier `h`.
+//! What the loop measures about obstacles: signed distances in metres (for the clearance
+//! metric), membership (for `enter` and `collide`), and grown shapes.
 
-use serde::{Deserialize, Serialize};
+pub use crate::obstacle::Obstacle as Shape;
 
-/// A circle or an ellipse (`semi_axes[0]` along the body x axis rotated by `angle`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Shape {
-    Circle { center: [f64; 2], radius: f64 },
-    Ellipse { center: [f64; 2], semi_axes: [f64; 2], angle: f64 },
+/// Geometry of an obstacle shape beyond its barrier.
+pub trait Geometry {
+    /// The shape grown by `d` the spec's way (radius or both semi-axes plus `d`).
+    fn grown(&self, d: f64) -> Shape;
+    /// The spec's barrier of the shape as it is (no margin): negative strictly inside.
+    fn barrier_value(&self, p: [f64; 2]) -> f64;
+    fn contains(&self, p: [f64; 2]) -> bool {
+        self.barrier_value(p) < 0.0
+    }
+    /// Euclidean distance from `p` to the boundary, negative inside.
+    fn signed_distance(&self, p: [f64; 2]) -> f64;
 }
 
-impl Shape {
-    pub fn center(&self) -> [f64; 2] {
+impl Geometry for Shape {
+    fn grown(&self, d: f64) -> Shape {
         match *self {
-            Shape::Circle { center, .. } | Shape::Ellipse { center, .. } => center,
+            Shape::Circle { center, radius } => Shape::Circle {
+                center,
+                radius: radius + d,
+            },
+            Shape::Ellipse {
+                center,
+                semi_axes,
+                angle,
+            } => Shape::Ellipse {
+                center,
+                semi_axes: [semi_axes[0] + d, semi_axes[1] + d],
+                angle,
+            },
         }
     }
 
-    /// The shape grown by `d` the spec's way (radius or both semi-axes plus `d`).
-    pub fn grown(&self, d: f64) -> Shape {
-        match *self {
-            Shape::Circle { center, radius } => Shape::Circle { center, radius: radius + d },
-            Shape::Ellipse { center, semi_axes, angle } => {
-                Shape::Ellipse { center, semi_axes: [semi_axes[0] + d, semi_axes[1] + d], angle }
-            }
-        }
+    fn barrier_value(&self, p: [f64; 2]) -> f64 {
+        self.barrier(0.0).value(p)
     }
 
-    /// The point in the shape's body frame.
-    fn body(&self, p: [f64; 2]) -> [f64; 2] {
-        let c = self.center();
-        let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
-        match *self {
-            Shape::Circle { .. } => [dx, dy],
-            Shape::Ellipse { angle, .. } => {
-                let (s, co) = angle.sin_cos();
-                [co * dx + s * dy, -s * dx + co * dy]
-            }
-        }
-    }
-
-    /// The spec's barrier: negative strictly inside.
-    pub fn barrier(&self, p: [f64; 2]) -> f64 {
-        let e = self.body(p);
-        match *self {
-            Shape::Circle { radius, .. } => e[0] * e[0] + e[1] * e[1] - radius * radius,
-            Shape::Ellipse { semi_axes: [a, b], .. } => a * b * (e[0] * e[0] / (a * a) + e[1] * e[1] / (b * b) - 1.0),
-        }
-    }
-
-    pub fn contains(&self, p: [f64; 2]) -> bool {
-        self.barrier(p) < 0.0
-    }
-
-    /// Euclidean distance from `p` to the boundary, negative inside.
-    pub fn signed_distance(&self, p: [f64; 2]) -> f64 {
-        let e = self.body(p);
+    fn signed_distance(&self, p: [f64; 2]) -> f64 {
+        let e = body(self, p);
         match *self {
             Shape::Circle { radius, .. } => (e[0] * e[0] + e[1] * e[1]).sqrt() - radius,
-            Shape::Ellipse { semi_axes: [a, b], .. } => {
+            Shape::Ellipse {
+                semi_axes: [a, b], ..
+            } => {
                 let d = ellipse_distance(a, b, e[0], e[1]);
                 if e[0] * e[0] / (a * a) + e[1] * e[1] / (b * b) < 1.0 {
                     -d
@@ -71,12 +57,29 @@ impl Shape {
     }
 }
 
+/// The point in the shape's body frame.
+fn body(shape: &Shape, p: [f64; 2]) -> [f64; 2] {
+    let c = shape.center();
+    let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+    match *shape {
+        Shape::Circle { .. } => [dx, dy],
+        Shape::Ellipse { angle, .. } => {
+            let (s, co) = angle.sin_cos();
+            [co * dx + s * dy, -s * dx + co * dy]
+        }
+    }
+}
+
 /// Distance from `(x, y)` to the ellipse `x^2/a^2 + y^2/b^2 = 1`, by bisection on the
 /// Lagrange parameter `t` of the closest point `(a^2 x/(t + a^2), b^2 y/(t + b^2))`
 /// (the function below is monotone in `t > -min(a,b)^2`).
 fn ellipse_distance(a: f64, b: f64, x: f64, y: f64) -> f64 {
     // Work in the first quadrant with a >= b.
-    let (a, b, u, v) = if a >= b { (a, b, x.abs(), y.abs()) } else { (b, a, y.abs(), x.abs()) };
+    let (a, b, u, v) = if a >= b {
+        (a, b, x.abs(), y.abs())
+    } else {
+        (b, a, y.abs(), x.abs())
+    };
     let closest = if v > 0.0 {
         if u > 0.0 {
             let f = |t: f64| (a * u / (t + a * a)).powi(2) + (b * v / (t + b * b)).powi(2) - 1.0;
@@ -113,7 +116,10 @@ mod tests {
 
     #[test]
     fn circle_distances() {
-        let c = Shape::Circle { center: [1.0, 1.0], radius: 0.5 };
+        let c = Shape::Circle {
+            center: [1.0, 1.0],
+            radius: 0.5,
+        };
         assert!((c.signed_distance([2.0, 1.0]) - 0.5).abs() < 1e-12);
         assert!((c.signed_distance([1.0, 1.0]) + 0.5).abs() < 1e-12);
         assert!(c.contains([1.2, 1.0]) && !c.contains([1.6, 1.0]));
@@ -122,8 +128,20 @@ mod tests {
 
     #[test]
     fn ellipse_distance_matches_dense_sampling() {
-        let e = Shape::Ellipse { center: [0.5, -0.2], semi_axes: [0.9, 0.4], angle: 0.6 };
-        let pts = [[2.0, 1.0], [0.5, -0.2], [0.6, 0.0], [-1.0, 0.3], [0.5, 0.3], [3.0, -3.0], [0.9, 0.1]];
+        let e = Shape::Ellipse {
+            center: [0.5, -0.2],
+            semi_axes: [0.9, 0.4],
+            angle: 0.6,
+        };
+        let pts = [
+            [2.0, 1.0],
+            [0.5, -0.2],
+            [0.6, 0.0],
+            [-1.0, 0.3],
+            [0.5, 0.3],
+            [3.0, -3.0],
+            [0.9, 0.1],
+        ];
         for p in pts {
             // brute force over the boundary
             let mut best = f64::INFINITY;
@@ -142,10 +160,17 @@ mod tests {
 
     #[test]
     fn ellipse_barrier_is_circle_form_when_round() {
-        let e = Shape::Ellipse { center: [0.0, 0.0], semi_axes: [0.7, 0.7], angle: 1.0 };
-        let c = Shape::Circle { center: [0.0, 0.0], radius: 0.7 };
+        let e = Shape::Ellipse {
+            center: [0.0, 0.0],
+            semi_axes: [0.7, 0.7],
+            angle: 1.0,
+        };
+        let c = Shape::Circle {
+            center: [0.0, 0.0],
+            radius: 0.7,
+        };
         for p in [[0.1, 0.2], [1.0, -2.0]] {
-            assert!((e.barrier(p) - c.barrier(p)).abs() < 1e-12);
+            assert!((e.barrier_value(p) - c.barrier_value(p)).abs() < 1e-12);
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Closed-loop navigation: a planner ([`planner::NavPlanner`]) drives a walking plant
 //! ([`plant::Plant`]) from start to goal; [`run`] is the loop, [`metrics`] judges it,
 //! [`suite`] runs many scenarios and planners.
+pub mod ddmpc;
 pub mod gait;
 pub mod geometry;
 pub mod metrics;

@@ -2,31 +2,7 @@
 //! command the next landing, and time advance with events. The exact LIP world
 //! ([`crate::sim::lip::LipPlant`]) implements it; a physics simulation can too.
 
-use serde::{Deserialize, Serialize};
-
-/// A foot. The stance foot supports the robot during a step; the other one swings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Foot {
-    Left,
-    Right,
-}
-
-impl Foot {
-    /// The other foot.
-    pub fn other(self) -> Foot {
-        match self {
-            Foot::Left => Foot::Right,
-            Foot::Right => Foot::Left,
-        }
-    }
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Foot::Left => "left",
-            Foot::Right => "right",
-        }
-    }
-}
+pub use crate::lip::Stance as Foot;
 
 /// What the robot's estimator reports (possibly noisy).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -2,22 +2,14 @@
 //! end-of-step state from the measured state and the time left in the step, ask the planner for
 //! the next footstep, send it to the plant; measure the true path for the metrics.
 
-use super::geometry::Shape;
+use super::geometry::{Geometry, Shape};
 use super::metrics::{percentile, Outcome, RunMetrics};
 use super::plant::{Foot, Measurement, Plant, PlantEvent};
 use super::planner::{NavPlanner, PlanContext};
 use crate::sim::lip::lip_flow;
 use serde::{Deserialize, Serialize};
 
-/// A navigation task: start, goal and true obstacles.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct NavScenario {
-    pub name: String,
-    pub start: [f64; 2],
-    pub heading: f64,
-    pub goal: [f64; 2],
-    pub obstacles: Vec<Shape>,
-}
+pub use crate::scenario::Scenario as NavScenario;
 
 /// Timing and judging of a run.
 #[derive(Clone, Debug)]
@@ -158,7 +150,7 @@ impl<'a> Judge<'a> {
         }
         for s in &self.inflated {
             self.min_clear_inflated = self.min_clear_inflated.min(s.signed_distance(p));
-            self.enter |= s.barrier(p) < 0.0;
+            self.enter |= s.barrier_value(p) < 0.0;
         }
         if let Some(q) = self.last {
             self.path_length += ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();

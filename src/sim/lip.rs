@@ -3,7 +3,7 @@
 //! and the stance switches. The heading turns at a constant rate over each step by the commanded
 //! heading change. Optional seeded disturbances make the world differ from the planner's model.
 
-use crate::nav::geometry::Shape;
+use crate::nav::geometry::{Geometry, Shape};
 use crate::nav::plant::{Foot, Measurement, Plant, PlantEvent, Truth};
 use serde::{Deserialize, Serialize};
 
