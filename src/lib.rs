@@ -12,4 +12,5 @@ pub mod params;
 pub mod scenario;
 pub mod mpc;
 pub mod nav;
+pub mod report;
 pub mod sim;

@@ -1,0 +1,103 @@
+//! One self-contained HTML page: Table I per suite, then every run's map and time plots.
+
+use super::{escape, map::map_svg, plot::speed_and_heading};
+use crate::nav::metrics::TableRow;
+use crate::nav::run::RunResult;
+use std::fmt::Write;
+
+/// A group of runs shown under one Table I (a suite directory, or all single files).
+pub struct Section<'a> {
+    pub title: String,
+    pub table: Vec<TableRow>,
+    pub runs: Vec<&'a RunResult>,
+}
+
+fn opt(v: Option<f64>, d: usize) -> String {
+    v.map_or("–".into(), |x| format!("{x:.d$}"))
+}
+
+fn table_html(rows: &[TableRow]) -> String {
+    let mut s = String::from(
+        "<table><tr><th>Planner</th><th>Runs</th><th>Finish</th><th>Violate</th><th>Enter</th><th>Collide</th>\
+         <th>Fell</th><th>Planner errors</th><th>Mean time to goal (s)</th><th>Mean path (m)</th>\
+         <th>Min clearance (m)</th><th>Min clearance, inflated (m)</th><th>Solve p50 (ms)</th>\
+         <th>Solve p99 (ms)</th><th>Solve max (ms)</th><th>Iterations (mean / max)</th></tr>",
+    );
+    for r in rows {
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+             <td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.1} / {}</td></tr>",
+            escape(&r.planner),
+            r.runs,
+            r.finish,
+            r.violate,
+            r.enter,
+            r.collide,
+            r.fell,
+            r.planner_errors,
+            opt(r.mean_time_to_goal, 1),
+            opt(r.mean_path_length, 2),
+            r.min_clearance,
+            r.min_clearance_inflated,
+            r.solve_time_p50 * 1e3,
+            r.solve_time_p99 * 1e3,
+            r.solve_time_max * 1e3,
+            r.iterations_mean,
+            r.iterations_max
+        );
+    }
+    s + "</table>"
+}
+
+/// The whole report. `notes` are lines shown under the title (settings, wall time, ...).
+pub fn report(title: &str, notes: &[String], sections: &[Section], margin: f64, vx: [f64; 2]) -> String {
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>{}</title><style>\
+         body{{font-family:sans-serif;margin:1.5em;color:#222}} table{{border-collapse:collapse;margin:0.5em 0 1.5em}}\
+         td,th{{border:1px solid #bbb;padding:3px 7px;text-align:right}} td:first-child,th:first-child{{text-align:left}}\
+         th{{background:#f2f2f2}} .runs{{display:flex;flex-wrap:wrap;gap:14px}} .run{{border:1px solid #ddd;padding:6px}}\
+         .run p{{margin:2px 0;font-size:12px;max-width:420px}} .fail{{color:#b00}}</style></head><body><h1>{}</h1>",
+        escape(title),
+        escape(title)
+    );
+    for n in notes {
+        let _ = write!(s, "<p>{}</p>", escape(n));
+    }
+    s += "<p>Counts as in the paper's Table I: <b>finish</b> reached the goal; <b>violate</b> some planner cycle \
+          returned no solution meeting every constraint; <b>enter</b> the CoM entered an inflated obstacle; \
+          <b>collide</b> the robot touched a true obstacle. Maps: grey true obstacles, dashed inflated regions, blue \
+          CoM path, orange the planner's predicted paths, footsteps left red and right green, black square start, \
+          green circle the goal tolerance.</p>";
+    for sec in sections {
+        let _ = write!(s, "<h2>{}</h2>{}", escape(&sec.title), table_html(&sec.table));
+        s += "<div class=\"runs\">";
+        for run in &sec.runs {
+            let m = &run.metrics;
+            let _ = write!(s, "<div class=\"run\">{}", map_svg(run, margin, 420.0));
+            let status = match &m.reason {
+                Some(r) => format!("<p class=\"fail\">{}</p>", escape(r)),
+                None => String::new(),
+            };
+            let _ = write!(
+                s,
+                "{status}<p>path {:.2} m · time {} · clearance {:.3} m (inflated {:.3} m) · violating cycles {}/{} · solve p50 {:.3} ms, max {:.3} ms</p>",
+                m.path_length,
+                m.time_to_goal.map_or("–".into(), |t| format!("{t:.1} s")),
+                m.min_clearance,
+                m.min_clearance_inflated,
+                m.violating_cycles,
+                m.cycles,
+                m.solve_time_p50 * 1e3,
+                m.solve_time_max * 1e3
+            );
+            s += "<div>";
+            s += &speed_and_heading(run, vx, 420.0, 140.0);
+            s += "</div></div>";
+        }
+        s += "</div>";
+    }
+    s + "</body></html>"
+}
