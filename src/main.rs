@@ -15,11 +15,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Closed-loop navigation runs with Table I, pictures and an HTML report.
+    Navigate(cli::navigate::NavigateArgs),
+    /// Merge the results of `navigate --out` directories into one table and report.
+    Report(cli::report::ReportArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), String> = match cli.command {
+        Command::Navigate(a) => cli::navigate::run(a),
+        Command::Report(a) => cli::report::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -20,6 +20,9 @@ pub enum Outcome {
 /// Metrics of one run (the spec's section 5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunMetrics {
+    /// Group of the scenario (its directory name, or `files`); empty for a lone run.
+    #[serde(default)]
+    pub suite: String,
     pub scenario: String,
     pub planner: String,
     pub outcome: Outcome,
@@ -40,9 +43,10 @@ pub struct RunMetrics {
     pub time_to_goal: Option<f64>,
     /// Simulated time of the run.
     pub sim_time: f64,
-    /// Smallest signed distance (m) of the CoM to a true obstacle and to an inflated one.
-    pub min_clearance: f64,
-    pub min_clearance_inflated: f64,
+    /// Smallest signed distance (m) of the CoM to a true obstacle and to an inflated one
+    /// (none without obstacles).
+    pub min_clearance: Option<f64>,
+    pub min_clearance_inflated: Option<f64>,
     /// Planner solve-time percentiles over the run's cycles (s).
     pub solve_time_p50: f64,
     pub solve_time_p99: f64,
@@ -80,8 +84,8 @@ pub struct TableRow {
     pub mean_time_to_goal: Option<f64>,
     pub mean_path_length: Option<f64>,
     /// Smallest over all runs.
-    pub min_clearance: f64,
-    pub min_clearance_inflated: f64,
+    pub min_clearance: Option<f64>,
+    pub min_clearance_inflated: Option<f64>,
     /// Over all cycles of all runs.
     pub solve_time_p50: f64,
     pub solve_time_p99: f64,
@@ -116,11 +120,8 @@ pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]]) 
                 planner_errors: count(&|r| r.outcome == Outcome::PlannerError),
                 mean_time_to_goal: mean(&|r| r.time_to_goal.unwrap_or(f64::NAN)),
                 mean_path_length: mean(&|r| r.path_length),
-                min_clearance: idx.iter().map(|&i| runs[i].min_clearance).fold(f64::INFINITY, f64::min),
-                min_clearance_inflated: idx
-                    .iter()
-                    .map(|&i| runs[i].min_clearance_inflated)
-                    .fold(f64::INFINITY, f64::min),
+                min_clearance: idx.iter().filter_map(|&i| runs[i].min_clearance).reduce(f64::min),
+                min_clearance_inflated: idx.iter().filter_map(|&i| runs[i].min_clearance_inflated).reduce(f64::min),
                 solve_time_p50: percentile(&mut times, 50.0),
                 solve_time_p99: percentile(&mut times, 99.0),
                 solve_time_max: percentile(&mut times, 100.0),
@@ -144,7 +145,7 @@ pub fn format_table(rows: &[TableRow]) -> String {
     );
     for r in rows {
         s += &format!(
-            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>4} {:>6} {:>8} {:>7} {:>7.3} {:>7.3} {:>9.3} {:>9.3} {:>9.3} {:>6.1}\n",
+            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>6.1}\n",
             r.planner,
             r.runs,
             r.finish,
@@ -155,8 +156,8 @@ pub fn format_table(rows: &[TableRow]) -> String {
             r.planner_errors,
             opt(r.mean_time_to_goal, 1),
             opt(r.mean_path_length, 2),
-            r.min_clearance,
-            r.min_clearance_inflated,
+            opt(r.min_clearance, 3),
+            opt(r.min_clearance_inflated, 3),
             r.solve_time_p50 * 1e3,
             r.solve_time_p99 * 1e3,
             r.solve_time_max * 1e3,

@@ -1,10 +1,13 @@
 //! Closed-loop navigation: a planner ([`planner::NavPlanner`]) drives a walking plant
 //! ([`plant::Plant`]) from start to goal; [`run`] is the loop, [`metrics`] judges it,
-//! [`suite`] runs many scenarios and planners.
+//! [`suite`] runs many scenarios and planners, [`planners`] holds the compared planners.
+pub mod builtin;
 pub mod ddmpc;
 pub mod gait;
 pub mod geometry;
 pub mod metrics;
 pub mod plant;
 pub mod planner;
+pub mod planners;
 pub mod run;
+pub mod suite;

@@ -275,6 +275,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
     let mut times: Vec<f64> = trace.cycles.iter().map(|c| c.solve_time_s).collect();
     let n = trace.cycles.len();
     let metrics = RunMetrics {
+        suite: String::new(),
         scenario: scenario.name.clone(),
         planner: planner.name().to_string(),
         outcome,
@@ -287,8 +288,8 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         path_length: judge.path_length,
         time_to_goal,
         sim_time: plant.time(),
-        min_clearance: judge.min_clear,
-        min_clearance_inflated: judge.min_clear_inflated,
+        min_clearance: judge.min_clear.is_finite().then_some(judge.min_clear),
+        min_clearance_inflated: judge.min_clear_inflated.is_finite().then_some(judge.min_clear_inflated),
         solve_time_p50: percentile(&mut times, 50.0),
         solve_time_p99: percentile(&mut times, 99.0),
         solve_time_max: percentile(&mut times, 100.0),

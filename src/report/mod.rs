@@ -4,6 +4,7 @@
 pub mod html;
 pub mod map;
 pub mod plot;
+pub mod write;
 
 /// Escape text for XML/HTML.
 pub fn escape(s: &str) -> String {

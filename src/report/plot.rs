@@ -72,12 +72,18 @@ fn fmt_tick(v: f64, step: f64) -> String {
     format!("{v:.digits$}")
 }
 
-/// Longitudinal speed (with the speed limits) and heading of a run, like the paper's Fig. 5.
+/// Longitudinal speed (with the speed limits) and heading of a run, like the paper's Fig. 5:
+/// one SVG with the two charts stacked, each `w x h`.
 pub fn speed_and_heading(run: &RunResult, vx: [f64; 2], w: f64, h: f64) -> String {
     let t: Vec<f64> = run.trace.samples.iter().map(|s| s.t).collect();
     let v: Vec<f64> = run.trace.samples.iter().map(|s| s.forward_speed()).collect();
     let th: Vec<f64> = run.trace.samples.iter().map(|s| s.heading).collect();
-    line_chart("longitudinal speed", "m/s", &t, &v, &vx, w, h) + &line_chart("heading", "rad", &t, &th, &[], w, h)
+    let top = line_chart("longitudinal speed", "m/s", &t, &v, &vx, w, h);
+    let bottom = line_chart("heading", "rad", &t, &th, &[], w, h).replacen("<svg ", &format!("<svg y=\"{h:.0}\" "), 1);
+    format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0}" height="{:.0}">{top}{bottom}</svg>"#,
+        2.0 * h
+    )
 }
 
 #[cfg(test)]

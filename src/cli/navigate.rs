@@ -1,0 +1,254 @@
+//! `lipmpc navigate`: closed-loop runs of the planners on scenario files or directories
+//! (default: the built-in paper20 suite with all three planners).
+
+use lipmpc::nav::builtin;
+use lipmpc::nav::planners::{self, PLANNERS};
+use lipmpc::nav::run::NavScenario;
+use lipmpc::nav::suite::{self, Sim, SuiteConfig};
+use lipmpc::params::{MpcParams, RobotParams};
+use lipmpc::report::write::{tables, tables_text, write_runs, write_summary};
+use lipmpc::sim::lip::Disturbances;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct NavigateArgs {
+    /// Scenario files or directories of them (every `*.json`, sorted). Default: the built-in
+    /// paper20 suite.
+    pub inputs: Vec<PathBuf>,
+    /// Planners to run, comma-separated or repeated: lip-mpc, lip-mpc-original, dd-mpc, or all.
+    /// Default: lip-mpc for given inputs, all for the built-in suite.
+    #[arg(long, value_delimiter = ',')]
+    pub planner: Vec<String>,
+    /// World to simulate: `lip` (the exact LIP).
+    #[arg(long, default_value = "lip")]
+    pub sim: String,
+    /// Output directory for results, pictures and report.html.
+    #[arg(long, default_value = "navigate-out")]
+    pub out: PathBuf,
+    /// Runs in parallel (default: the number of CPUs).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Only this deterministic subset `i/n` of the runs (0 <= i < n); merge with `lipmpc report`.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Parameters file `{"robot": {...}, "mpc": {...}}` (missing fields take the defaults).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Turn on the disturbance preset: 5% taller CoM than planned, velocity kicks (0.2/s,
+    /// 0.1 m/s), 2 cm landing error, estimator noise. The options below override single parts.
+    #[arg(long)]
+    pub disturb: bool,
+    /// Base seed of the disturbances (each scenario derives its own).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// True CoM height of the simulated robot (m); the planner keeps its own.
+    #[arg(long)]
+    pub plant_com_height: Option<f64>,
+    /// Velocity kicks per second.
+    #[arg(long)]
+    pub kick_rate: Option<f64>,
+    /// Standard deviation of a kick per axis (m/s).
+    #[arg(long)]
+    pub kick_sigma: Option<f64>,
+    /// Standard deviation of the landing error per axis (m).
+    #[arg(long)]
+    pub landing_error: Option<f64>,
+    /// Measurement noise on CoM position (m).
+    #[arg(long)]
+    pub noise_position: Option<f64>,
+    /// Measurement noise on CoM velocity (m/s).
+    #[arg(long)]
+    pub noise_velocity: Option<f64>,
+    /// Measurement noise on heading (rad).
+    #[arg(long)]
+    pub noise_heading: Option<f64>,
+}
+
+fn load_params(path: &Option<PathBuf>) -> Result<(RobotParams, MpcParams), String> {
+    let Some(p) = path else { return Ok((RobotParams::default(), MpcParams::default())) };
+    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    let v = lipmpc::input::parse_text(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+    let obj = lipmpc::input::object(&v, "").map_err(|e| format!("{}: {e}", p.display()))?;
+    let robot = match obj.get("robot") {
+        Some(r) => RobotParams::from_json(r, "robot").map_err(|e| format!("{}: {e}", p.display()))?,
+        None => RobotParams::default(),
+    };
+    let mpc = match obj.get("mpc") {
+        Some(m) => MpcParams::from_json(m, "mpc").map_err(|e| format!("{}: {e}", p.display()))?,
+        None => MpcParams::default(),
+    };
+    Ok((robot, mpc))
+}
+
+/// Scenario groups: each directory is a suite named after it; loose files form `files`.
+fn load_inputs(inputs: &[PathBuf]) -> Result<Vec<(String, Vec<NavScenario>)>, String> {
+    if inputs.is_empty() {
+        return Ok(vec![("paper20".to_string(), builtin::paper20()?)]);
+    }
+    let mut groups: Vec<(String, Vec<NavScenario>)> = Vec::new();
+    let mut files = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let list = NavScenario::load_dir(p)?;
+            if list.is_empty() {
+                return Err(format!("{}: no *.json scenario files", p.display()));
+            }
+            groups.push((dir_name(p), list));
+        } else {
+            files.push(NavScenario::load(p)?);
+        }
+    }
+    if !files.is_empty() {
+        groups.push(("files".to_string(), files));
+    }
+    for (g, list) in &groups {
+        let mut names: Vec<&str> = list.iter().map(|s| s.name.as_str()).collect();
+        names.sort();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return Err(format!("two scenarios named `{}` in {g}: names must be unique", w[0]));
+        }
+    }
+    Ok(groups)
+}
+
+fn dir_name(p: &Path) -> String {
+    let canon = p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+    canon.file_name().map_or("suite".into(), |n| n.to_string_lossy().into_owned())
+}
+
+fn planners_asked(args: &NavigateArgs) -> Result<Vec<String>, String> {
+    let mut out: Vec<String> = Vec::new();
+    let asked: Vec<String> = if args.planner.is_empty() {
+        if args.inputs.is_empty() {
+            vec!["all".into()]
+        } else {
+            vec!["lip-mpc".into()]
+        }
+    } else {
+        args.planner.clone()
+    };
+    for p in asked {
+        let p = p.trim().to_string();
+        let names: Vec<String> = if p == "all" { PLANNERS.iter().map(|s| s.to_string()).collect() } else { vec![p] };
+        for n in names {
+            if !PLANNERS.contains(&n.as_str()) {
+                return Err(format!("--planner: unknown planner `{n}` (expected one of {}, or all)", PLANNERS.join(", ")));
+            }
+            if !out.contains(&n) {
+                out.push(n);
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn disturbances(args: &NavigateArgs, planner_height: f64) -> Result<Disturbances, String> {
+    let mut d = if args.disturb { Disturbances::preset(args.seed, planner_height) } else { Disturbances { seed: args.seed, ..Disturbances::default() } };
+    if let Some(h) = args.plant_com_height {
+        d.com_height = Some(h);
+    }
+    let set = |slot: &mut f64, v: Option<f64>| {
+        if let Some(v) = v {
+            *slot = v;
+        }
+    };
+    set(&mut d.kick_rate, args.kick_rate);
+    set(&mut d.kick_sigma, args.kick_sigma);
+    set(&mut d.landing_sigma, args.landing_error);
+    set(&mut d.noise_position, args.noise_position);
+    set(&mut d.noise_velocity, args.noise_velocity);
+    set(&mut d.noise_heading, args.noise_heading);
+    d.validate()?;
+    Ok(d)
+}
+
+/// A one-line progress bar on stderr.
+fn draw_progress(done: usize, total: usize, start: Instant) {
+    let width = 30;
+    let filled = done * width / total.max(1);
+    let mut e = std::io::stderr().lock();
+    let _ = write!(
+        e,
+        "\r[{}{}] {done}/{total} runs, {:.1} s",
+        "#".repeat(filled),
+        " ".repeat(width - filled),
+        start.elapsed().as_secs_f64()
+    );
+    if done == total {
+        let _ = writeln!(e);
+    }
+    let _ = e.flush();
+}
+
+pub fn run(args: NavigateArgs) -> Result<(), String> {
+    let sim = match args.sim.as_str() {
+        "lip" => Sim::Lip,
+        other => return Err(format!("--sim: unknown or unavailable world `{other}` (available: lip)")),
+    };
+    let (robot, mpc) = load_params(&args.params)?;
+    let planners = planners_asked(&args)?;
+    for p in &planners {
+        planners::make(p, &robot, &mpc).map_err(|e| format!("planner {p}: {e}"))?;
+    }
+    let groups = load_inputs(&args.inputs)?;
+    let mut cfg = SuiteConfig::new(robot, mpc);
+    cfg.sim = sim;
+    cfg.disturbances = disturbances(&args, robot.com_height)?;
+    let mut jobs = suite::jobs(&groups, &planners);
+    let total_all = jobs.len();
+    if let Some(s) = &args.shard {
+        let (i, n) = suite::parse_shard(s)?;
+        jobs = suite::shard(jobs, i, n);
+    }
+    let threads = match args.jobs {
+        Some(0) => return Err("--jobs must be at least 1".into()),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let show = !args.quiet && jobs.len() > 1 && std::io::stdout().is_terminal() && std::io::stderr().is_terminal();
+    let start = Instant::now();
+    let progress = |done: usize, total: usize| {
+        if show {
+            draw_progress(done, total, start);
+        }
+    };
+    if show {
+        draw_progress(0, jobs.len(), start);
+    }
+    let results = suite::run_all(&jobs, &cfg, threads, &progress);
+    let wall = start.elapsed().as_secs_f64();
+    let mut stdout = std::io::stdout().lock();
+    for r in &results {
+        let line = serde_json::to_string(&r.metrics).map_err(|e| format!("serialising metrics: {e}"))?;
+        writeln!(stdout, "{line}").map_err(|e| format!("stdout: {e}"))?;
+    }
+    let t = tables(&results, &planners);
+    if results.len() > 1 {
+        writeln!(stdout, "\n{}", tables_text(&t)).map_err(|e| format!("stdout: {e}"))?;
+    }
+    let d = &cfg.disturbances;
+    let mut notes = vec![
+        format!("{} runs{} in {wall:.1} s wall time on {threads} threads; world: {}.", results.len(),
+            if jobs.len() < total_all { format!(" (shard {} of {total_all})", args.shard.as_deref().unwrap_or("")) } else { String::new() },
+            args.sim),
+        format!("Planners: {}.", planners.join(", ")),
+    ];
+    notes.push(if d.any() {
+        format!("Disturbances (seed {}): plant CoM height {}, kicks {}/s of {} m/s, landing error {} m, noise {} m / {} m/s / {} rad.",
+            d.seed, d.com_height.map_or(format!("{} (as planned)", robot.com_height), |h| format!("{h}")),
+            d.kick_rate, d.kick_sigma, d.landing_sigma, d.noise_position, d.noise_velocity, d.noise_heading)
+    } else {
+        "No disturbances: the plant is the planner's exact LIP.".to_string()
+    });
+    write_runs(&args.out, &results, mpc.safety_margin, mpc.vx)?;
+    write_summary(&args.out, &results, &planners, &notes, mpc.safety_margin, mpc.vx)?;
+    if !args.quiet {
+        eprintln!("lipmpc: {} runs in {wall:.1} s; report: {}", results.len(), args.out.join("report.html").display());
+    }
+    Ok(())
+}
