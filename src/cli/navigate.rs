@@ -191,11 +191,11 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
         other => return Err(format!("--sim: unknown or unavailable world `{other}` (available: lip)")),
     };
     let (robot, mpc) = load_params(&args.params)?;
+    let groups = load_inputs(&args.inputs)?;
     let planners = planners_asked(&args)?;
     for p in &planners {
         planners::make(p, &robot, &mpc).map_err(|e| format!("planner {p}: {e}"))?;
     }
-    let groups = load_inputs(&args.inputs)?;
     let mut cfg = SuiteConfig::new(robot, mpc);
     cfg.sim = sim;
     cfg.disturbances = disturbances(&args, robot.com_height)?;
