@@ -227,7 +227,9 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
                 break;
             }
         }
-        for _ in 0..cfg.substeps {
+        for j in 0..cfg.substeps {
+            // time from the tick count: no drift from summing dt
+            let now = (cycle * cfg.substeps + j + 1) as f64 * dt;
             events.clear();
             plant.advance(dt, &mut events);
             let truth = plant.truth();
@@ -262,7 +264,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
                 break;
             }
             if ((p[0] - scenario.goal[0]).powi(2) + (p[1] - scenario.goal[1]).powi(2)).sqrt() < cfg.goal_tolerance {
-                time_to_goal = Some(plant.time());
+                time_to_goal = Some(now);
                 outcome = Some(Outcome::Finished);
                 break;
             }

@@ -69,6 +69,8 @@ pub fn line_chart(title: &str, unit: &str, t: &[f64], y: &[f64], bands: &[f64], 
 
 fn fmt_tick(v: f64, step: f64) -> String {
     let digits = if step >= 1.0 { 0 } else { (-step.log10().floor()) as usize };
+    // no "-0.0" for a tick that is zero up to rounding
+    let v = if v.abs() < 1e-9 * step { 0.0 } else { v };
     format!("{v:.digits$}")
 }
 
