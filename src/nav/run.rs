@@ -303,3 +303,102 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
     };
     RunResult { metrics, scenario: scenario.clone(), trace }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav::planner::{PlanError, SolveStats, StepCommand};
+    use crate::scenario::Start;
+    use crate::sim::lip::{Disturbances, LipPlant, LipPlantConfig};
+
+    /// Steps in place (landing under the predicted CoM) and fails from `fail_at` seconds on.
+    struct InPlace {
+        fail_at: f64,
+    }
+
+    impl NavPlanner for InPlace {
+        fn name(&self) -> &str {
+            "in-place"
+        }
+        fn plan(&mut self, ctx: &PlanContext) -> Result<StepCommand, PlanError> {
+            if ctx.time >= self.fail_at {
+                return Err(PlanError("gave up".into()));
+            }
+            Ok(StepCommand {
+                landing: [ctx.state[0], ctx.state[2]],
+                heading_change: 0.0,
+                stats: SolveStats { status: "optimal".into(), feasible: true, iterations: 1, solve_time_s: 0.0, max_violation: 0.0 },
+                predicted: vec![],
+            })
+        }
+    }
+
+    fn setup() -> (NavScenario, LipPlant, LoopConfig) {
+        let s = NavScenario {
+            name: "t".into(),
+            start: Start { position: [0.0, 0.0], heading: 0.0 },
+            goal: [5.0, 0.0],
+            obstacles: vec![Shape::Circle { center: [0.0, 1.0], radius: 0.3 }],
+        };
+        let pc = LipPlantConfig {
+            com_height: 1.0,
+            gravity: 9.81,
+            step_duration: 0.4,
+            fall_distance: 0.6,
+            collision_growth: 0.2,
+            disturbances: Disturbances::default(),
+        };
+        let plant = LipPlant::new(&pc, s.start.position, s.start.heading, &s.obstacles);
+        (s, plant, LoopConfig { max_time: 2.0, ..LoopConfig::default() })
+    }
+
+    #[test]
+    fn planner_error_ends_the_run_with_its_reason() {
+        let (s, mut plant, cfg) = setup();
+        let r = run(&s, &mut InPlace { fail_at: 0.2 }, &mut plant, &cfg);
+        assert_eq!(r.metrics.outcome, Outcome::PlannerError);
+        assert!(r.metrics.reason.as_deref().unwrap().contains("gave up"));
+        assert_eq!(r.metrics.cycles, 4);
+        assert!(!r.metrics.finish);
+    }
+
+    #[test]
+    fn standing_still_times_out_with_distances_and_steps() {
+        let (s, mut plant, cfg) = setup();
+        let r = run(&s, &mut InPlace { fail_at: f64::INFINITY }, &mut plant, &cfg);
+        let m = &r.metrics;
+        assert_eq!(m.outcome, Outcome::Timeout);
+        assert_eq!(m.cycles, 40, "20 Hz for 2 s");
+        assert_eq!(m.steps, 5, "a step every 0.4 s");
+        assert_eq!(m.path_length, 0.0);
+        // CoM at the origin: 0.7 m from the circle, 0.3 m from its inflated region
+        assert!((m.min_clearance.unwrap() - 0.7).abs() < 1e-12);
+        assert!((m.min_clearance_inflated.unwrap() - 0.3).abs() < 1e-12);
+        assert!(!m.enter && !m.collide && !m.violate);
+        let feet: Vec<Foot> = r.trace.footsteps.iter().map(|f| f.foot).collect();
+        assert_eq!(feet, [Foot::Right, Foot::Left, Foot::Right, Foot::Left, Foot::Right, Foot::Left]);
+    }
+
+    #[test]
+    fn prediction_is_the_true_end_of_step_state_in_the_exact_world() {
+        let (_, mut plant, cfg) = setup();
+        plant.command([-0.1, 0.05], 0.1);
+        let mut ev = Vec::new();
+        for _ in 0..40 {
+            plant.advance(0.01, &mut ev);
+        }
+        // mid-step on the new foot, with some velocity
+        for _ in 0..13 {
+            plant.advance(0.01, &mut ev);
+        }
+        let m = plant.measure();
+        let x0 = predict_end_of_step(&m, &cfg);
+        for _ in 0..27 {
+            plant.advance(0.01, &mut ev);
+        }
+        let Some(PlantEvent::Landed { com, heading, .. }) = ev.last() else { panic!("{ev:?}") };
+        for (a, b) in [x0[0], x0[1], x0[2], x0[3], x0[4]].iter().zip([com[0], com[1], com[2], com[3], *heading]) {
+            assert!((a - b).abs() < 1e-9, "{x0:?} vs {com:?}");
+        }
+    }
+}
