@@ -15,6 +15,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Solve one LIP-MPC problem file and print the solution as JSON.
+    Solve(cli::solve::SolveArgs),
     /// Closed-loop navigation runs with Table I, pictures and an HTML report.
     Navigate(cli::navigate::NavigateArgs),
     /// Merge the results of `navigate --out` directories into one table and report.
@@ -24,6 +26,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), String> = match cli.command {
+        Command::Solve(a) => cli::solve::run(a),
         Command::Navigate(a) => cli::navigate::run(a),
         Command::Report(a) => cli::report::run(a),
     };

@@ -190,8 +190,13 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
         "lip" => Sim::Lip,
         other => return Err(format!("--sim: unknown or unavailable world `{other}` (available: lip)")),
     };
-    let (robot, mpc) = load_params(&args.params)?;
-    let groups = load_inputs(&args.inputs)?;
+    // refused input files exit with code 2, as for `solve`
+    let refuse = |e: String| -> ! {
+        eprintln!("lipmpc: error: {e}");
+        std::process::exit(2)
+    };
+    let (robot, mpc) = load_params(&args.params).unwrap_or_else(|e| refuse(e));
+    let groups = load_inputs(&args.inputs).unwrap_or_else(|e| refuse(e));
     let planners = planners_asked(&args)?;
     for p in &planners {
         planners::make(p, &robot, &mpc).map_err(|e| format!("planner {p}: {e}"))?;

@@ -5,6 +5,7 @@ pub mod builtin;
 pub mod ddmpc;
 pub mod gait;
 pub mod geometry;
+pub mod lipmpc;
 pub mod metrics;
 pub mod plant;
 pub mod planner;

@@ -22,7 +22,11 @@ pub const FEASIBILITY_TOL: f64 = 1e-6;
 /// turns off its heading cost and maneuverability rows; `dd-mpc` uses its cost, limits, DCBFs.
 pub fn make(name: &str, robot: &RobotParams, mpc: &MpcParams) -> Result<Box<dyn NavPlanner>, String> {
     match name {
-        "lip-mpc" | "lip-mpc-original" => Err("TEMP: waiting for the formulation planner".into()),
+        "lip-mpc" => Ok(Box::new(super::lipmpc::LipMpcPlanner::new(name, robot, mpc)?)),
+        "lip-mpc-original" => {
+            let m = MpcParams { heading_cost: false, maneuverability: false, ..*mpc };
+            Ok(Box::new(super::lipmpc::LipMpcPlanner::new(name, robot, &m)?))
+        }
         "dd-mpc" => Ok(Box::new(DdMpcPlanner::new(robot, mpc)?)),
         other => Err(format!("unknown planner `{other}` (expected one of {})", PLANNERS.join(", "))),
     }
