@@ -5,7 +5,6 @@ use super::planner::{NavPlanner, PlanContext, PlanError, SolveStats, StepCommand
 use crate::mpc::planner::{Planner, FEASIBILITY_TOL};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
-use stageipm::Status;
 
 pub struct LipMpcPlanner {
     name: String,
@@ -36,7 +35,8 @@ impl NavPlanner for LipMpcPlanner {
             heading_change: u0[2],
             stats: SolveStats {
                 status: plan.status_str().to_string(),
-                feasible: plan.status == Status::Optimal && plan.max_violation <= FEASIBILITY_TOL,
+                // the returned point meets every row (recomputed from the controls), optimal or not
+                feasible: plan.max_violation <= FEASIBILITY_TOL,
                 iterations: plan.iterations,
                 solve_time_s: plan.solve_time_s,
                 max_violation: plan.max_violation,

@@ -37,6 +37,10 @@ pub struct RunMetrics {
     /// The robot touched a true obstacle (LIP world: CoM inside the true obstacle grown by 0.2 m).
     pub collide: bool,
     pub fell: bool,
+    /// The CoM was inside an inflated obstacle at some touchdown (the instants the DCBF
+    /// constrains); `enter` also counts the motion within steps.
+    #[serde(default)]
+    pub enter_at_steps: bool,
     /// Length of the CoM path (m).
     pub path_length: f64,
     /// Simulated time at which the goal was reached.
@@ -79,6 +83,8 @@ pub struct TableRow {
     pub enter: usize,
     pub collide: usize,
     pub fell: usize,
+    #[serde(default)]
+    pub enter_at_steps: usize,
     pub planner_errors: usize,
     /// Mean over finished runs.
     pub mean_time_to_goal: Option<f64>,
@@ -117,6 +123,7 @@ pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]]) 
                 enter: count(&|r| r.enter),
                 collide: count(&|r| r.collide),
                 fell: count(&|r| r.fell),
+                enter_at_steps: count(&|r| r.enter_at_steps),
                 planner_errors: count(&|r| r.outcome == Outcome::PlannerError),
                 mean_time_to_goal: mean(&|r| r.time_to_goal.unwrap_or(f64::NAN)),
                 mean_path_length: mean(&|r| r.path_length),
@@ -139,19 +146,20 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 /// Table I as plain text (the paper's four counts first).
 pub fn format_table(rows: &[TableRow]) -> String {
     let mut s = format!(
-        "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>6}\n",
-        "Planner", "Runs", "Finish", "Violate", "Enter", "Collide", "Fell", "Errors", "T_goal/s", "Path/m",
+        "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>6}\n",
+        "Planner", "Runs", "Finish", "Violate", "Enter", "Collide", "Enter@T", "Fell", "Errors", "T_goal/s", "Path/m",
         "Clr/m", "ClrInf", "p50/ms", "p99/ms", "max/ms", "Iters"
     );
     for r in rows {
         s += &format!(
-            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>6.1}\n",
+            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>6.1}\n",
             r.planner,
             r.runs,
             r.finish,
             r.violate,
             r.enter,
             r.collide,
+            r.enter_at_steps,
             r.fell,
             r.planner_errors,
             opt(r.mean_time_to_goal, 1),

@@ -24,7 +24,8 @@ pub struct PlanContext<'a> {
 pub struct SolveStats {
     /// Solver status (`optimal`, `infeasible`, ...).
     pub status: String,
-    /// The returned point meets every constraint of the planner's problem (to 1e-6).
+    /// The returned point meets every constraint of the planner's problem (to 1e-6), whatever
+    /// the status (a feasible point at the iteration limit counts as meeting them).
     pub feasible: bool,
     pub iterations: usize,
     pub solve_time_s: f64,

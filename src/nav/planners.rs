@@ -145,7 +145,8 @@ impl NavPlanner for DdMpcPlanner {
             return Err(PlanError(format!("DD-MPC returned non-finite controls (status {})", status.as_str())));
         }
         let max_violation = self.problem.max_violation(&controls);
-        let feasible = status == Status::Optimal && max_violation <= FEASIBILITY_TOL;
+        // the returned point meets every row (recomputed from the controls), optimal or not
+        let feasible = max_violation <= FEASIBILITY_TOL;
         if status != Status::NumericalError {
             self.previous = Some((ctx.stance, controls.clone()));
         }

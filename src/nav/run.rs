@@ -128,6 +128,7 @@ struct Judge<'a> {
     min_clear: f64,
     min_clear_inflated: f64,
     enter: bool,
+    enter_at_steps: bool,
     path_length: f64,
     last: Option<[f64; 2]>,
 }
@@ -140,10 +141,15 @@ impl<'a> Judge<'a> {
             min_clear: f64::INFINITY,
             min_clear_inflated: f64::INFINITY,
             enter: false,
+            enter_at_steps: false,
             path_length: 0.0,
             last: None,
         }
     }
+    fn touchdown(&mut self, p: [f64; 2]) {
+        self.enter_at_steps |= self.inflated.iter().any(|s| s.barrier_value(p) < 0.0);
+    }
+
     fn see(&mut self, p: [f64; 2]) {
         for s in self.true_shapes {
             self.min_clear = self.min_clear.min(s.signed_distance(p));
@@ -184,6 +190,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
     let mut fell = false;
     let mut cycle = 0usize;
     let mut plan_this_step = true;
+    let mut sim_time = 0.0;
     while outcome.is_none() {
         let t = cycle as f64 * period;
         if t >= cfg.max_time - 1e-9 {
@@ -230,6 +237,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         for j in 0..cfg.substeps {
             // time from the tick count: no drift from summing dt
             let now = (cycle * cfg.substeps + j + 1) as f64 * dt;
+            sim_time = now;
             events.clear();
             plant.advance(dt, &mut events);
             let truth = plant.truth();
@@ -246,6 +254,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
                             heading: *heading,
                             heading_change: *heading_change,
                         });
+                        judge.touchdown([com[0], com[2]]);
                         plan_this_step = true;
                     }
                     PlantEvent::Collision { time, obstacle } => {
@@ -287,9 +296,10 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         enter: judge.enter,
         collide,
         fell,
+        enter_at_steps: judge.enter_at_steps,
         path_length: judge.path_length,
         time_to_goal,
-        sim_time: plant.time(),
+        sim_time,
         min_clearance: judge.min_clear.is_finite().then_some(judge.min_clear),
         min_clearance_inflated: judge.min_clear_inflated.is_finite().then_some(judge.min_clear_inflated),
         solve_time_p50: percentile(&mut times, 50.0),

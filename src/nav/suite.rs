@@ -116,6 +116,7 @@ fn failed(job: &Job, reason: String) -> RunResult {
             enter: false,
             collide: false,
             fell: false,
+            enter_at_steps: false,
             path_length: 0.0,
             time_to_goal: None,
             sim_time: 0.0,

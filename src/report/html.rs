@@ -19,14 +19,14 @@ fn opt(v: Option<f64>, d: usize) -> String {
 fn table_html(rows: &[TableRow]) -> String {
     let mut s = String::from(
         "<table><tr><th>Planner</th><th>Runs</th><th>Finish</th><th>Violate</th><th>Enter</th><th>Collide</th>\
-         <th>Fell</th><th>Planner errors</th><th>Mean time to goal (s)</th><th>Mean path (m)</th>\
+         <th>Enter at touchdowns</th><th>Fell</th><th>Planner errors</th><th>Mean time to goal (s)</th><th>Mean path (m)</th>\
          <th>Min clearance (m)</th><th>Min clearance, inflated (m)</th><th>Solve p50 (ms)</th>\
          <th>Solve p99 (ms)</th><th>Solve max (ms)</th><th>Iterations (mean / max)</th></tr>",
     );
     for r in rows {
         let _ = write!(
             s,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
              <td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.1} / {}</td></tr>",
             escape(&r.planner),
             r.runs,
@@ -34,6 +34,7 @@ fn table_html(rows: &[TableRow]) -> String {
             r.violate,
             r.enter,
             r.collide,
+            r.enter_at_steps,
             r.fell,
             r.planner_errors,
             opt(r.mean_time_to_goal, 1),
@@ -68,7 +69,8 @@ pub fn report(title: &str, notes: &[String], sections: &[Section], margin: f64, 
     }
     s += "<p>Counts as in the paper's Table I: <b>finish</b> reached the goal; <b>violate</b> some planner cycle \
           returned no solution meeting every constraint; <b>enter</b> the CoM entered an inflated obstacle; \
-          <b>collide</b> the robot touched a true obstacle. Maps: grey true obstacles, dashed inflated regions, blue \
+          <b>collide</b> the robot touched a true obstacle (LIP world: the CoM inside the true obstacle grown by 0.2 m); \
+          <b>enter at touchdowns</b> counts entries at the step ends only, the instants the DCBF constrains. Maps: grey true obstacles, dashed inflated regions, blue \
           CoM path, orange the planner's predicted paths, footsteps left red and right green, black square start, \
           green circle the goal tolerance.</p>";
     for sec in sections {

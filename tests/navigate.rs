@@ -1,0 +1,263 @@
+//! Closed-loop navigation in the exact LIP world: goal reaching, avoidance, executed steps that
+//! satisfy the MPC's rows, determinism, parallel runs, and the command line.
+
+use lipmpc::lip::Stance;
+use lipmpc::nav::metrics::Outcome;
+use lipmpc::nav::run::{NavScenario, RunResult};
+use lipmpc::nav::suite::{self, Job, SuiteConfig};
+use lipmpc::obstacle::Obstacle;
+use lipmpc::params::{MpcParams, RobotParams};
+use lipmpc::scenario::Start;
+use lipmpc::sim::lip::Disturbances;
+use std::f64::consts::FRAC_PI_4;
+use std::path::Path;
+use std::process::Command;
+
+fn scenario(name: &str, obstacles: Vec<Obstacle>) -> NavScenario {
+    NavScenario {
+        name: name.into(),
+        start: Start { position: [0.0, 0.0], heading: FRAC_PI_4 },
+        goal: [6.0, 6.0],
+        obstacles,
+    }
+}
+
+fn run(s: &NavScenario, planner: &str, cfg: &SuiteConfig) -> RunResult {
+    suite::run_job(&Job { suite: "test".into(), scenario: s.clone(), planner: planner.into() }, cfg)
+}
+
+fn exact() -> SuiteConfig {
+    SuiteConfig::new(RobotParams::default(), MpcParams::default())
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Every executed step (not the initial stance) satisfies the reach, turning and velocity rows
+/// of spec §2 in the true motion, and the stance alternates.
+fn check_steps(r: &RunResult, mpc: &MpcParams) {
+    let f = &r.trace.footsteps;
+    assert!(f.len() > 5, "too few steps: {}", f.len());
+    assert_eq!(f[0].foot, Stance::Right, "the first stance foot is the right one");
+    let tol = 1e-6;
+    for i in 1..f.len() {
+        assert_eq!(f[i].foot, f[i - 1].foot.other(), "stance alternates at step {i}");
+        let reach = dist([f[i].com[0], f[i].com[2]], f[i].position);
+        assert!(reach <= mpc.leg_reach + tol, "step {i}: reach {reach}");
+        assert!(f[i].heading_change.abs() <= mpc.turn_rate_max + tol, "step {i}: turn {}", f[i].heading_change);
+        if i + 1 < f.len() {
+            // the state at the end of the step on foot i
+            let (c, th) = (f[i + 1].com, f[i + 1].heading);
+            let lon = th.cos() * c[1] + th.sin() * c[3];
+            let lat = -th.sin() * c[1] + th.cos() * c[3];
+            let lat = if f[i].foot == Stance::Right { lat } else { -lat };
+            assert!(lon >= mpc.vx[0] - tol && lon <= mpc.vx[1] + tol, "step {i}: forward speed {lon}");
+            assert!(lat >= mpc.vy[0] - tol && lat <= mpc.vy[1] + tol, "step {i}: lateral speed {lat}");
+            assert!((th - f[i].heading - f[i].heading_change).abs() < 1e-9, "step {i}: heading turned as commanded");
+        }
+    }
+}
+
+#[test]
+fn empty_map_straight_to_goal_at_walking_speed() {
+    let cfg = exact();
+    let s = scenario("empty", vec![]);
+    let r = run(&s, "lip-mpc", &cfg);
+    let m = &r.metrics;
+    assert_eq!(m.outcome, Outcome::Finished, "{:?}", m.reason);
+    assert!(!m.violate && !m.enter && !m.collide);
+    let straight = dist(s.start.position, s.goal) - 0.5;
+    assert!(m.path_length < 1.1 * straight, "path {} vs straight {straight}", m.path_length);
+    let speed = m.path_length / m.time_to_goal.unwrap();
+    assert!((0.4..=0.8).contains(&speed), "mean speed {speed}");
+    // straight-ish: the CoM never strays more than 0.3 m from the start-goal line
+    let n = [-FRAC_PI_4.sin(), FRAC_PI_4.cos()];
+    for p in &r.trace.samples {
+        assert!((n[0] * p.com[0] + n[1] * p.com[2]).abs() < 0.3);
+    }
+    check_steps(&r, &cfg.mpc);
+}
+
+#[test]
+fn goes_around_an_obstacle_on_the_straight_line() {
+    let cfg = exact();
+    let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
+    for planner in ["lip-mpc", "lip-mpc-original"] {
+        let r = run(&s, planner, &cfg);
+        let m = &r.metrics;
+        assert_eq!(m.outcome, Outcome::Finished, "{planner}: {:?}", m.reason);
+        assert!(!m.collide, "{planner}: collided");
+        // The DCBF constrains the step ends: there the CoM is never inside the inflated region.
+        assert!(!m.enter_at_steps, "{planner}: inside the inflated region at a touchdown");
+        // Within a step the CoM swings sideways and may graze the inflated region by a few cm
+        // (the paper's "enter" without "collide"), never more.
+        let c = m.min_clearance_inflated.unwrap();
+        assert!(c > -0.05, "{planner}: {c} m into the inflated region");
+        assert!(m.min_clearance.unwrap() > 0.35, "{planner}");
+        // it did go around: the path is longer than straight
+        assert!(m.path_length > dist(s.start.position, s.goal) - 0.5 + 0.1, "{planner}");
+        assert!(!m.violate, "{planner}: every cycle returned a point meeting every row");
+        check_steps(&r, &cfg.mpc);
+    }
+}
+
+#[test]
+fn dd_mpc_baseline_reaches_the_goal_on_an_empty_map() {
+    let cfg = exact();
+    let r = run(&scenario("empty", vec![]), "dd-mpc", &cfg);
+    assert_eq!(r.metrics.outcome, Outcome::Finished, "{:?}", r.metrics.reason);
+    let f = &r.trace.footsteps;
+    for i in 1..f.len() {
+        assert_eq!(f[i].foot, f[i - 1].foot.other());
+        assert!(dist([f[i].com[0], f[i].com[2]], f[i].position) <= cfg.mpc.leg_reach + 1e-9, "clipped to reach");
+    }
+}
+
+/// Only what does not depend on wall time: the motion, the steps and the solver's answers.
+fn fingerprint(r: &RunResult) -> String {
+    let cycles: Vec<_> = r.trace.cycles.iter().map(|c| (c.t, &c.status, c.iterations, c.landing, c.heading_change)).collect();
+    serde_json::to_string(&(&r.trace.samples, &r.trace.footsteps, cycles, &r.metrics.outcome, r.metrics.path_length)).unwrap()
+}
+
+#[test]
+fn same_seed_same_run_bit_for_bit() {
+    let mut cfg = exact();
+    cfg.disturbances = Disturbances::preset(42, 1.0);
+    let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
+    let a = run(&s, "lip-mpc", &cfg);
+    let b = run(&s, "lip-mpc", &cfg);
+    assert_eq!(fingerprint(&a), fingerprint(&b));
+    cfg.disturbances.seed = 43;
+    let c = run(&s, "lip-mpc", &cfg);
+    assert_ne!(fingerprint(&a), fingerprint(&c), "another seed gives another run");
+    // disturbed motion differs from the exact one
+    let e = run(&s, "lip-mpc", &exact());
+    assert_ne!(fingerprint(&a), fingerprint(&e));
+}
+
+#[test]
+fn parallel_runs_give_the_same_results_in_the_same_order() {
+    let mut cfg = exact();
+    cfg.disturbances = Disturbances::preset(1, 1.0);
+    let groups = vec![(
+        "g".to_string(),
+        vec![
+            scenario("a", vec![]),
+            scenario("b", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]),
+            scenario("c", vec![Obstacle::Ellipse { center: [2.0, 2.5], semi_axes: [0.7, 0.3], angle: 0.3 }]),
+        ],
+    )];
+    let planners: Vec<String> = ["lip-mpc", "dd-mpc"].iter().map(|s| s.to_string()).collect();
+    let jobs = suite::jobs(&groups, &planners);
+    let one = suite::run_all(&jobs, &cfg, 1, &|_, _| {});
+    let three = suite::run_all(&jobs, &cfg, 3, &|_, _| {});
+    assert_eq!(one.len(), 6);
+    for (a, b) in one.iter().zip(&three) {
+        assert_eq!((&a.metrics.scenario, &a.metrics.planner), (&b.metrics.scenario, &b.metrics.planner));
+        assert_eq!(fingerprint(a), fingerprint(b));
+    }
+}
+
+#[test]
+fn unknown_planner_is_a_failed_run_with_its_reason() {
+    let r = run(&scenario("a", vec![]), "no-such-planner", &exact());
+    assert_eq!(r.metrics.outcome, Outcome::PlannerError);
+    assert!(r.metrics.reason.as_deref().unwrap().contains("no-such-planner"));
+}
+
+fn lipmpc() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_lipmpc"))
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("lipmpc-nav-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn cli_suite_writes_results_pictures_and_report_and_shards_merge() {
+    let dir = tmp("suite");
+    let maps = dir.join("maps-in");
+    std::fs::create_dir_all(&maps).unwrap();
+    for (name, obs) in [("m1", "[]"), ("m2", r#"[{"circle": {"center": [3.0, 3.0], "radius": 0.6}}]"#)] {
+        std::fs::write(
+            maps.join(format!("{name}.json")),
+            format!(r#"{{"name": "{name}", "start": {{"position": [0, 0], "heading": 0.785}}, "goal": [6, 6], "obstacles": {obs}}}"#),
+        )
+        .unwrap();
+    }
+    let out = dir.join("out");
+    let o = lipmpc()
+        .args(["navigate", maps.to_str().unwrap(), "--planner", "lip-mpc,dd-mpc", "--jobs", "2", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = stdout.lines().filter(|l| l.starts_with('{')).map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 4, "one JSON line per run");
+    for l in &lines {
+        for key in ["finish", "violate", "enter", "collide", "path_length", "time_to_goal", "min_clearance", "solve_time_p99"] {
+            assert!(l.get(key).is_some(), "{key} missing in {l}");
+        }
+    }
+    assert!(stdout.contains("Table I: maps-in") && stdout.contains("Finish"), "{stdout}");
+    for f in ["report.html", "results.jsonl", "table.txt", "table.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    for kind in ["runs", "maps", "plots"] {
+        let ext = if kind == "runs" { "json" } else { "svg" };
+        assert!(out.join(kind).join("maps-in").join("dd-mpc").join(format!("m2.{ext}")).is_file(), "{kind}");
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(html.matches("<div class=\"run\">").count(), 4);
+    assert!(!html.contains("src=\"http"), "self-contained");
+
+    // two shards, merged, give the same table as the whole suite
+    let mut shard_dirs = Vec::new();
+    for i in 0..2 {
+        let d = dir.join(format!("shard{i}"));
+        let o = lipmpc()
+            .args(["navigate", maps.to_str().unwrap(), "--planner", "lip-mpc,dd-mpc", "--quiet", "--shard", &format!("{i}/2"), "--out"])
+            .arg(&d)
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+        assert_eq!(String::from_utf8_lossy(&o.stdout).lines().filter(|l| l.starts_with('{')).count(), 2);
+        shard_dirs.push(d);
+    }
+    let merged = dir.join("merged");
+    let o = lipmpc().arg("report").args(&shard_dirs).arg("--out").arg(&merged).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let counts = |p: &Path| {
+        let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p.join("table.json")).unwrap()).unwrap();
+        t[0]["rows"].as_array().unwrap().iter().map(|r| (r["planner"].clone(), r["finish"].clone(), r["enter"].clone(), r["runs"].clone())).collect::<Vec<_>>()
+    };
+    assert_eq!(counts(&merged), counts(&out));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_refuses_bad_scenarios_and_options_clearly() {
+    let dir = tmp("bad");
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1, 1], "obstacles": [{"circle": {"center": [1, 1], "radius": -1}}]}"#).unwrap();
+    let o = lipmpc().args(["navigate", bad.to_str().unwrap(), "--quiet", "--out"]).arg(dir.join("o")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "refused input exits with 2, as for solve");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("bad.json") && e.contains("obstacles[0].circle.radius"), "{e}");
+    assert!(!e.contains("panicked"));
+    let good = dir.join("good.json");
+    std::fs::write(&good, r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1, 1]}"#).unwrap();
+    for args in [&["--planner", "nope"][..], &["--shard", "2/2"], &["--sim", "mars"], &["--kick-rate=-1"], &["--jobs", "0"]] {
+        let o = lipmpc().arg("navigate").arg(&good).args(args).arg("--out").arg(dir.join("o")).output().unwrap();
+        assert!(!o.status.success(), "{args:?}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("error"), "{args:?}");
+    }
+    let o = lipmpc().args(["report"]).arg(dir.join("nothing")).output().unwrap();
+    assert!(!o.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
