@@ -321,11 +321,7 @@ impl StageProblem for DdMpcProblem {
 }
 
 fn g_len(jac_len: usize, nz: usize) -> usize {
-    if nz == 0 {
-        0
-    } else {
-        jac_len / nz
-    }
+    jac_len.checked_div(nz).unwrap_or(0)
 }
 
 #[cfg(test)]

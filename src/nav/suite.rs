@@ -177,7 +177,16 @@ pub fn run_all(jobs: &[Job], cfg: &SuiteConfig, threads: usize, progress: &(dyn 
                 if i >= jobs.len() {
                     break;
                 }
-                let r = run_job(&jobs[i], cfg);
+                // a planner that panics fails its run, not the suite
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_job(&jobs[i], cfg)))
+                    .unwrap_or_else(|p| {
+                        let msg = p
+                            .downcast_ref::<String>()
+                            .cloned()
+                            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                            .unwrap_or_else(|| "unknown panic".into());
+                        failed(&jobs[i], format!("the run panicked: {msg}"))
+                    });
                 slots.lock().expect("no panics while holding the lock")[i] = Some(r);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, jobs.len());
             });
