@@ -212,8 +212,9 @@ fn cli_suite_writes_results_pictures_and_report_and_shards_merge() {
         let ext = if kind == "runs" { "json" } else { "svg" };
         assert!(out.join(kind).join("maps-in").join("dd-mpc").join(format!("m2.{ext}")).is_file(), "{kind}");
     }
+    assert!(out.join("overlays").join("maps-in").join("m2.svg").is_file(), "overlay of the planners");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert_eq!(html.matches("<div class=\"run\">").count(), 4);
+    assert_eq!(html.matches("<div class=\"run\">").count(), 4 + 2, "four runs and two overlays");
     assert!(!html.contains("src=\"http"), "self-contained");
 
     // two shards, merged, give the same table as the whole suite

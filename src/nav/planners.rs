@@ -32,6 +32,26 @@ pub fn make(name: &str, robot: &RobotParams, mpc: &MpcParams) -> Result<Box<dyn 
     }
 }
 
+/// One solve (warm or cold) with a panic inside the solver contained: it counts as a numerical
+/// error (the caller then keeps its guess) and the solver is re-sized from scratch, so one bad
+/// cycle does not end the run. Returns status, iterations and solve time.
+fn guarded(solver: &mut Solver, problem: &DdMpcProblem, warm: bool) -> (Status, usize, f64) {
+    let start = std::time::Instant::now();
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let info = if warm { solver.solve_warm(problem) } else { solver.solve(problem) };
+        (info.status, info.iterations, info.solve_time)
+    }));
+    match r {
+        Ok(x) => x,
+        Err(_) => {
+            if let Ok(fresh) = Solver::new(problem, solver.settings().clone()) {
+                *solver = fresh;
+            }
+            (Status::NumericalError, 0, start.elapsed().as_secs_f64())
+        }
+    }
+}
+
 /// The hierarchical baseline: DD-MPC path layer plus velocity-tracking gait layer.
 pub struct DdMpcPlanner {
     problem: DdMpcProblem,
@@ -116,18 +136,18 @@ impl NavPlanner for DdMpcPlanner {
                 solver.shift();
             }
             self.rollout_guess(&mut solver, x0, &us);
-            let info = solver.solve_warm(&self.problem);
-            iterations += info.iterations;
-            time += info.solve_time;
-            best = Some((info.status, Self::controls(&solver, n)));
+            let (status, it, t) = guarded(&mut solver, &self.problem, true);
+            iterations += it;
+            time += t;
+            best = Some((status, if status == Status::NumericalError { us } else { Self::controls(&solver, n) }));
         }
         if best.as_ref().is_none_or(|(st, _)| *st != Status::Optimal) {
             let guess = self.cold_guess(x0, ctx.goal);
             self.rollout_guess(&mut solver, x0, &guess);
-            let info = solver.solve(&self.problem);
-            iterations += info.iterations;
-            time += info.solve_time;
-            let cold = (info.status, Self::controls(&solver, n));
+            let (status, it, t) = guarded(&mut solver, &self.problem, false);
+            iterations += it;
+            time += t;
+            let cold = (status, if status == Status::NumericalError { guess } else { Self::controls(&solver, n) });
             let rank = |st: Status| match st {
                 Status::Optimal => 0,
                 Status::Infeasible => 1,

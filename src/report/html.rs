@@ -1,6 +1,6 @@
 //! One self-contained HTML page: Table I per suite, then every run's map and time plots.
 
-use super::{escape, map::map_svg, plot::speed_and_heading};
+use super::{escape, map::map_svg, map::overlay_svg, plot::speed_and_heading};
 use crate::nav::metrics::TableRow;
 use crate::nav::run::RunResult;
 use std::fmt::Write;
@@ -75,6 +75,21 @@ pub fn report(title: &str, notes: &[String], sections: &[Section], margin: f64, 
           green circle the goal tolerance.</p>";
     for sec in sections {
         let _ = write!(s, "<h2>{}</h2>{}", escape(&sec.title), table_html(&sec.table));
+        // one picture per scenario with every planner's path, when there are several planners
+        let mut scenarios: Vec<&str> = Vec::new();
+        for r in &sec.runs {
+            if !scenarios.contains(&r.metrics.scenario.as_str()) {
+                scenarios.push(&r.metrics.scenario);
+            }
+        }
+        if scenarios.len() < sec.runs.len() {
+            s += "<h3>Paths by scenario</h3><div class=\"runs\">";
+            for sc in &scenarios {
+                let group: Vec<&RunResult> = sec.runs.iter().copied().filter(|r| r.metrics.scenario == *sc).collect();
+                let _ = write!(s, "<div class=\"run\">{}</div>", overlay_svg(&group, margin, 420.0));
+            }
+            s += "</div><h3>Runs</h3>";
+        }
         s += "<div class=\"runs\">";
         for run in &sec.runs {
             let m = &run.metrics;

@@ -2,7 +2,7 @@
 //! `results.jsonl` (metrics, one line per run), `table.txt`/`table.json` and `report.html`.
 
 use super::html::{report, Section};
-use super::{map::map_svg, plot::speed_and_heading};
+use super::{map::map_svg, map::overlay_svg, plot::speed_and_heading};
 use crate::nav::metrics::{format_table, table, TableRow};
 use crate::nav::run::RunResult;
 use std::path::{Path, PathBuf};
@@ -57,7 +57,8 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Per-run files (JSON, map, plots).
+/// Per-run files (JSON, map, plots), and per scenario an overlay of every planner's path
+/// (`overlays/<suite>/<scenario>.svg`).
 pub fn write_runs(out: &Path, results: &[RunResult], margin: f64, vx: [f64; 2]) -> Result<(), String> {
     for r in results {
         let json = serde_json::to_string(r).map_err(|e| format!("serialising a run: {e}"))?;
@@ -65,7 +66,25 @@ pub fn write_runs(out: &Path, results: &[RunResult], margin: f64, vx: [f64; 2]) 
         write(&run_path(out, "maps", r, "svg"), &map_svg(r, margin, 600.0))?;
         write(&run_path(out, "plots", r, "svg"), &speed_and_heading(r, vx, 600.0, 180.0))?;
     }
+    for group in by_scenario(results) {
+        let first = group[0];
+        let suite = if first.metrics.suite.is_empty() { "files".to_string() } else { safe(&first.metrics.suite) };
+        let path = out.join("overlays").join(suite).join(format!("{}.svg", safe(&first.metrics.scenario)));
+        write(&path, &overlay_svg(&group, margin, 600.0))?;
+    }
     Ok(())
+}
+
+/// Runs grouped by (suite, scenario), in first-seen order.
+pub fn by_scenario(results: &[RunResult]) -> Vec<Vec<&RunResult>> {
+    let mut groups: Vec<Vec<&RunResult>> = Vec::new();
+    for r in results {
+        match groups.iter_mut().find(|g| g[0].metrics.suite == r.metrics.suite && g[0].metrics.scenario == r.metrics.scenario) {
+            Some(g) => g.push(r),
+            None => groups.push(vec![r]),
+        }
+    }
+    groups
 }
 
 /// Summary files: `results.jsonl`, `table.txt`, `table.json`, `report.html`.
