@@ -21,6 +21,9 @@ enum Command {
     Navigate(cli::navigate::NavigateArgs),
     /// Merge the results of `navigate --out` directories into one table and report.
     Report(cli::report::ReportArgs),
+    /// Walk the MuJoCo Digit-class robot on LIP footsteps (needs the `mujoco` feature).
+    #[cfg(feature = "mujoco")]
+    Walk(cli::walk::WalkArgs),
 }
 
 fn main() -> ExitCode {
@@ -29,6 +32,8 @@ fn main() -> ExitCode {
         Command::Solve(a) => cli::solve::run(a),
         Command::Navigate(a) => cli::navigate::run(a),
         Command::Report(a) => cli::report::run(a),
+        #[cfg(feature = "mujoco")]
+        Command::Walk(a) => cli::walk::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,6 +9,12 @@ use lipmpc::scenario::Scenario;
 use stageipm::Status;
 use std::path::Path;
 
+/// The request as a problem file, to reproduce a failure with `lipmpc solve`.
+fn problem_json(mpc: &MpcParams, req: &PlanRequest) -> String {
+    serde_json::json!({"mpc": mpc, "state": req.state, "stance": req.stance, "goal": req.goal, "obstacles": req.obstacles})
+        .to_string()
+}
+
 struct Lcg(u64);
 
 impl Lcg {
@@ -46,7 +52,7 @@ fn closed_loop_warm_starts_stay_optimal() {
                 let req = PlanRequest { state: x0, stance: stance.other(), goal: scen.goal, obstacles: scen.obstacles.clone() };
                 let plan = planner.plan(&req).unwrap();
                 cycles += 1;
-                assert_eq!(plan.status, Status::Optimal, "cycle {cycles}");
+                assert_eq!(plan.status, Status::Optimal, "cycle {cycles}: {}", problem_json(&mpc, &req));
                 assert!(plan.max_violation <= 1e-6);
                 let ev = evaluate(&robot, &mpc, &x0, req.stance, req.goal, &req.obstacles, &plan.controls);
                 assert_eq!((ev.objective, ev.max_violation), (plan.objective, plan.max_violation));
