@@ -148,7 +148,7 @@ fn parallel_runs_give_the_same_results_in_the_same_order() {
             scenario("c", vec![Obstacle::Ellipse { center: [2.0, 2.5], semi_axes: [0.7, 0.3], angle: 0.3 }]),
         ],
     )];
-    let planners: Vec<String> = ["lip-mpc", "dd-mpc"].iter().map(|s| s.to_string()).collect();
+    let planners: Vec<String> = ["lip-mpc-original", "dd-mpc"].iter().map(|s| s.to_string()).collect();
     let jobs = suite::jobs(&groups, &planners);
     let one = suite::run_all(&jobs, &cfg, 1, &|_, _| {});
     let three = suite::run_all(&jobs, &cfg, 3, &|_, _| {});
