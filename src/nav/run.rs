@@ -81,6 +81,9 @@ pub struct Footstep {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cycle {
     pub t: f64,
+    /// The predicted end-of-step state the planner got (`x_0`).
+    #[serde(default)]
+    pub state: [f64; 5],
     pub stance: Foot,
     pub status: String,
     pub feasible: bool,
@@ -214,6 +217,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
                 let s = &cmd.stats;
                 trace.cycles.push(Cycle {
                     t,
+                    state: ctx.state,
                     stance: ctx.stance,
                     status: s.status.clone(),
                     feasible: s.feasible,
