@@ -11,4 +11,6 @@ pub mod obstacle;
 pub mod params;
 pub mod scenario;
 pub mod mpc;
+pub mod nav;
+pub mod report;
 pub mod sim;

@@ -1,5 +1,7 @@
 //! Subcommands of the `lipmpc` binary (one file each).
 
+pub mod navigate;
+pub mod report;
 pub mod solve;
 #[cfg(feature = "mujoco")]
 pub mod walk;
