@@ -26,6 +26,6 @@ pub mod problem;
 pub mod request;
 
 pub use evaluate::{evaluate, rollout, Evaluation};
-pub use planner::{Plan, Planner};
+pub use planner::{Plan, Planner, PlannerOptions};
 pub use problem::{MpcProblem, Row};
 pub use request::{PlanRequest, ProblemFile};

@@ -73,6 +73,32 @@ pub struct Planner {
     solver: Option<Solver>,
     previous: Option<Previous>,
     guesses: Vec<Vec<[f64; NU]>>,
+    options: PlannerOptions,
+}
+
+/// How hard one planning cycle tries, with the defaults of a one-off `solve` (best answer).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannerOptions {
+    /// Try every structured cold start and keep the best local optimum (the cost is
+    /// nonconvex near the goal). Default true. When false, stop at the first optimal one:
+    /// what a 20 Hz loop wants.
+    pub multistart: bool,
+    /// Wall-time budget of one cycle in seconds: no new attempt starts after it, and each
+    /// solve gets the time that is left as its limit. Default: none.
+    pub time_budget: f64,
+}
+
+impl Default for PlannerOptions {
+    fn default() -> Self {
+        PlannerOptions { multistart: true, time_budget: f64::INFINITY }
+    }
+}
+
+impl PlannerOptions {
+    /// Closed-loop use: first optimal start wins, 10 ms per cycle (a fifth of the 20 Hz period).
+    pub fn realtime() -> Self {
+        PlannerOptions { multistart: false, time_budget: 1e-2 }
+    }
 }
 
 impl Planner {
@@ -99,7 +125,17 @@ impl Planner {
             solver: None,
             previous: None,
             guesses: Vec::new(),
+            options: PlannerOptions::default(),
         })
+    }
+
+    /// Sets how hard each cycle tries (see [`PlannerOptions`]).
+    pub fn set_options(&mut self, options: PlannerOptions) {
+        self.options = options;
+    }
+
+    pub fn options(&self) -> &PlannerOptions {
+        &self.options
     }
 
     pub fn robot(&self) -> &RobotParams {
@@ -137,6 +173,12 @@ impl Planner {
         let mut iterations = 0;
         let mut solve_time = 0.0;
         let mut best: Option<Attempt> = None;
+        let started = std::time::Instant::now();
+        let budget = self.options.time_budget;
+        let left = |started: std::time::Instant| budget - started.elapsed().as_secs_f64();
+        if let Some(solver) = self.solver.as_mut() {
+            solver.settings_mut().time_limit = budget.min(self.settings.time_limit);
+        }
 
         if let Some(prev) = self.previous.take() {
             // Same step: the previous solution as is. Next step: shifted, last control kept.
@@ -155,7 +197,7 @@ impl Planner {
             // First with the given settings; if no start reaches an optimum, once more with the
             // adaptive barrier rule, which copes better with the heading term near the goal.
             for strategy in [None, Some(MuStrategy::Adaptive)] {
-                if best.as_ref().is_some_and(|a| a.status == Status::Optimal) {
+                if best.as_ref().is_some_and(|a| a.status == Status::Optimal) || left(started) <= 0.0 {
                     break;
                 }
                 let solver = self.solver.as_mut().expect("sized above");
@@ -165,7 +207,12 @@ impl Planner {
                 }
                 solver.settings_mut().mu_strategy = strategy.unwrap_or(given);
                 for g in 0..self.guesses.len() {
+                    let done = best.as_ref().is_some_and(|a| a.status == Status::Optimal) && !self.options.multistart;
+                    if done || left(started) <= 0.0 {
+                        break;
+                    }
                     let solver = self.solver.as_mut().expect("sized above");
+                    solver.settings_mut().time_limit = left(started).min(self.settings.time_limit);
                     for (k, u) in self.guesses[g].iter().enumerate() {
                         solver.set_u(k, u);
                     }

@@ -67,11 +67,18 @@ struct RowEval {
     value: f64,
     grad: [f64; NZ],
     hess: [[f64; NZ]; NZ],
+    /// highest derivative wanted: 0 value, 1 gradient, 2 Hessian (the solver asks for each
+    /// separately; computing only what is asked keeps an evaluation cheap)
+    order: u8,
 }
 
 impl RowEval {
     fn zero() -> RowEval {
-        RowEval { value: 0.0, grad: [0.0; NZ], hess: [[0.0; NZ]; NZ] }
+        RowEval::with_order(2)
+    }
+
+    fn with_order(order: u8) -> RowEval {
+        RowEval { value: 0.0, grad: [0.0; NZ], hess: [[0.0; NZ]; NZ], order }
     }
 }
 
@@ -262,9 +269,15 @@ impl MpcProblem {
         let lon = cs * z[VX] + sn * z[VY];
         let lat = -sn * z[VX] + cs * z[VY];
         e.value += sign * lon;
+        if e.order == 0 {
+            return;
+        }
         e.grad[VX] += sign * cs;
         e.grad[VY] += sign * sn;
         e.grad[TH] += sign * lat;
+        if e.order == 1 {
+            return;
+        }
         e.hess[TH][TH] += -sign * lon;
         for (i, v) in [(VX, -sn), (VY, cs)] {
             e.hess[i][TH] += sign * v;
@@ -278,9 +291,15 @@ impl MpcProblem {
         let lon = cs * z[VX] + sn * z[VY];
         let lat = -sn * z[VX] + cs * z[VY];
         e.value += sign * lat;
+        if e.order == 0 {
+            return;
+        }
         e.grad[VX] += -sign * sn;
         e.grad[VY] += sign * cs;
         e.grad[TH] += -sign * lon;
+        if e.order == 1 {
+            return;
+        }
         e.hess[TH][TH] += -sign * lat;
         for (i, v) in [(VX, -cs), (VY, -sn)] {
             e.hess[i][TH] += sign * v;
@@ -291,14 +310,26 @@ impl MpcProblem {
     /// Adds `w * h(p)` with `p = P z` for a linear map `P` (rows `px`, `py` over `z`).
     fn barrier_term(b: &Barrier, p_map: &[[f64; NZ]; 2], z: &[f64; NZ], w: f64, e: &mut RowEval) {
         let p = [dot(&p_map[0], z), dot(&p_map[1], z)];
-        let g = b.gradient(p);
-        let m = b.hessian();
         e.value += w * b.value(p);
+        if e.order == 0 {
+            return;
+        }
+        let g = b.gradient(p);
         for i in 0..NZ {
             e.grad[i] += w * (g[0] * p_map[0][i] + g[1] * p_map[1][i]);
         }
-        for i in 0..NZ {
-            for j in 0..NZ {
+        if e.order == 1 {
+            return;
+        }
+        Self::add_map_hessian(&b.hessian(), p_map, w, e);
+    }
+
+    /// `e.hess += w P^T M P` for a 2x2 `M` and the position map `P` (sparse: only the columns
+    /// of `p`, `v` and `f` of each axis are non-zero).
+    fn add_map_hessian(m: &[[f64; 2]; 2], p_map: &[[f64; NZ]; 2], w: f64, e: &mut RowEval) {
+        const COLS: [usize; 6] = [PX, VX, FX, PY, VY, FY];
+        for &i in &COLS {
+            for &j in &COLS {
                 let mut s = 0.0;
                 for a in 0..2 {
                     for c in 0..2 {
@@ -329,8 +360,13 @@ impl MpcProblem {
 
     /// Evaluates row `i` of stage `k` at `z`.
     fn eval_row(&self, k: usize, i: usize, z: &[f64; NZ]) -> RowEval {
+        self.eval_row_order(k, i, z, 2)
+    }
+
+    /// As [`Self::eval_row`], computing derivatives only up to `order`.
+    fn eval_row_order(&self, k: usize, i: usize, z: &[f64; NZ], order: u8) -> RowEval {
         let m = &self.mpc;
-        let mut e = RowEval::zero();
+        let mut e = RowEval::with_order(order);
         match self.row(k, i) {
             Row::LonLow => {
                 Self::longitudinal(z, -1.0, &mut e);
@@ -464,7 +500,7 @@ impl StageProblem for MpcProblem {
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
         let z = Self::stage_z(x, u);
         for (i, gi) in g.iter_mut().enumerate() {
-            *gi = self.eval_row(k, i, &z).value;
+            *gi = self.eval_row_order(k, i, &z, 0).value;
         }
     }
 
@@ -473,7 +509,7 @@ impl StageProblem for MpcProblem {
         let ng = self.dims(k).ng;
         let nz = x.len() + u.len();
         for i in 0..ng {
-            let e = self.eval_row(k, i, &z);
+            let e = self.eval_row_order(k, i, &z, 1);
             for j in 0..nz {
                 jac[j * ng + i] = e.grad[j];
             }
@@ -500,14 +536,37 @@ impl StageProblem for MpcProblem {
                 h[a][b] = sigma * c.hess[a][b];
             }
         }
+        // DCBF rows: each Hessian is -P1^T M_j P1 + (1 - gamma) P0^T M_j P0, linear in M_j, so
+        // the weighted sum needs two products in all instead of two per obstacle
+        let mut msum = [[0.0; 2]; 2];
         for (i, &l) in lambda.iter().enumerate() {
             if l == 0.0 {
+                continue;
+            }
+            if let Row::Dcbf(j) = self.row(k, i) {
+                let m = self.barriers[j].hessian();
+                for a in 0..2 {
+                    for b in 0..2 {
+                        msum[a][b] += l * m[a][b];
+                    }
+                }
                 continue;
             }
             let e = self.eval_row(k, i, &z);
             for a in 0..NZ {
                 for b in 0..NZ {
                     h[a][b] += l * e.hess[a][b];
+                }
+            }
+        }
+        if msum != [[0.0; 2]; 2] {
+            let (p0, p1) = self.position_maps();
+            let mut e = RowEval::zero();
+            Self::add_map_hessian(&msum, &p1, -1.0, &mut e);
+            Self::add_map_hessian(&msum, &p0, 1.0 - self.mpc.gamma, &mut e);
+            for a in 0..NZ {
+                for b in 0..NZ {
+                    h[a][b] += e.hess[a][b];
                 }
             }
         }

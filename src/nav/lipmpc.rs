@@ -2,7 +2,7 @@
 //! [`crate::mpc::planner::Planner`], which warm-starts across cycles.
 
 use super::planner::{NavPlanner, PlanContext, PlanError, SolveStats, StepCommand};
-use crate::mpc::planner::{Planner, FEASIBILITY_TOL};
+use crate::mpc::planner::{Planner, PlannerOptions, FEASIBILITY_TOL};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
 
@@ -13,7 +13,9 @@ pub struct LipMpcPlanner {
 
 impl LipMpcPlanner {
     pub fn new(name: &str, robot: &RobotParams, mpc: &MpcParams) -> Result<LipMpcPlanner, String> {
-        let planner = Planner::new(*robot, *mpc).map_err(|e| e.to_string())?;
+        let mut planner = Planner::new(*robot, *mpc).map_err(|e| e.to_string())?;
+        // a 20 Hz loop: the first optimal start wins, and a cycle has a bounded budget
+        planner.set_options(PlannerOptions::realtime());
         Ok(LipMpcPlanner { name: name.to_string(), planner })
     }
 }
