@@ -12,3 +12,4 @@ pub mod params;
 pub mod scenario;
 pub mod mpc;
 pub mod sim;
+pub mod guide;

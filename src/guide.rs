@@ -1,0 +1,288 @@
+//! A global guide for the local planner: the shortest grid path (A*) around the obstacles
+//! inflated by the safety margin plus a clearance, shortened by line of sight, from which the
+//! MPC takes an intermediate goal a fixed distance ahead.
+//!
+//! Why: the paper's MPC sees the goal only in a straight line; with a few steps of horizon it
+//! walks into dead ends and corners of clustered obstacles. A path that goes around them turns
+//! the goal-distance cost into a path-following cost.
+
+use crate::obstacle::{Barrier, Obstacle};
+use pathfinding::prelude::astar;
+
+/// Settings of the guide, with their defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideParams {
+    /// Grid resolution in metres. Default 0.1.
+    pub resolution: f64,
+    /// Extra clearance beyond the safety margin that the path keeps, in metres. Default 0.25.
+    /// When no path exists with it, the guide retries with half of it, then with none.
+    pub clearance: f64,
+    /// Distance along the path from the robot's projection to the intermediate goal. Default 1.5 m.
+    pub lookahead: f64,
+    /// Free space around the start, goal and obstacles that the grid covers. Default 3 m.
+    pub padding: f64,
+}
+
+impl Default for GuideParams {
+    fn default() -> Self {
+        GuideParams { resolution: 0.1, clearance: 0.25, lookahead: 1.5, padding: 3.0 }
+    }
+}
+
+/// A polyline from start to goal that keeps out of the inflated obstacles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Guide {
+    /// Vertices, first near the start, last the goal.
+    pub path: Vec<[f64; 2]>,
+    /// Clearance the path was found with (may be smaller than asked for).
+    pub clearance: f64,
+    /// Whether a collision-free path was found at all (otherwise the straight line).
+    pub found: bool,
+    lookahead: f64,
+    /// index of the segment the robot last projected onto (progress never goes backwards)
+    progress: usize,
+}
+
+struct Grid<'a> {
+    origin: [f64; 2],
+    res: f64,
+    nx: i32,
+    ny: i32,
+    barriers: &'a [Barrier],
+}
+
+impl Grid<'_> {
+    fn point(&self, c: (i32, i32)) -> [f64; 2] {
+        [self.origin[0] + c.0 as f64 * self.res, self.origin[1] + c.1 as f64 * self.res]
+    }
+
+    fn cell(&self, p: [f64; 2]) -> (i32, i32) {
+        (
+            (((p[0] - self.origin[0]) / self.res).round() as i32).clamp(0, self.nx - 1),
+            (((p[1] - self.origin[1]) / self.res).round() as i32).clamp(0, self.ny - 1),
+        )
+    }
+
+    fn free(&self, p: [f64; 2]) -> bool {
+        self.barriers.iter().all(|b| b.value(p) >= 0.0)
+    }
+
+    fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let n = (len / (0.25 * self.res)).ceil().max(1.0) as usize;
+        (0..=n).all(|i| {
+            let t = i as f64 / n as f64;
+            self.free([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+        })
+    }
+
+    /// Nearest free cell to `c` (breadth of a few metres), for a start or goal inside the margin.
+    fn nearest_free(&self, c: (i32, i32)) -> Option<(i32, i32)> {
+        let max_r = (3.0 / self.res) as i32;
+        for r in 0..=max_r {
+            let mut best: Option<((i32, i32), i32)> = None;
+            for dx in -r..=r {
+                for dy in -r..=r {
+                    if dx.abs() != r && dy.abs() != r {
+                        continue;
+                    }
+                    let n = (c.0 + dx, c.1 + dy);
+                    if n.0 < 0 || n.1 < 0 || n.0 >= self.nx || n.1 >= self.ny || !self.free(self.point(n)) {
+                        continue;
+                    }
+                    let d = dx * dx + dy * dy;
+                    if best.is_none_or(|(_, bd)| d < bd) {
+                        best = Some((n, d));
+                    }
+                }
+            }
+            if let Some((n, _)) = best {
+                return Some(n);
+            }
+        }
+        None
+    }
+
+    fn search(&self, s: (i32, i32), g: (i32, i32)) -> Option<Vec<(i32, i32)>> {
+        const STEPS: [(i32, i32, u32); 8] =
+            [(1, 0, 10), (-1, 0, 10), (0, 1, 10), (0, -1, 10), (1, 1, 14), (1, -1, 14), (-1, 1, 14), (-1, -1, 14)];
+        let h = |c: &(i32, i32)| {
+            let (dx, dy) = ((c.0 - g.0).unsigned_abs(), (c.1 - g.1).unsigned_abs());
+            10 * dx.max(dy) + 4 * dx.min(dy)
+        };
+        astar(
+            &s,
+            |&c| {
+                STEPS
+                    .iter()
+                    .map(move |&(dx, dy, w)| ((c.0 + dx, c.1 + dy), w))
+                    .filter(|&(n, _)| n.0 >= 0 && n.1 >= 0 && n.0 < self.nx && n.1 < self.ny)
+                    .filter(|&(n, _)| self.free(self.point(n)))
+                    .collect::<Vec<_>>()
+            },
+            h,
+            |&c| c == g,
+        )
+        .map(|(p, _)| p)
+    }
+}
+
+impl Guide {
+    /// Plans the path from `start` to `goal` around `obstacles` inflated by `margin`.
+    pub fn plan(start: [f64; 2], goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams) -> Guide {
+        let straight = Guide {
+            path: vec![start, goal],
+            clearance: 0.0,
+            found: false,
+            lookahead: params.lookahead,
+            progress: 0,
+        };
+        let res = params.resolution.max(0.02);
+        let (mut lo, mut hi) = ([start[0].min(goal[0]), start[1].min(goal[1])], [start[0].max(goal[0]), start[1].max(goal[1])]);
+        for o in obstacles {
+            let c = o.center();
+            let r = match *o {
+                Obstacle::Circle { radius, .. } => radius,
+                Obstacle::Ellipse { semi_axes, .. } => semi_axes[0].max(semi_axes[1]),
+            } + margin
+                + params.clearance;
+            lo = [lo[0].min(c[0] - r), lo[1].min(c[1] - r)];
+            hi = [hi[0].max(c[0] + r), hi[1].max(c[1] + r)];
+        }
+        let origin = [lo[0] - params.padding, lo[1] - params.padding];
+        let nx = (((hi[0] + params.padding - origin[0]) / res).ceil() as i64 + 1).min(4000) as i32;
+        let ny = (((hi[1] + params.padding - origin[1]) / res).ceil() as i64 + 1).min(4000) as i32;
+        if !(nx > 1 && ny > 1) || !start.iter().chain(goal.iter()).all(|v| v.is_finite()) {
+            return straight;
+        }
+        for clearance in [params.clearance, 0.5 * params.clearance, 0.0] {
+            let barriers: Vec<Barrier> = obstacles.iter().map(|o| o.barrier(margin + clearance)).collect();
+            let grid = Grid { origin, res, nx, ny, barriers: &barriers };
+            let (Some(s), Some(g)) = (grid.nearest_free(grid.cell(start)), grid.nearest_free(grid.cell(goal))) else {
+                continue;
+            };
+            let Some(cells) = grid.search(s, g) else { continue };
+            let mut pts: Vec<[f64; 2]> = cells.iter().map(|&c| grid.point(c)).collect();
+            if grid.free(goal) {
+                *pts.last_mut().expect("non-empty") = goal;
+            } else {
+                pts.push(goal);
+            }
+            // line-of-sight shortening
+            let mut path = vec![pts[0]];
+            let mut i = 0;
+            while i + 1 < pts.len() {
+                let mut j = pts.len() - 1;
+                while j > i + 1 && !grid.segment_free(pts[i], pts[j]) {
+                    j -= 1;
+                }
+                path.push(pts[j]);
+                i = j;
+            }
+            return Guide { path, clearance, found: true, lookahead: params.lookahead, progress: 0 };
+        }
+        straight
+    }
+
+    /// Intermediate goal for a robot at `p`: `lookahead` metres along the path beyond the
+    /// robot's projection onto it (the goal itself when closer).
+    pub fn subgoal(&mut self, p: [f64; 2]) -> [f64; 2] {
+        let n = self.path.len();
+        if n < 2 {
+            return *self.path.last().unwrap_or(&p);
+        }
+        // projection onto the segments from the last progress on (plus one back for robustness)
+        let (mut best_i, mut best_t, mut best_d) = (self.progress, 0.0, f64::INFINITY);
+        for i in self.progress.saturating_sub(1)..n - 1 {
+            let (a, b) = (self.path[i], self.path[i + 1]);
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+            let t = if l2 > 0.0 { (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+            let q = [a[0] + t * ab[0], a[1] + t * ab[1]];
+            let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+            if d < best_d - 1e-12 {
+                (best_i, best_t, best_d) = (i, t, d);
+            }
+        }
+        self.progress = best_i;
+        let mut left = self.lookahead;
+        let (mut i, mut t) = (best_i, best_t);
+        loop {
+            let (a, b) = (self.path[i], self.path[i + 1]);
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            let rest = (1.0 - t) * len;
+            if rest >= left && len > 0.0 {
+                let s = t + left / len;
+                return [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])];
+            }
+            left -= rest;
+            if i + 2 >= n {
+                return self.path[n - 1];
+            }
+            i += 1;
+            t = 0.0;
+        }
+    }
+
+    /// Length of the path in metres.
+    pub fn length(&self) -> f64 {
+        self.path.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_map_gives_the_straight_segment() {
+        let g = Guide::plan([0.0, 0.0], [5.0, 5.0], &[], 0.4, &GuideParams::default());
+        assert!(g.found);
+        assert_eq!(g.path.len(), 2);
+        assert!((g.length() - 50f64.sqrt()).abs() < 0.15);
+    }
+
+    #[test]
+    fn path_goes_around_an_obstacle_on_the_line_and_keeps_clear() {
+        let obs = [Obstacle::Circle { center: [2.5, 2.5], radius: 0.8 }];
+        let params = GuideParams::default();
+        let g = Guide::plan([0.0, 0.0], [5.0, 5.0], &obs, 0.4, &params);
+        assert!(g.found);
+        assert!(g.path.len() >= 3, "{:?}", g.path);
+        let b = obs[0].barrier(0.4);
+        for w in g.path.windows(2) {
+            for i in 0..=100 {
+                let t = i as f64 / 100.0;
+                let p = [w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])];
+                assert!(b.value(p) > 0.0, "path enters the margin at {p:?}");
+            }
+        }
+        assert!(g.length() < 50f64.sqrt() + 1.5);
+    }
+
+    #[test]
+    fn subgoal_moves_forward_along_the_path_and_ends_at_the_goal() {
+        let obs = [Obstacle::Circle { center: [2.5, 2.5], radius: 0.8 }];
+        let mut g = Guide::plan([0.0, 0.0], [5.0, 5.0], &obs, 0.4, &GuideParams::default());
+        let a = g.subgoal([0.0, 0.0]);
+        let d = (a[0].powi(2) + a[1].powi(2)).sqrt();
+        assert!((d - 1.5).abs() < 0.2, "{a:?}");
+        assert_eq!(g.subgoal([4.8, 4.9]), [5.0, 5.0]);
+    }
+
+    #[test]
+    fn dead_end_between_touching_obstacles_is_avoided() {
+        // a wall across the diagonal with a gap far to the side
+        let obs: Vec<Obstacle> = (0..5).map(|i| Obstacle::Circle { center: [1.0 + i as f64 * 0.8, 5.0 - i as f64 * 0.8], radius: 0.5 }).collect();
+        let g = Guide::plan([0.0, 0.0], [6.0, 6.0], &obs, 0.4, &GuideParams::default());
+        assert!(g.found);
+        let bs: Vec<Barrier> = obs.iter().map(|o| o.barrier(0.4)).collect();
+        for w in g.path.windows(2) {
+            for i in 0..=50 {
+                let t = i as f64 / 50.0;
+                let p = [w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])];
+                assert!(bs.iter().all(|b| b.value(p) > 0.0));
+            }
+        }
+    }
+}
