@@ -13,3 +13,5 @@ pub mod scenario;
 pub mod mpc;
 pub mod sim;
 pub mod guide;
+pub mod nav;
+pub mod report;

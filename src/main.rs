@@ -20,6 +20,10 @@ enum Command {
     /// Walk the MuJoCo Digit-class robot on LIP footsteps (needs the `mujoco` feature).
     #[cfg(feature = "mujoco")]
     Walk(cli::walk::WalkArgs),
+    /// Closed-loop navigation runs with Table I, pictures and an HTML report.
+    Navigate(cli::navigate::NavigateArgs),
+    /// Merge the results of `navigate --out` directories into one table and report.
+    Report(cli::report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +32,8 @@ fn main() -> ExitCode {
         Command::Solve(a) => cli::solve::run(a),
         #[cfg(feature = "mujoco")]
         Command::Walk(a) => cli::walk::run(a),
+        Command::Navigate(a) => cli::navigate::run(a),
+        Command::Report(a) => cli::report::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,3 +1,4 @@
 //! Simulated plants that the planner can drive.
 #[cfg(feature = "mujoco")]
 pub mod mujoco;
+pub mod lip;
