@@ -11,6 +11,7 @@ pub mod obstacle;
 pub mod params;
 pub mod scenario;
 pub mod mpc;
+pub mod guide;
 pub mod nav;
 pub mod report;
 pub mod sim;
