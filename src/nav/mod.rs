@@ -11,4 +11,5 @@ pub mod plant;
 pub mod planner;
 pub mod planners;
 pub mod run;
+pub mod safe;
 pub mod suite;

@@ -13,7 +13,7 @@ use crate::params::{MpcParams, RobotParams};
 use stageipm::{Settings, Solver, Status};
 
 /// Names accepted by [`make`], in table order.
-pub const PLANNERS: [&str; 3] = ["lip-mpc", "lip-mpc-original", "dd-mpc"];
+pub const PLANNERS: [&str; 4] = ["lip-mpc", "lip-mpc-original", "dd-mpc", "lip-mpc-safe"];
 
 /// Largest row violation accepted as "meets every constraint" (spec §2).
 pub const FEASIBILITY_TOL: f64 = 1e-6;
@@ -28,6 +28,7 @@ pub fn make(name: &str, robot: &RobotParams, mpc: &MpcParams) -> Result<Box<dyn 
             Ok(Box::new(super::lipmpc::LipMpcPlanner::new(name, robot, &m)?))
         }
         "dd-mpc" => Ok(Box::new(DdMpcPlanner::new(robot, mpc)?)),
+        "lip-mpc-safe" => Ok(Box::new(super::safe::SafePlanner::new(robot, mpc, super::safe::SafeOptions::default())?)),
         other => Err(format!("unknown planner `{other}` (expected one of {})", PLANNERS.join(", "))),
     }
 }
