@@ -1,0 +1,279 @@
+//! Solve times: our `stageipm::Solver` (default settings; cold `solve` from a fixed guess and
+//! warm `solve_warm`) against IPOPT (`stageipm-ipopt`, exact Hessian, `tol = 1e-8`,
+//! `bound_relax_factor = 0`, same start) on LIP-MPC problems from one `paper20` state and on
+//! the DD-MPC problem.
+//!
+//! The state: env-01's start, walked 4 closed-loop steps with the default planner, so it has
+//! a nonzero velocity and is the same on every run. Cases: horizon N in {3, 5, 10, 20, 50}
+//! with the map's 8 obstacles; 0, 16 and 32 obstacles at N = 3 (extra obstacles are copies of
+//! the map's, shifted by fixed offsets); DD-MPC at N = 3 with 8 obstacles.
+//!
+//! Warm: the solver alternates between the problem at `x_0` and at a slightly perturbed
+//! `x_0` (as the next planning cycle would see it), each warm solve starting from the other
+//! one's solution. Iterations and statuses go to stderr once per case. Besides criterion's
+//! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
+//! `target/bench-summary.md`. Run: `cargo bench --bench solve`.
+
+use criterion::{BenchmarkId, Criterion};
+use lipmpc::lip::{Lip, Stance, NX};
+use lipmpc::mpc::planner::cold_guess;
+use lipmpc::mpc::{MpcProblem, PlanRequest, Planner};
+use lipmpc::nav::ddmpc::DdMpcProblem;
+use lipmpc::obstacle::Obstacle;
+use lipmpc::params::{MpcParams, RobotParams};
+use lipmpc::scenario::Scenario;
+use stageipm::{Settings, Solver, StageProblem};
+use stageipm_ipopt::{IpoptOptions, IpoptSolver};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// Offset added to every state component of `x_0` for the warm-start partner problem.
+const PERTURB: [f64; NX] = [0.01, 0.005, -0.01, 0.005, 0.01];
+/// Shifts for the obstacle copies (the 2nd, 3rd, 4th set of the map's 8).
+const COPY_OFFSETS: [[f64; 2]; 3] = [[1.5, 1.0], [-1.2, 2.1], [2.3, -0.9]];
+
+/// One line of the summary table.
+struct Row {
+    case: String,
+    ours_cold_us: f64,
+    ours_warm_us: f64,
+    ipopt_us: f64,
+    ours_cold_iter: usize,
+    ours_warm_iter: usize,
+    ipopt_iter: usize,
+    runs: usize,
+}
+
+fn ipopt_options() -> IpoptOptions {
+    IpoptOptions {
+        tol: 1e-8,
+        extra: vec![("bound_relax_factor".into(), 0.0.into())],
+        ..IpoptOptions::default()
+    }
+}
+
+/// The benchmark state: env-01's start walked 4 steps by the default planner.
+fn bench_state(map: &Scenario) -> ([f64; NX], Stance) {
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let mut planner = Planner::new(robot, MpcParams::default()).expect("default planner");
+    let mut x = [map.start.position[0], 0.0, map.start.position[1], 0.0, map.start.heading];
+    let mut stance = Stance::Right;
+    for _ in 0..4 {
+        let req = PlanRequest { state: x, stance, goal: map.goal, obstacles: map.obstacles.clone() };
+        let plan = planner.plan(&req).expect("plan from env-01 start");
+        x = lip.step(&x, &plan.controls[0]);
+        stance = stance.other();
+    }
+    (x, stance)
+}
+
+/// The map's obstacles followed by `copies` shifted copies of them.
+fn obstacles(map: &Scenario, count: usize) -> Vec<Obstacle> {
+    let base = &map.obstacles;
+    let mut out = Vec::with_capacity(count);
+    for (j, copy) in std::iter::once([0.0, 0.0]).chain(COPY_OFFSETS).enumerate() {
+        for o in base {
+            if out.len() == count {
+                return out;
+            }
+            let shift = |c: [f64; 2]| [c[0] + copy[0], c[1] + copy[1]];
+            out.push(match *o {
+                Obstacle::Circle { center, radius } => Obstacle::Circle { center: shift(center), radius },
+                Obstacle::Ellipse { center, semi_axes, angle } => {
+                    Obstacle::Ellipse { center: shift(center), semi_axes, angle: angle + 0.3 * j as f64 }
+                }
+            });
+        }
+    }
+    assert_eq!(out.len(), count, "at most {} obstacles", base.len() * (COPY_OFFSETS.len() + 1));
+    out
+}
+
+/// Median wall time of `f` in microseconds over up to 200 runs or about 1.5 s.
+fn median_us(mut f: impl FnMut()) -> (f64, usize) {
+    let budget = Duration::from_millis(1500);
+    let start = Instant::now();
+    let mut times = Vec::with_capacity(200);
+    while times.len() < 200 && (times.len() < 5 || start.elapsed() < budget) {
+        let t = Instant::now();
+        f();
+        times.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    times.sort_by(|a, b| a.total_cmp(b));
+    (times[times.len() / 2], times.len())
+}
+
+/// Benchmarks one case: `pa` cold and both warm directions for ours, `pa` for IPOPT.
+fn run_case<P: StageProblem>(
+    c: &mut Criterion,
+    case: &str,
+    pa: &P,
+    pb: &P,
+    guess: &[Vec<f64>],
+    summary: Option<&mut Vec<Row>>,
+) {
+    let n = guess.len();
+    let mut ours = Solver::new(pa, Settings::default()).expect("solver fits the problem");
+    let cold = |s: &mut Solver| {
+        for (k, u) in guess.iter().enumerate() {
+            s.set_u(k, u);
+        }
+        s.solve(pa)
+    };
+    let mut ipopt = IpoptSolver::new(pa, &ipopt_options()).expect("IPOPT problem");
+
+    // once, outside timing: iterations and statuses
+    let info_cold = cold(&mut ours);
+    let info_warm_b = ours.solve_warm(pb);
+    let info_warm_a = ours.solve_warm(pa);
+    let ip = ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
+    eprintln!(
+        "{case}: ours cold {} it {} obj {:.9}, warm {} / {} it {} / {}; IPOPT {} it {:?} obj {:.9}",
+        info_cold.iterations,
+        info_cold.status.as_str(),
+        info_cold.objective,
+        info_warm_b.iterations,
+        info_warm_a.iterations,
+        info_warm_b.status.as_str(),
+        info_warm_a.status.as_str(),
+        ip.iterations,
+        ip.status,
+        ip.objective,
+    );
+
+    let mut group = c.benchmark_group(case);
+    group
+        .sample_size(if n >= 20 { 10 } else { 20 })
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_millis(1500));
+    group.bench_function(BenchmarkId::new("ours", "cold"), |b| b.iter(|| cold(&mut ours)));
+    let mut flip = false;
+    let mut warm = |s: &mut Solver| {
+        flip = !flip;
+        if flip {
+            s.solve_warm(pb)
+        } else {
+            s.solve_warm(pa)
+        }
+    };
+    cold(&mut ours);
+    group.bench_function(BenchmarkId::new("ours", "warm"), |b| b.iter(|| warm(&mut ours)));
+    group.bench_function(BenchmarkId::new("ipopt", "cold"), |b| {
+        b.iter(|| ipopt.solve(pa, Some(guess), None).expect("IPOPT solve"))
+    });
+    group.finish();
+
+    if let Some(rows) = summary {
+        let (cold_us, runs_c) = median_us(|| {
+            cold(&mut ours);
+        });
+        cold(&mut ours);
+        let (warm_us, runs_w) = median_us(|| {
+            warm(&mut ours);
+        });
+        let (ipopt_us, runs_i) = median_us(|| {
+            ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
+        });
+        rows.push(Row {
+            case: case.to_string(),
+            ours_cold_us: cold_us,
+            ours_warm_us: warm_us,
+            ipopt_us,
+            ours_cold_iter: info_cold.iterations,
+            ours_warm_iter: info_warm_b.iterations.max(info_warm_a.iterations),
+            ipopt_iter: ip.iterations,
+            runs: runs_c.min(runs_w).min(runs_i),
+        });
+    }
+}
+
+/// LIP-MPC case: problems at `x0` and `x0 + PERTURB`, cold guess of the planner.
+fn lip_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), n: usize, m: usize, rows: Option<&mut Vec<Row>>) {
+    let robot = RobotParams::default();
+    let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+    let obs = obstacles(map, m);
+    let (x0, stance) = state;
+    let mut xb = x0;
+    for (x, d) in xb.iter_mut().zip(PERTURB) {
+        *x += d;
+    }
+    let mut pa = MpcProblem::new(&robot, &mpc).expect("LIP-MPC problem");
+    pa.set(&x0, stance, map.goal, &obs);
+    let mut pb = pa.clone();
+    pb.set(&xb, stance, map.goal, &obs);
+    let safety = obs.iter().map(|o| o.barrier(mpc.safety_margin).value([x0[0], x0[2]])).fold(f64::INFINITY, f64::min);
+    assert!(safety > 0.0, "the benchmark state lies inside an inflated obstacle");
+    let mut guess = Vec::new();
+    cold_guess(&Lip::new(&robot), &x0, map.goal, &mpc, &mut guess);
+    let guess: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
+    run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, &guess, rows);
+}
+
+/// DD-MPC case at N = 3 with the map's obstacles; guess: mid speed, no turn.
+fn ddmpc_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), rows: Option<&mut Vec<Row>>) {
+    let robot = RobotParams::default();
+    let mpc = MpcParams::default();
+    let x = state.0;
+    let (xa, xb) = ([x[0], x[2], x[4]], [x[0] + PERTURB[0], x[2] + PERTURB[2], x[4] + PERTURB[4]]);
+    let mut pa = DdMpcProblem::new(&robot, &mpc).expect("DD-MPC problem");
+    pa.set(xa, map.goal, &map.obstacles);
+    let mut pb = pa.clone();
+    pb.set(xb, map.goal, &map.obstacles);
+    let guess = vec![vec![0.5 * (mpc.vx[0] + mpc.vx[1]), 0.0]; mpc.horizon];
+    run_case(c, &format!("ddmpc N={} obs={}", mpc.horizon, map.obstacles.len()), &pa, &pb, &guess, rows);
+}
+
+fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
+    let mut s = String::new();
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | runs |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} |",
+            r.case,
+            r.ours_cold_us,
+            r.ours_warm_us,
+            r.ipopt_us,
+            r.ipopt_us / r.ours_cold_us,
+            r.ipopt_us / r.ours_warm_us,
+            r.ours_cold_iter,
+            r.ours_warm_iter,
+            r.ipopt_iter,
+            r.runs,
+        );
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
+    std::fs::create_dir_all(&dir)?;
+    let path = dir.join("bench-summary.md");
+    std::fs::write(&path, s)?;
+    Ok(path)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    // `cargo test --benches` runs this with `--test`: criterion runs each once; skip the table
+    let summarise = !args.iter().any(|a| a == "--test" || a == "--list");
+    let mut c = Criterion::default().configure_from_args();
+    let map = Scenario::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20/env-01.json")))
+        .expect("env-01 scenario");
+    let state = bench_state(&map);
+    eprintln!("state x0 = {:?}, stance {:?}", state.0, state.1);
+    let mut rows = Vec::new();
+    for n in [3, 5, 10, 20, 50] {
+        lip_case(&mut c, &map, state, n, 8, summarise.then_some(&mut rows));
+    }
+    for m in [0, 16, 32] {
+        lip_case(&mut c, &map, state, 3, m, summarise.then_some(&mut rows));
+    }
+    ddmpc_case(&mut c, &map, state, summarise.then_some(&mut rows));
+    c.final_summary();
+    if summarise {
+        match write_summary(&rows) {
+            Ok(p) => eprintln!("summary written to {}", p.display()),
+            Err(e) => eprintln!("could not write the summary: {e}"),
+        }
+    }
+}
