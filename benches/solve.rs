@@ -227,7 +227,11 @@ fn ddmpc_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), row
 
 fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     let mut s = String::new();
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | runs |\n");
+    // the machine's load matters on a shared 2-core box: record it with the numbers
+    if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
+        let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
+    }
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | runs (min) |\n");
     s.push_str("|---|---:|---:|---:|---:|---:|---|---:|\n");
     for r in rows {
         let _ = writeln!(
