@@ -86,18 +86,23 @@ pub struct PlannerOptions {
     /// Wall-time budget of one cycle in seconds: no new attempt starts after it, and each
     /// solve gets the time that is left as its limit. Default: none.
     pub time_budget: f64,
+    /// Interior-point iterations over all attempts of one cycle: no new attempt starts after
+    /// it, and each solve gets what is left as its iteration limit. Unlike a time budget it
+    /// keeps runs deterministic. Default: none (`usize::MAX`).
+    pub iteration_budget: usize,
 }
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { multistart: true, time_budget: f64::INFINITY }
+        PlannerOptions { multistart: true, time_budget: f64::INFINITY, iteration_budget: usize::MAX }
     }
 }
 
 impl PlannerOptions {
-    /// Closed-loop use: first optimal start wins, 10 ms per cycle (a fifth of the 20 Hz period).
+    /// Closed-loop use: the first optimal start wins, at most 150 iterations per cycle
+    /// (a few milliseconds; deterministic, whatever the machine's load).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: 1e-2 }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 150 }
     }
 }
 
@@ -176,8 +181,11 @@ impl Planner {
         let started = std::time::Instant::now();
         let budget = self.options.time_budget;
         let left = |started: std::time::Instant| budget - started.elapsed().as_secs_f64();
+        let iter_budget = self.options.iteration_budget;
+        let max_iter = self.settings.max_iter;
         if let Some(solver) = self.solver.as_mut() {
             solver.settings_mut().time_limit = budget.min(self.settings.time_limit);
+            solver.settings_mut().max_iter = max_iter.min(iter_budget);
         }
 
         if let Some(prev) = self.previous.take() {
@@ -197,7 +205,8 @@ impl Planner {
             // First with the given settings; if no start reaches an optimum, once more with the
             // adaptive barrier rule, which copes better with the heading term near the goal.
             for strategy in [None, Some(MuStrategy::Adaptive)] {
-                if best.as_ref().is_some_and(|a| a.status == Status::Optimal) || left(started) <= 0.0 {
+                let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
+                if best.as_ref().is_some_and(|a| a.status == Status::Optimal) || spent {
                     break;
                 }
                 let solver = self.solver.as_mut().expect("sized above");
@@ -208,11 +217,13 @@ impl Planner {
                 solver.settings_mut().mu_strategy = strategy.unwrap_or(given);
                 for g in 0..self.guesses.len() {
                     let done = best.as_ref().is_some_and(|a| a.status == Status::Optimal) && !self.options.multistart;
-                    if done || left(started) <= 0.0 {
+                    let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
+                    if done || spent {
                         break;
                     }
                     let solver = self.solver.as_mut().expect("sized above");
-                    solver.settings_mut().time_limit = left(started).min(self.settings.time_limit);
+                    solver.settings_mut().time_limit = left(started).max(1e-4).min(self.settings.time_limit);
+                    solver.settings_mut().max_iter = max_iter.min(iter_budget.saturating_sub(iterations).max(1));
                     for (k, u) in self.guesses[g].iter().enumerate() {
                         solver.set_u(k, u);
                     }
