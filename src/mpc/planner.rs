@@ -116,7 +116,10 @@ impl Planner {
     /// an objective excess of about `rows * mu`, which at `tol = 1e-6` is ~1e-6 absolute,
     /// large against objectives of order 0.1 near the goal.
     pub fn default_settings() -> Settings {
-        Settings { tol: 1e-9, ..Settings::default() }
+        // The exact-L1 merit line search: on the IPOPT reference set (tests/ipopt_reference.rs)
+        // it reaches IPOPT's local optimum on every problem, the filter misses one; the LIP-MPC's
+        // cost is well scaled, where the merit function's scale sensitivity does not bite.
+        Settings { tol: 1e-9, line_search: stageipm::LineSearch::Merit, ..Settings::default() }
     }
 
     /// As [`Planner::new`] with explicit solver settings.
@@ -422,10 +425,17 @@ pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, 
         (lip.c - 1.0, Turn::Full(1.0)),
         (lip.c - 1.0, Turn::Full(-1.0)),
     ];
-    out.resize(kinds.len(), Vec::new());
+    out.resize(kinds.len() + 3, Vec::new());
     for (g, &(kappa, turn)) in out.iter_mut().zip(kinds.iter()) {
         guess(lip, x0, goal, mpc, kappa, turn, g);
     }
+    // full-rate turns with the feet under the CoM, and every control zero (a generic NLP
+    // solver's default start, far from the robot: it sometimes reaches another basin)
+    guess(lip, x0, goal, mpc, 0.0, Turn::Full(1.0), &mut out[kinds.len()]);
+    guess(lip, x0, goal, mpc, 0.0, Turn::Full(-1.0), &mut out[kinds.len() + 1]);
+    let zero = &mut out[kinds.len() + 2];
+    zero.clear();
+    zero.resize(mpc.horizon, [0.0; NU]);
 }
 
 /// The first of [`cold_guesses`]: velocity kept, turning towards the goal.
