@@ -18,6 +18,12 @@ enum Command {
     /// Walk the MuJoCo Digit-class robot on LIP footsteps (needs the `mujoco` feature).
     #[cfg(feature = "mujoco")]
     Walk(cli::walk::WalkArgs),
+    /// Solve one LIP-MPC problem file and print the solution as JSON.
+    Solve(cli::solve::SolveArgs),
+    /// Closed-loop navigation runs with Table I, pictures and an HTML report.
+    Navigate(cli::navigate::NavigateArgs),
+    /// Merge the results of `navigate --out` directories into one table and report.
+    Report(cli::report::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -25,6 +31,9 @@ fn main() -> ExitCode {
     let result: Result<(), String> = match cli.command {
         #[cfg(feature = "mujoco")]
         Command::Walk(a) => cli::walk::run(a),
+        Command::Solve(a) => cli::solve::run(a),
+        Command::Navigate(a) => cli::navigate::run(a),
+        Command::Report(a) => cli::report::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
