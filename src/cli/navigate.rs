@@ -21,7 +21,8 @@ pub struct NavigateArgs {
     /// Default: lip-mpc for given inputs, all for the built-in suite.
     #[arg(long, value_delimiter = ',')]
     pub planner: Vec<String>,
-    /// World to simulate: `lip` (the exact LIP).
+    /// World to simulate: `lip` (the exact LIP) or `mujoco` (the Digit-class robot in MuJoCo,
+    /// builds with `--features mujoco`).
     #[arg(long, default_value = "lip")]
     pub sim: String,
     /// Output directory for results, pictures and report.html.
@@ -188,7 +189,9 @@ fn draw_progress(done: usize, total: usize, start: Instant) {
 pub fn run(args: NavigateArgs) -> Result<(), String> {
     let sim = match args.sim.as_str() {
         "lip" => Sim::Lip,
-        other => return Err(format!("--sim: unknown or unavailable world `{other}` (available: lip)")),
+        "mujoco" if cfg!(feature = "mujoco") => Sim::Mujoco,
+        "mujoco" => return Err("--sim mujoco: this lipmpc was built without MuJoCo (rebuild with `--features mujoco`)".into()),
+        other => return Err(format!("--sim: unknown world `{other}` (expected lip or mujoco)")),
     };
     // refused input files exit with code 2, as for `solve`
     let refuse = |e: String| -> ! {
@@ -204,6 +207,9 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
     let mut cfg = SuiteConfig::new(robot, mpc);
     cfg.sim = sim;
     cfg.disturbances = disturbances(&args, robot.com_height)?;
+    if sim == Sim::Mujoco && cfg.disturbances.any() {
+        return Err("--disturb and the disturbance options apply to --sim lip only".into());
+    }
     let mut jobs = suite::jobs(&groups, &planners);
     let total_all = jobs.len();
     if let Some(s) = &args.shard {
@@ -243,7 +249,9 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
             args.sim),
         format!("Planners: {}.", planners.join(", ")),
     ];
-    notes.push(if d.any() {
+    notes.push(if sim == Sim::Mujoco {
+        "World: the Digit-class robot in MuJoCo under the 1 kHz task-space controller; falls and collisions (any robot-obstacle contact) from the physics.".to_string()
+    } else if d.any() {
         format!("Disturbances (seed {}): plant CoM height {}, kicks {}/s of {} m/s, landing error {} m, noise {} m / {} m/s / {} rad.",
             d.seed, d.com_height.map_or(format!("{} (as planned)", robot.com_height), |h| format!("{h}")),
             d.kick_rate, d.kick_sigma, d.landing_sigma, d.noise_position, d.noise_velocity, d.noise_heading)

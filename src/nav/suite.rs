@@ -16,6 +16,9 @@ use std::sync::Mutex;
 pub enum Sim {
     /// The exact LIP world ([`LipPlant`]).
     Lip,
+    /// The Digit-class robot in MuJoCo under its 1 kHz task-space controller (needs the
+    /// `mujoco` feature).
+    Mujoco,
 }
 
 /// One run to do.
@@ -159,9 +162,25 @@ pub fn run_job(job: &Job, cfg: &SuiteConfig) -> RunResult {
             let mut plant = LipPlant::new(&pc, job.scenario.start.position, job.scenario.start.heading, obstacles);
             run(&job.scenario, planner.as_mut(), &mut plant, &lc)
         }
+        Sim::Mujoco => match mujoco_plant(job, cfg) {
+            Ok(mut plant) => run(&job.scenario, planner.as_mut(), plant.as_mut(), &lc),
+            Err(e) => return failed(job, e),
+        },
     };
     result.metrics.suite = job.suite.clone();
     result
+}
+
+#[cfg(feature = "mujoco")]
+fn mujoco_plant(job: &Job, cfg: &SuiteConfig) -> Result<Box<dyn super::plant::Plant>, String> {
+    let plant = crate::sim::mujoco::plant::MujocoPlant::new(&job.scenario, cfg.robot.com_height, cfg.robot.step_duration)
+        .map_err(|e| format!("the MuJoCo simulation could not be built: {e}"))?;
+    Ok(Box::new(plant))
+}
+
+#[cfg(not(feature = "mujoco"))]
+fn mujoco_plant(_: &Job, _: &SuiteConfig) -> Result<Box<dyn super::plant::Plant>, String> {
+    Err("this build has no MuJoCo simulation (build with `--features mujoco`)".into())
 }
 
 /// Run `jobs` on `threads` threads; `progress(done, total)` is called after each run.

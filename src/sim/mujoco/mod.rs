@@ -30,6 +30,7 @@ pub mod estimator;
 mod ffi;
 pub mod gait;
 pub mod model;
+pub mod plant;
 mod pose;
 pub mod scene;
 pub mod swing;
