@@ -425,10 +425,17 @@ impl Solver {
             for i in 0..r.m {
                 let lam = r.lam[i];
                 init_row(r, i, push, self.mu);
-                r.lam[i] = lam.clamp(self.mu / r.s[i], 0.5 * w);
+                // not `clamp`: it panics when mu / s > w / 2 (small elastic_penalty or bound_push)
+                r.lam[i] = lam.min(0.5 * w).max(self.mu / r.s[i]);
             }
         }
-        let status = match self.iterate(p, start, iters) {
+        // the all-elastic problem is feasible by construction: slow progress there is not
+        // local infeasibility, so its stall test is off (else it stops far from the optimum)
+        let stall = self.settings.infeasible_stall_iter;
+        self.settings.infeasible_stall_iter = usize::MAX;
+        let outcome = self.iterate(p, start, iters);
+        self.settings.infeasible_stall_iter = stall;
+        let status = match outcome {
             Outcome::Done(s) => s,
             Outcome::LooksInfeasible => Status::Infeasible,
         };
@@ -947,6 +954,20 @@ impl Solver {
     pub fn debug_newton_step<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
         self.settings.mu_init = mu;
         self.prepare(p, false)?;
+        self.debug_step(p, mu, delta)
+    }
+
+    /// As [`Solver::debug_newton_step`], but from the stored primal-dual iterate the way
+    /// `solve_warm` starts (stored states, so dynamics defects can be non-zero, and stored
+    /// multipliers). Test support.
+    #[doc(hidden)]
+    pub fn debug_newton_step_warm<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
+        self.settings.mu_init_warm = mu;
+        self.prepare(p, true)?;
+        self.debug_step(p, mu, delta)
+    }
+
+    fn debug_step<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
         if !eval_derivatives(p, &mut self.ws.stages) || !eval_hessian(p, &mut self.ws.stages) {
             return Err(Status::NumericalError);
         }

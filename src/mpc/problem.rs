@@ -5,9 +5,13 @@
 //!
 //! | stage | rows (in this order) |
 //! |---|---|
-//! | `k = 1..N` | velocity on `x_k`: longitudinal low/high, lateral low/high (the lateral sign is fixed by the foot of `u_{k-1}`, known from `stance`) |
-//! | `k = 0..N-1` | reach on `(x_k, u_k)`; maneuverability `+omega`, `-omega` (if enabled); one DCBF row per obstacle |
-//! | bounds | turning rate as the bound `|omega_k| <= Omega_max` on `u_k` |
+//! | `k = 1..N` | velocity on `x_k`: longitudinal low/high, lateral low/high (the lateral sign is fixed by the foot of `u_{k-1}`, known from `stance`); on `k = 1..N-1` with maneuverability on, `lon <= vx_max` is left out because the maneuverability rows imply it |
+//! | `k = 1..N-1` | reach on `(x_k, u_k)`; maneuverability `+omega`, `-omega` (if enabled); one DCBF row per obstacle |
+//! | `k = 0` | reach and DCBF rows; the maneuverability rows depend on `omega_0` only and become its bound |
+//! | bounds | turning rate `|omega_k| <= Omega_max` on `u_k`; on `u_0` also the maneuverability rows ([`MpcProblem::omega_bound`]) |
+//!
+//! The report (objective, `max_violation`) never relies on this placement: it is recomputed
+//! on every row of the spec by [`crate::mpc::evaluate()`].
 //!
 //! The DCBF row needs `x_{k+1}`; since the dynamics are linear and an equality of the problem,
 //! we substitute `p_{k+1} = c p_k + (s/beta) v_k + (1 - c) f_k` and the row becomes a function
@@ -34,6 +38,8 @@ const FX: usize = 5;
 const FY: usize = 6;
 const OM: usize = 7;
 const NZ: usize = NX + NU;
+/// Narrowest half-width of an `omega` bound interval (see [`MpcProblem::omega_bound`]).
+pub const OMEGA_MIN_HALF_WIDTH: f64 = 1e-9;
 
 /// What one inequality row is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -157,9 +163,24 @@ impl MpcProblem {
         self.wrap
     }
 
-    fn n_velocity(&self, k: usize) -> usize {
-        if k >= 1 {
-            4
+    /// Stages `1..N-1` drop `lon <= vx_max` when the maneuverability rows are on: it is implied
+    /// by them (`(alpha/pi)|omega| >= 0`), and keeping three rows that coincide at `omega = 0`
+    /// would only make the multipliers non-unique.
+    fn velocity_rows(&self, k: usize) -> &'static [Row] {
+        if k == 0 {
+            &[]
+        } else if k < self.mpc.horizon && self.mpc.maneuverability {
+            &[Row::LonLow, Row::LatLow, Row::LatHigh]
+        } else {
+            &[Row::LonLow, Row::LonHigh, Row::LatLow, Row::LatHigh]
+        }
+    }
+
+    /// Maneuverability rows on stage `k`: none on stage 0, where `x_0` is fixed and they are the
+    /// bound `|omega_0| <= (vx_max - lon(x_0)) pi / alpha` (see [`MpcProblem::omega_bound`]).
+    fn maneuver_rows(&self, k: usize) -> usize {
+        if self.mpc.maneuverability && k >= 1 && k < self.mpc.horizon {
+            2
         } else {
             0
         }
@@ -167,7 +188,7 @@ impl MpcProblem {
 
     fn n_step_rows(&self, k: usize) -> usize {
         if k < self.mpc.horizon {
-            1 + if self.mpc.maneuverability { 2 } else { 0 } + self.barriers.len()
+            1 + self.maneuver_rows(k) + self.barriers.len()
         } else {
             0
         }
@@ -175,19 +196,48 @@ impl MpcProblem {
 
     /// The meaning of row `i` of stage `k`.
     pub fn row(&self, k: usize, i: usize) -> Row {
-        let nv = self.n_velocity(k);
-        if i < nv {
-            return [Row::LonLow, Row::LonHigh, Row::LatLow, Row::LatHigh][i];
+        let vel = self.velocity_rows(k);
+        if i < vel.len() {
+            return vel[i];
         }
-        let j = i - nv;
+        let j = i - vel.len();
         if j == 0 {
             return Row::Reach;
         }
-        let nm = if self.mpc.maneuverability { 2 } else { 0 };
+        let nm = self.maneuver_rows(k);
         if j <= nm {
             return if j == 1 { Row::ManeuverPlus } else { Row::ManeuverMinus };
         }
         Row::Dcbf(j - 1 - nm)
+    }
+
+    /// Largest `|omega_k|` allowed by the bounds. For `k >= 1` it is `Omega_max`; on stage 0 the
+    /// maneuverability rows depend on `omega_0` alone and are folded in exactly:
+    /// `min(Omega_max, (vx_max - lon(x_0)) pi / alpha)`. Two rows pinning `omega_0` from both
+    /// sides (when `lon(x_0) = vx_max`) leave no interior and make an interior-point method's
+    /// multipliers diverge; a bound does not. When the interval would be narrower than
+    /// `[-1e-9, 1e-9]` (`Omega_max = 0`, `lon(x_0) >= vx_max`) it is widened to that, a
+    /// relaxation of at most `1e-9 * max(1, alpha/pi)`, far inside the 1e-6 feasibility
+    /// tolerance; if `x_0` itself violates the row, the plan reports it (see [`Self::x0_violation`]).
+    pub fn omega_bound(&self, k: usize) -> f64 {
+        let mut w = self.mpc.turn_rate_max;
+        if k == 0 && self.mpc.maneuverability {
+            let lon = self.x0[TH].cos() * self.x0[VX] + self.x0[TH].sin() * self.x0[VY];
+            if self.mpc.alpha > 0.0 {
+                w = w.min((self.mpc.vx[1] - lon) * PI / self.mpc.alpha);
+            }
+        }
+        w.max(OMEGA_MIN_HALF_WIDTH)
+    }
+
+    /// How much `x_0` alone violates a row, whatever the controls (the stage-0 maneuverability
+    /// row with `omega_0 = 0`): positive means the problem is infeasible.
+    pub fn x0_violation(&self) -> f64 {
+        if !self.mpc.maneuverability {
+            return 0.0;
+        }
+        let lon = self.x0[TH].cos() * self.x0[VX] + self.x0[TH].sin() * self.x0[VY];
+        (lon - self.mpc.vx[1]).max(0.0)
     }
 
     /// `+1` when `u_{k-1}` is the right foot, `-1` when it is the left one.
@@ -376,7 +426,7 @@ impl StageProblem for MpcProblem {
 
     fn dims(&self, k: usize) -> StageDims {
         let nu = if k < self.mpc.horizon { NU } else { 0 };
-        StageDims { nx: NX, nu, ng: self.n_velocity(k) + self.n_step_rows(k) }
+        StageDims { nx: NX, nu, ng: self.velocity_rows(k).len() + self.n_step_rows(k) }
     }
 
     fn initial_state(&self, x0: &mut [f64]) {
@@ -475,8 +525,9 @@ impl StageProblem for MpcProblem {
         ulb.fill(f64::NEG_INFINITY);
         uub.fill(f64::INFINITY);
         if k < self.mpc.horizon {
-            ulb[2] = -self.mpc.turn_rate_max;
-            uub[2] = self.mpc.turn_rate_max;
+            let w = self.omega_bound(k);
+            ulb[2] = -w;
+            uub[2] = w;
         }
     }
 }
