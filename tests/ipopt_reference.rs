@@ -106,6 +106,52 @@ fn problem_json(c: &Case) -> String {
     .to_string()
 }
 
+/// The same problem with every row elastic (`g <= t`, `t >= 0`, cost `l1 t`): its optimum is
+/// the least-violation point IPOPT can find.
+struct AllElastic<'a, P> {
+    inner: &'a P,
+    l1: f64,
+}
+
+impl<P: stageipm::StageProblem> stageipm::StageProblem for AllElastic<'_, P> {
+    fn horizon(&self) -> usize {
+        self.inner.horizon()
+    }
+    fn dims(&self, k: usize) -> stageipm::StageDims {
+        self.inner.dims(k)
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        self.inner.initial_state(x0)
+    }
+    fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
+        self.inner.cost(k, x, u)
+    }
+    fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
+        self.inner.cost_gradient(k, x, u, g)
+    }
+    fn dynamics(&self, k: usize, x: &[f64], u: &[f64], n: &mut [f64]) {
+        self.inner.dynamics(k, x, u, n)
+    }
+    fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], j: &mut [f64]) {
+        self.inner.dynamics_jacobian(k, x, u, j)
+    }
+    fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
+        self.inner.constraints(k, x, u, g)
+    }
+    fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], j: &mut [f64]) {
+        self.inner.constraints_jacobian(k, x, u, j)
+    }
+    fn lagrangian_hessian(&self, k: usize, x: &[f64], u: &[f64], s: f64, pi: &[f64], l: &[f64], h: &mut [f64]) {
+        self.inner.lagrangian_hessian(k, x, u, s, pi, l, h)
+    }
+    fn bounds(&self, k: usize, a: &mut [f64], b: &mut [f64], c: &mut [f64], d: &mut [f64]) {
+        self.inner.bounds(k, a, b, c, d)
+    }
+    fn row_kind(&self, _k: usize, _i: usize) -> stageipm::RowKind {
+        stageipm::RowKind::Soft { l1: self.l1, l2: 0.0 }
+    }
+}
+
 fn ipopt_ok(s: IpoptStatus) -> bool {
     s == IpoptStatus::SolveSucceeded
 }
@@ -189,6 +235,23 @@ fn agrees_with_ipopt_on_paper20_states() {
                 worst_rel = worst_rel.max(rel);
                 if rel > 1e-6 || ours.max_violation > problem.x0_violation() + 1e-8 {
                     failures.push(format!("{}: x_0 infeasible; ours {} (viol {:.2e}) vs ipopt {}", case.label, ours.objective, ours.max_violation, r.objective));
+                }
+            }
+            // IPOPT neither converged nor proved infeasibility: ask it for the least violation
+            // (every row elastic, exact L1 penalty). If even its best attempt there (converged
+            // or at its iteration limit, which happens only next to the goal, where the bearing
+            // is singular) leaves a violation, it has no feasible point to set against ours.
+            (Status::Infeasible, None) if !ipopt_infeasible => {
+                let elastic = AllElastic { inner: problem, l1: 1e4 };
+                let r = stageipm_ipopt::solve(&elastic, None, None, &opts).unwrap();
+                let t: f64 = r.slack.iter().flatten().sum();
+                if t > 1e-6 {
+                    n_inf += 1;
+                } else {
+                    failures.push(format!(
+                        "{}: ours infeasible (viol {:.1e}) but IPOPT's elastic problem leaves {t:.1e} ({:?})",
+                        case.label, ours.max_violation, r.status
+                    ));
                 }
             }
             (Status::MaxIterations, None) if !ipopt_infeasible => {
