@@ -99,10 +99,10 @@ impl Default for PlannerOptions {
 }
 
 impl PlannerOptions {
-    /// Closed-loop use: the first optimal start wins, at most 150 iterations per cycle
+    /// Closed-loop use: the first optimal start wins, at most 600 iterations per cycle
     /// (a few milliseconds; deterministic, whatever the machine's load).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 150 }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600 }
     }
 }
 
