@@ -93,8 +93,8 @@ impl Settings {
         if !pos(self.tol_primal) {
             return Err("tol_primal must be positive and finite");
         }
-        if !(self.time_limit > 0.0) {
-            return Err("time_limit must be positive (infinite for none)");
+        if !(self.time_limit >= 0.0) {
+            return Err("time_limit must be non-negative (infinite for none; 0 stops at the first check)");
         }
         if !pos(self.mu_init) || !pos(self.mu_init_warm) {
             return Err("mu_init and mu_init_warm must be positive and finite");
