@@ -14,7 +14,7 @@ use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
 use lipmpc::scenario::Scenario;
 use stageipm::Status;
-use stageipm_ipopt::{IpoptOptions, IpoptStatus};
+use stageipm_ipopt::{AllElastic, IpoptOptions, IpoptStatus};
 use std::path::Path;
 
 /// A tiny deterministic generator (64-bit LCG), so the problem set never changes.
@@ -104,52 +104,6 @@ fn problem_json(c: &Case) -> String {
         "obstacles": c.request.obstacles,
     })
     .to_string()
-}
-
-/// The same problem with every row elastic (`g <= t`, `t >= 0`, cost `l1 t`): its optimum is
-/// the least-violation point IPOPT can find.
-struct AllElastic<'a, P> {
-    inner: &'a P,
-    l1: f64,
-}
-
-impl<P: stageipm::StageProblem> stageipm::StageProblem for AllElastic<'_, P> {
-    fn horizon(&self) -> usize {
-        self.inner.horizon()
-    }
-    fn dims(&self, k: usize) -> stageipm::StageDims {
-        self.inner.dims(k)
-    }
-    fn initial_state(&self, x0: &mut [f64]) {
-        self.inner.initial_state(x0)
-    }
-    fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
-        self.inner.cost(k, x, u)
-    }
-    fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
-        self.inner.cost_gradient(k, x, u, g)
-    }
-    fn dynamics(&self, k: usize, x: &[f64], u: &[f64], n: &mut [f64]) {
-        self.inner.dynamics(k, x, u, n)
-    }
-    fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], j: &mut [f64]) {
-        self.inner.dynamics_jacobian(k, x, u, j)
-    }
-    fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
-        self.inner.constraints(k, x, u, g)
-    }
-    fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], j: &mut [f64]) {
-        self.inner.constraints_jacobian(k, x, u, j)
-    }
-    fn lagrangian_hessian(&self, k: usize, x: &[f64], u: &[f64], s: f64, pi: &[f64], l: &[f64], h: &mut [f64]) {
-        self.inner.lagrangian_hessian(k, x, u, s, pi, l, h)
-    }
-    fn bounds(&self, k: usize, a: &mut [f64], b: &mut [f64], c: &mut [f64], d: &mut [f64]) {
-        self.inner.bounds(k, a, b, c, d)
-    }
-    fn row_kind(&self, _k: usize, _i: usize) -> stageipm::RowKind {
-        stageipm::RowKind::Soft { l1: self.l1, l2: 0.0 }
-    }
 }
 
 fn ipopt_ok(s: IpoptStatus) -> bool {

@@ -33,6 +33,8 @@ mod ffi;
 mod layout;
 mod options;
 mod solver;
+mod elastic;
 
 pub use options::{IpoptOptions, IpoptStatus, OptionValue};
 pub use solver::{solve, IpoptResult, IpoptSolver};
+pub use elastic::AllElastic;

@@ -7,7 +7,8 @@
 
 mod common;
 
-use common::check::{penalised_objective, hard_violation, CostScaled, ipopt_solve, kkt, l1_row_violation, rows, AllElastic, Trajectory};
+use common::check::{penalised_objective, hard_violation, CostScaled, ipopt_solve, kkt, l1_row_violation, rows, Trajectory};
+use stageipm_ipopt::AllElastic;
 use common::random::{RandomOptions, RandomProblem};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
