@@ -143,6 +143,33 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("-".to_string(), |x| format!("{x:.digits$}"))
 }
 
+impl TableRow {
+    /// The row's cells in table order, formatted once for the text table and the HTML report:
+    /// planner, runs, the paper's four counts, enter at touchdowns, fell, errors, mean time to
+    /// goal, mean path, clearances (true, inflated), solve time p50/p99/max in ms, mean iterations.
+    pub fn cells(&self) -> [String; 17] {
+        [
+            self.planner.clone(),
+            self.runs.to_string(),
+            self.finish.to_string(),
+            self.violate.to_string(),
+            self.enter.to_string(),
+            self.collide.to_string(),
+            self.enter_at_steps.to_string(),
+            self.fell.to_string(),
+            self.planner_errors.to_string(),
+            opt(self.mean_time_to_goal, 1),
+            opt(self.mean_path_length, 2),
+            opt(self.min_clearance, 3),
+            opt(self.min_clearance_inflated, 3),
+            format!("{:.3}", self.solve_time_p50 * 1e3),
+            format!("{:.3}", self.solve_time_p99 * 1e3),
+            format!("{:.3}", self.solve_time_max * 1e3),
+            format!("{:.1}", self.iterations_mean),
+        ]
+    }
+}
+
 /// Table I as plain text (the paper's four counts first).
 pub fn format_table(rows: &[TableRow]) -> String {
     let mut s = format!(
@@ -151,25 +178,10 @@ pub fn format_table(rows: &[TableRow]) -> String {
         "Clr/m", "ClrInf", "p50/ms", "p99/ms", "max/ms", "Iters"
     );
     for r in rows {
+        let c = r.cells();
         s += &format!(
-            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>6.1}\n",
-            r.planner,
-            r.runs,
-            r.finish,
-            r.violate,
-            r.enter,
-            r.collide,
-            r.enter_at_steps,
-            r.fell,
-            r.planner_errors,
-            opt(r.mean_time_to_goal, 1),
-            opt(r.mean_path_length, 2),
-            opt(r.min_clearance, 3),
-            opt(r.min_clearance_inflated, 3),
-            r.solve_time_p50 * 1e3,
-            r.solve_time_p99 * 1e3,
-            r.solve_time_max * 1e3,
-            r.iterations_mean
+            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>6}\n",
+            c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15], c[16]
         );
     }
     s

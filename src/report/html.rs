@@ -24,29 +24,12 @@ fn table_html(rows: &[TableRow]) -> String {
          <th>Solve p99 (ms)</th><th>Solve max (ms)</th><th>Iterations (mean / max)</th></tr>",
     );
     for r in rows {
-        let _ = write!(
-            s,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.1} / {}</td></tr>",
-            escape(&r.planner),
-            r.runs,
-            r.finish,
-            r.violate,
-            r.enter,
-            r.collide,
-            r.enter_at_steps,
-            r.fell,
-            r.planner_errors,
-            opt(r.mean_time_to_goal, 1),
-            opt(r.mean_path_length, 2),
-            opt(r.min_clearance, 3),
-            opt(r.min_clearance_inflated, 3),
-            r.solve_time_p50 * 1e3,
-            r.solve_time_p99 * 1e3,
-            r.solve_time_max * 1e3,
-            r.iterations_mean,
-            r.iterations_max
-        );
+        let c = r.cells();
+        s += "<tr>";
+        for cell in &c[..16] {
+            let _ = write!(s, "<td>{}</td>", escape(cell));
+        }
+        let _ = write!(s, "<td>{} / {}</td></tr>", c[16], r.iterations_max);
     }
     s + "</table>"
 }
