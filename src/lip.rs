@@ -126,6 +126,16 @@ impl Lip {
         [a[0][0] * x[0] + a[0][1] * x[1] + b[0] * u[0], a[0][0] * x[2] + a[0][1] * x[3] + b[0] * u[1]]
     }
 
+    /// Extra inflation of the in-step rows with `samples` instants per step: the CoM path bends
+    /// between two instants `dt = T / (samples + 1)` apart by at most `|p''| dt^2 / 8`, and
+    /// `|p''| = beta^2 |p - f|`, taken at `|p - f| = leg_reach`. The distance to a convex region
+    /// is convex along straight lines, so a path that keeps this much clearance at the instants
+    /// stays out between them (exactly so for circles, to within the ellipse's offset otherwise).
+    pub fn in_step_allowance(&self, samples: usize, leg_reach: f64) -> f64 {
+        let dt = self.step_duration / (samples + 1) as f64;
+        self.beta * self.beta * leg_reach * dt * dt / 8.0
+    }
+
     /// The continuous LIP about the stance foot `foot` over `t >= 0` seconds: used to predict
     /// the end-of-step state from the current state and the time left in the step. The heading
     /// is passed through unchanged (the caller gives the heading the step ends with).

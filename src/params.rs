@@ -11,6 +11,8 @@ use std::f64::consts::PI;
 
 /// Largest accepted horizon: beyond this a 20 Hz planner is meaningless and memory grows.
 pub const MAX_HORIZON: usize = 1000;
+/// Largest accepted `in_step_samples`: the CoM path is smooth, a few instants cover it.
+pub const MAX_IN_STEP_SAMPLES: usize = 50;
 
 /// The pendulum: CoM height `H`, step duration `T`, gravity `g`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -58,6 +60,15 @@ pub struct MpcParams {
     pub heading_cost: bool,
     /// Include the two maneuverability rows per stage (modified LIP-MPC, default true).
     pub maneuverability: bool,
+    /// Beyond the spec: exact L1 penalty weight of elastic DCBF rows (`h` rows may then be
+    /// violated at a cost of this much per unit of violation). Default 0: hard rows, as the spec.
+    /// Large enough (above the rows' multipliers) it changes nothing on a feasible problem, and
+    /// an infeasible one still gets the least-violating (safest) plan instead of a diverged one.
+    pub soft_dcbf: f64,
+    /// Beyond the spec: in-step CoM rows `h_j(p(t_i)) >= 0` at this many equally spaced instants
+    /// inside each step (the DCBF constrains the step ends only, and the CoM swings between
+    /// them). Default 0: off, as the spec.
+    pub in_step_samples: usize,
 }
 
 impl Default for MpcParams {
@@ -75,6 +86,8 @@ impl Default for MpcParams {
             safety_margin: 0.4,
             heading_cost: true,
             maneuverability: true,
+            soft_dcbf: 0.0,
+            in_step_samples: 0,
         }
     }
 }
@@ -189,6 +202,13 @@ impl MpcParams {
             return Err(FieldError::new("mpc.gamma", format!("must lie in (0, 1], got {}", self.gamma)));
         }
         non_negative("mpc.safety_margin", self.safety_margin)?;
+        non_negative("mpc.soft_dcbf", self.soft_dcbf)?;
+        if self.in_step_samples > MAX_IN_STEP_SAMPLES {
+            return Err(FieldError::new(
+                "mpc.in_step_samples",
+                format!("{} exceeds the limit {MAX_IN_STEP_SAMPLES}", self.in_step_samples),
+            ));
+        }
         Ok(())
     }
 
@@ -208,6 +228,7 @@ impl MpcParams {
             ("alpha", &mut p.alpha),
             ("gamma", &mut p.gamma),
             ("safety_margin", &mut p.safety_margin),
+            ("soft_dcbf", &mut p.soft_dcbf),
         ] {
             if let Some(x) = obj.get(key) {
                 *slot = input::number(x, &f(key))?;
@@ -218,6 +239,9 @@ impl MpcParams {
         }
         if let Some(x) = obj.get("vy") {
             p.vy = input::vec2(x, &f("vy"))?;
+        }
+        if let Some(x) = obj.get("in_step_samples") {
+            p.in_step_samples = input::count(x, &f("in_step_samples"))?;
         }
         if let Some(x) = obj.get("heading_cost") {
             p.heading_cost = input::boolean(x, &f("heading_cost"))?;
@@ -244,6 +268,8 @@ mod tests {
         assert_eq!(m.vy, [0.15, 0.35]);
         assert_eq!(m.turn_rate_max, PI / 16.0);
         assert_eq!((m.alpha, m.gamma, m.safety_margin, m.leg_reach), (3.6, 0.3, 0.4, 0.3));
+        // the options beyond the spec are off by default
+        assert_eq!((m.soft_dcbf, m.in_step_samples), (0.0, 0));
         let r = RobotParams::default();
         assert_eq!((r.com_height, r.step_duration, r.gravity), (1.0, 0.4, 9.81));
         assert!(m.validate().is_ok() && r.validate().is_ok());
@@ -253,6 +279,8 @@ mod tests {
     fn partial_json_keeps_defaults() {
         let m = MpcParams::from_json(&json!({"horizon": 5, "heading_cost": false}), "mpc").unwrap();
         assert_eq!(m.horizon, 5);
+        let o = MpcParams::from_json(&json!({"soft_dcbf": 1e4, "in_step_samples": 3}), "mpc").unwrap();
+        assert_eq!((o.soft_dcbf, o.in_step_samples, o.horizon), (1e4, 3, 3));
         assert!(!m.heading_cost);
         assert_eq!(m.heading_weight(), 0.0);
         assert_eq!(m.vx, [0.4, 0.8]);
@@ -276,6 +304,12 @@ mod tests {
         assert_eq!(e.field, "mpc.safety_margin");
         let e = MpcParams::from_json(&json!({"vy": [0.1, "a"]}), "mpc").unwrap_err();
         assert_eq!(e.field, "mpc.vy[1]");
+        let e = MpcParams::from_json(&json!({"soft_dcbf": -1.0}), "mpc").unwrap_err();
+        assert_eq!(e.field, "mpc.soft_dcbf");
+        let e = MpcParams::from_json(&json!({"in_step_samples": 51}), "mpc").unwrap_err();
+        assert_eq!(e.field, "mpc.in_step_samples");
+        let e = MpcParams::from_json(&json!({"in_step_samples": 1.5}), "mpc").unwrap_err();
+        assert_eq!(e.field, "mpc.in_step_samples");
         let e = MpcParams::from_json(&json!({"maneuverability": 1}), "mpc").unwrap_err();
         assert_eq!(e.field, "mpc.maneuverability");
         let e = RobotParams::from_json(&json!({"com_height": -1.0}), "robot").unwrap_err();

@@ -1,6 +1,7 @@
 //! Every row's and the cost's first and second derivatives against central finite differences,
 //! over random states, controls, obstacles, stances and both variants; and the stage rows
-//! against the independent evaluation of spec §4.
+//! against the independent evaluation of spec §4. The in-step rows (beyond the spec) are
+//! drawn in too: some cases have `in_step_samples` > 0.
 
 use lipmpc::lip::{Stance, NU, NX};
 use lipmpc::mpc::{evaluate, rollout, MpcProblem};
@@ -32,7 +33,7 @@ fn obstacle() -> impl Strategy<Value = Obstacle> {
 
 fn case() -> impl Strategy<Value = Case> {
     (
-        (1usize..5, any::<bool>(), any::<bool>(), 0.05..1.0f64, 0.0..2.0f64),
+        (1usize..5, any::<bool>(), any::<bool>(), 0.05..1.0f64, 0.0..2.0f64, 0usize..4),
         (-2.0..12.0f64, -1.0..1.0f64, -2.0..12.0f64, -1.0..1.0f64, -7.0..7.0f64),
         (-0.6..0.6f64, -0.6..0.6f64, -0.5..0.5f64),
         any::<bool>(),
@@ -42,8 +43,8 @@ fn case() -> impl Strategy<Value = Case> {
         prop::collection::vec(-2.0..2.0f64, 24),
     )
         .prop_filter_map("goal at least 0.05 m away", |(m, x, u, right, goal, obstacles, k, lambda_seed)| {
-            let (n, heading_cost, maneuverability, gamma, margin) = m;
-            let mpc = MpcParams { horizon: n, heading_cost, maneuverability, gamma, safety_margin: margin, ..MpcParams::default() };
+            let (n, heading_cost, maneuverability, gamma, margin, in_step_samples) = m;
+            let mpc = MpcParams { horizon: n, heading_cost, maneuverability, gamma, safety_margin: margin, in_step_samples, ..MpcParams::default() };
             let x = [x.0, x.1, x.2, x.3, x.4];
             let u = [x[0] + u.0, x[2] + u.1, u.2];
             let far = ((x[0] - goal.0).powi(2) + (x[2] - goal.1).powi(2)).sqrt() >= 0.05;
@@ -243,4 +244,50 @@ fn derivatives_are_finite_at_the_goal() {
     p.lagrangian_hessian(1, &x, &u, 1.0, &[], &vec![1.0; ng], &mut h);
     assert!(p.cost(1, &x, &u).is_finite());
     assert!(g.iter().chain(&h).all(|v| v.is_finite()));
+}
+
+/// The in-step rows sit where the docs say: after the DCBF rows, `M` per obstacle, each the
+/// barrier at `p(t_i)` of the continuous LIP about the stance foot; with `soft_dcbf` the
+/// obstacle rows (and only they) are elastic.
+#[test]
+fn in_step_rows_are_the_barrier_on_the_in_step_com_path_and_soft_rows_are_the_obstacle_rows() {
+    use lipmpc::mpc::problem::Row;
+    use stageipm::RowKind;
+    let robot = RobotParams::default();
+    let mpc = MpcParams { in_step_samples: 3, soft_dcbf: 500.0, ..MpcParams::default() };
+    let obstacles = [
+        Obstacle::Circle { center: [1.0, 0.5], radius: 0.4 },
+        Obstacle::Ellipse { center: [0.2, 1.2], semi_axes: [0.6, 0.3], angle: 0.4 },
+    ];
+    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
+    let x = [0.1, 0.5, 0.05, 0.2, 0.6];
+    p.set(&x, Stance::Left, [5.0, 5.0], &obstacles);
+    let u = [0.15, -0.05, 0.1];
+    for k in 0..mpc.horizon {
+        let ng = p.dims(k).ng;
+        let mut g = vec![0.0; ng];
+        p.constraints(k, &x, &u, &mut g);
+        let mut seen = 0;
+        for i in 0..ng {
+            let row = p.row(k, i);
+            let soft = matches!(row, Row::Dcbf(_) | Row::InStep { .. });
+            let kind = p.row_kind(k, i);
+            assert_eq!(kind == (RowKind::Soft { l1: 500.0, l2: 0.0 }), soft, "{row:?}");
+            assert!(soft || kind == RowKind::Hard);
+            if let Row::InStep { obstacle, sample } = row {
+                let t = sample as f64 * robot.step_duration / 4.0;
+                let q = p.lip().predict_in_step(&x, [u[0], u[1]], t);
+                let d = mpc.safety_margin + p.lip().in_step_allowance(3, mpc.leg_reach);
+                let h = obstacles[obstacle].barrier(d).value([q[0], q[2]]);
+                assert!((g[i] + h).abs() < 1e-12, "{row:?}: {} vs {}", g[i], -h);
+                seen += 1;
+            }
+        }
+        assert_eq!(seen, 3 * obstacles.len(), "stage {k}");
+    }
+    let ng_terminal = p.dims(mpc.horizon).ng;
+    assert!((0..ng_terminal).all(|i| !matches!(p.row(mpc.horizon, i), Row::InStep { .. })));
+    let mut hard = MpcProblem::new(&robot, &MpcParams { soft_dcbf: 0.0, ..mpc }).unwrap();
+    hard.set(&x, Stance::Left, [5.0, 5.0], &obstacles);
+    assert!((0..hard.dims(0).ng).all(|i| hard.row_kind(0, i) == RowKind::Hard));
 }

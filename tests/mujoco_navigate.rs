@@ -80,6 +80,23 @@ fn lip_mpc_reaches_the_goal_on_three_paper20_maps_without_contact_or_fall() {
     }
 }
 
+/// `lip-mpc-safe` (default options: longer horizon, guide, soft DCBF, in-step rows) drives the
+/// robot through a cluttered20 map where the paper's lip-mpc collides on the exact LIP.
+#[test]
+fn lip_mpc_safe_reaches_the_goal_on_a_cluttered_map_without_contact_or_fall() {
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/cluttered20"));
+    let scenario = NavScenario::load(&dir.join("clutter-03.json")).expect("cluttered20 map loads");
+    let mut cfg = SuiteConfig::new(RobotParams::default(), MpcParams::default());
+    cfg.sim = Sim::Mujoco;
+    let r = suite::run_job(&Job { suite: "cluttered20".into(), scenario, planner: "lip-mpc-safe".into() }, &cfg);
+    let m = &r.metrics;
+    println!("clutter-03 lip-mpc-safe: {:?} ({}) time {:.2} s clearance {:?} enter {}", m.outcome, m.reason.as_deref().unwrap_or("-"), m.sim_time, m.min_clearance, m.enter);
+    completed(&r);
+    assert_eq!(m.outcome, Outcome::Finished, "{:?}", m.reason);
+    assert!(!m.collide && !m.fell, "{m:?}");
+    check_footsteps(&r);
+}
+
 #[test]
 fn dd_mpc_and_original_lip_mpc_run_on_the_same_maps() {
     let jobs: Vec<(&str, &str)> = MAPS.iter().flat_map(|n| [(*n, "dd-mpc"), (*n, "lip-mpc-original")]).collect();

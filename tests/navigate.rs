@@ -4,6 +4,7 @@
 use lipmpc::lip::Stance;
 use lipmpc::nav::metrics::Outcome;
 use lipmpc::nav::run::{NavScenario, RunResult};
+use lipmpc::nav::safe::SafeOptions;
 use lipmpc::nav::suite::{self, Job, SuiteConfig};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
@@ -88,18 +89,51 @@ fn goes_around_an_obstacle_on_the_straight_line() {
         let m = &r.metrics;
         assert_eq!(m.outcome, Outcome::Finished, "{planner}: {:?}", m.reason);
         assert!(!m.collide, "{planner}: collided");
-        // The DCBF constrains the step ends: there the CoM is never inside the inflated region.
+        // The paper's formulation constrains the step ends only: there the CoM is never inside
+        // the inflated region.
         assert!(!m.enter_at_steps, "{planner}: inside the inflated region at a touchdown");
-        // Within a step the CoM swings sideways and may graze the inflated region by a few cm
-        // (the paper's "enter" without "collide"), never more.
+        // Between the step ends nothing constrains the CoM, which swings on its cosh/sinh arc
+        // about the stance foot: lip-mpc grazes the inflated region by 1.0 cm on this map
+        // (measured), lip-mpc-original keeps 4.7 cm out. Bound: twice the measured graze.
+        // `in_step_rows_keep_the_com_out_at_every_instant` shows the option that closes it.
         let c = m.min_clearance_inflated.unwrap();
-        assert!(c > -0.05, "{planner}: {c} m into the inflated region");
+        assert!(c > -0.02, "{planner}: {c} m into the inflated region");
         assert!(m.min_clearance.unwrap() > 0.35, "{planner}");
         // it did go around: the path is longer than straight
         assert!(m.path_length > dist(s.start.position, s.goal) - 0.5 + 0.1, "{planner}");
         assert!(!m.violate, "{planner}: every cycle returned a point meeting every row");
         check_steps(&r, &cfg.mpc);
     }
+}
+
+/// The paper's lip-mpc plus in-step CoM rows (`SafeOptions::paper()` with `in_step_samples`):
+/// on the map where lip-mpc grazes the inflated region within a step, the CoM now stays out at
+/// every simulated instant (the judge checks every 10 ms), for one to three samples per step.
+#[test]
+fn in_step_rows_keep_the_com_out_at_every_instant() {
+    let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
+    for samples in 1..=3 {
+        let mut cfg = exact();
+        cfg.safe = SafeOptions { in_step_samples: samples, ..SafeOptions::paper() };
+        let r = run(&s, "lip-mpc-safe", &cfg);
+        let m = &r.metrics;
+        assert_eq!(m.outcome, Outcome::Finished, "{samples}: {:?}", m.reason);
+        assert!(!m.enter && !m.collide, "{samples} samples: {:?} m from the inflated region", m.min_clearance_inflated);
+        assert!(m.min_clearance_inflated.unwrap() >= 0.0);
+        assert!(m.path_length > dist(s.start.position, s.goal) - 0.5 + 0.1);
+        check_steps(&r, &cfg.mpc);
+    }
+}
+
+/// `lip-mpc-safe` with every idea off is the paper's lip-mpc, run for run.
+#[test]
+fn safe_planner_with_every_option_off_is_lip_mpc() {
+    let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
+    let mut cfg = exact();
+    cfg.safe = SafeOptions::paper();
+    let a = run(&s, "lip-mpc", &cfg);
+    let b = run(&s, "lip-mpc-safe", &cfg);
+    assert_eq!(fingerprint(&a), fingerprint(&b));
 }
 
 #[test]
@@ -253,12 +287,46 @@ fn cli_refuses_bad_scenarios_and_options_clearly() {
     assert!(!e.contains("panicked"));
     let good = dir.join("good.json");
     std::fs::write(&good, r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1, 1]}"#).unwrap();
-    for args in [&["--planner", "nope"][..], &["--shard", "2/2"], &["--sim", "mars"], &["--kick-rate=-1"], &["--jobs", "0"]] {
+    for args in [
+        &["--planner", "nope"][..],
+        &["--shard", "2/2"],
+        &["--sim", "mars"],
+        &["--kick-rate=-1"],
+        &["--jobs", "0"],
+        &["--planner", "lip-mpc-safe", "--guide", "maybe"],
+        &["--planner", "lip-mpc-safe", "--safe-horizon", "0"],
+        &["--planner", "lip-mpc-safe", "--soft-dcbf=-1"],
+        &["--planner", "lip-mpc-safe", "--in-step", "51"],
+        &["--planner", "lip-mpc-safe", "--guide-lookahead", "0"],
+    ] {
         let o = lipmpc().arg("navigate").arg(&good).args(args).arg("--out").arg(dir.join("o")).output().unwrap();
         assert!(!o.status.success(), "{args:?}");
         assert!(String::from_utf8_lossy(&o.stderr).contains("error"), "{args:?}");
     }
     let o = lipmpc().args(["report"]).arg(dir.join("nothing")).output().unwrap();
     assert!(!o.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The command line's in-step flag: with `--in-step 2` on top of the paper's settings the CoM
+/// stays out of the inflated region on the map where plain lip-mpc grazes it.
+#[test]
+fn cli_in_step_flag_keeps_the_com_out() {
+    let dir = tmp("instep");
+    let map = dir.join("one.json");
+    std::fs::write(&map, r#"{"name": "one", "start": {"position": [0, 0], "heading": 0.7853981633974483}, "goal": [6, 6], "obstacles": [{"circle": {"center": [3.0, 3.0], "radius": 0.6}}]}"#).unwrap();
+    let line = |extra: &[&str]| -> serde_json::Value {
+        let o = lipmpc().arg("navigate").arg(&map).args(extra).args(["--quiet", "--out"]).arg(dir.join("o")).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8(o.stdout).unwrap();
+        serde_json::from_str(out.lines().find(|l| l.starts_with('{')).unwrap()).unwrap()
+    };
+    let paper = line(&["--planner", "lip-mpc"]);
+    assert_eq!(paper["enter"], true, "lip-mpc grazes the margin within a step: {paper}");
+    let safe = ["--planner", "lip-mpc-safe", "--safe-horizon", "3", "--guide", "off", "--soft-dcbf", "0", "--in-step", "2"];
+    let r = line(&safe);
+    assert_eq!((r["finish"].as_bool(), r["enter"].as_bool(), r["collide"].as_bool()), (Some(true), Some(false), Some(false)), "{r}");
+    let notes = std::fs::read_to_string(dir.join("o").join("report.html")).unwrap();
+    assert!(notes.contains("--in-step 2"), "the report names the options used");
     let _ = std::fs::remove_dir_all(&dir);
 }

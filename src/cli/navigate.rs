@@ -4,6 +4,7 @@
 use lipmpc::nav::builtin;
 use lipmpc::nav::planners::{self, PLANNERS};
 use lipmpc::nav::run::NavScenario;
+use lipmpc::nav::safe::SafeOptions;
 use lipmpc::nav::suite::{self, Sim, SuiteConfig};
 use lipmpc::params::{MpcParams, RobotParams};
 use lipmpc::report::write::{tables, tables_text, write_runs, write_summary};
@@ -17,7 +18,8 @@ pub struct NavigateArgs {
     /// Scenario files or directories of them (every `*.json`, sorted). Default: the built-in
     /// paper20 suite.
     pub inputs: Vec<PathBuf>,
-    /// Planners to run, comma-separated or repeated: lip-mpc, lip-mpc-original, dd-mpc, or all.
+    /// Planners to run, comma-separated or repeated: lip-mpc, lip-mpc-original, dd-mpc,
+    /// lip-mpc-safe, or all.
     /// Default: lip-mpc for given inputs, all for the built-in suite.
     #[arg(long, value_delimiter = ',')]
     pub planner: Vec<String>,
@@ -68,6 +70,96 @@ pub struct NavigateArgs {
     /// Measurement noise on heading (rad).
     #[arg(long)]
     pub noise_heading: Option<f64>,
+    #[command(flatten)]
+    pub safe: SafeArgs,
+}
+
+/// Options of `lip-mpc-safe` (ignored by the other planners). Unset ones keep the defaults of
+/// `lipmpc::nav::safe::SafeOptions`; `--safe-horizon 3 --guide off --soft-dcbf 0 --in-step 0`
+/// is the paper's `lip-mpc`.
+#[derive(clap::Args, Debug, Default)]
+pub struct SafeArgs {
+    /// lip-mpc-safe: MPC horizon in steps [default: 5].
+    #[arg(long)]
+    pub safe_horizon: Option<usize>,
+    /// lip-mpc-safe: global guide (grid A* around the inflated obstacles) supplying the
+    /// intermediate goal, `on` or `off` [default: on].
+    #[arg(long)]
+    pub guide: Option<String>,
+    /// lip-mpc-safe: clearance beyond the safety margin the guide's path keeps, m [default: 0.25].
+    #[arg(long)]
+    pub guide_clearance: Option<f64>,
+    /// lip-mpc-safe: distance of the intermediate goal ahead along the guide's path, m [default: 1.5].
+    #[arg(long)]
+    pub guide_lookahead: Option<f64>,
+    /// lip-mpc-safe: grid resolution of the guide, m [default: 0.1].
+    #[arg(long)]
+    pub guide_resolution: Option<f64>,
+    /// lip-mpc-safe: exact L1 penalty of elastic DCBF and in-step rows, 0 = hard rows [default: 1e4].
+    #[arg(long)]
+    pub soft_dcbf: Option<f64>,
+    /// lip-mpc-safe: in-step CoM rows per obstacle and step, 0 = off [default: 2].
+    #[arg(long)]
+    pub in_step: Option<usize>,
+}
+
+impl SafeArgs {
+    /// The options asked for, on top of the defaults; bad values name their flag.
+    pub fn options(&self) -> Result<SafeOptions, String> {
+        let mut o = SafeOptions::default();
+        if let Some(h) = self.safe_horizon {
+            if h == 0 || h > lipmpc::params::MAX_HORIZON {
+                return Err(format!("--safe-horizon: must lie in 1..={}, got {h}", lipmpc::params::MAX_HORIZON));
+            }
+            o.horizon = h;
+        }
+        if let Some(g) = &self.guide {
+            o.guide = match g.as_str() {
+                "on" => true,
+                "off" => false,
+                other => return Err(format!("--guide: expected on or off, got `{other}`")),
+            };
+        }
+        let metres = |flag: &str, v: Option<f64>, slot: &mut f64, positive: bool| -> Result<(), String> {
+            if let Some(v) = v {
+                if !v.is_finite() || v < 0.0 || (positive && v == 0.0) {
+                    let what = if positive { "positive" } else { "non-negative" };
+                    return Err(format!("--{flag}: must be finite and {what}, got {v}"));
+                }
+                *slot = v;
+            }
+            Ok(())
+        };
+        metres("guide-clearance", self.guide_clearance, &mut o.guide_params.clearance, false)?;
+        metres("guide-lookahead", self.guide_lookahead, &mut o.guide_params.lookahead, true)?;
+        metres("guide-resolution", self.guide_resolution, &mut o.guide_params.resolution, true)?;
+        metres("soft-dcbf", self.soft_dcbf, &mut o.soft_dcbf, false)?;
+        if let Some(n) = self.in_step {
+            if n > lipmpc::params::MAX_IN_STEP_SAMPLES {
+                return Err(format!("--in-step: at most {}, got {n}", lipmpc::params::MAX_IN_STEP_SAMPLES));
+            }
+            o.in_step_samples = n;
+        }
+        Ok(o)
+    }
+
+    /// The flags given, as one line for the report's notes (empty when none).
+    fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        let mut add = |flag: &str, v: Option<String>| {
+            if let Some(v) = v {
+                parts.push(format!("--{flag} {v}"));
+            }
+        };
+        add("safe-horizon", self.safe_horizon.map(|v| v.to_string()));
+        add("guide", self.guide.clone());
+        add("guide-clearance", self.guide_clearance.map(|v| v.to_string()));
+        add("guide-lookahead", self.guide_lookahead.map(|v| v.to_string()));
+        add("guide-resolution", self.guide_resolution.map(|v| v.to_string()));
+        add("soft-dcbf", self.soft_dcbf.map(|v| v.to_string()));
+        add("in-step", self.in_step.map(|v| v.to_string()));
+        parts.join(" ")
+    }
 }
 
 fn load_params(path: &Option<PathBuf>) -> Result<(RobotParams, MpcParams), String> {
@@ -201,10 +293,12 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
     let (robot, mpc) = load_params(&args.params).unwrap_or_else(|e| refuse(e));
     let groups = load_inputs(&args.inputs).unwrap_or_else(|e| refuse(e));
     let planners = planners_asked(&args)?;
+    let safe = args.safe.options()?;
     for p in &planners {
-        planners::make(p, &robot, &mpc).map_err(|e| format!("planner {p}: {e}"))?;
+        planners::make(p, &robot, &mpc, &safe).map_err(|e| format!("planner {p}: {e}"))?;
     }
     let mut cfg = SuiteConfig::new(robot, mpc);
+    cfg.safe = safe;
     cfg.sim = sim;
     cfg.disturbances = disturbances(&args, robot.com_height)?;
     if sim == Sim::Mujoco && cfg.disturbances.any() {
@@ -249,6 +343,10 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
             args.sim),
         format!("Planners: {}.", planners.join(", ")),
     ];
+    let flags = args.safe.describe();
+    if !flags.is_empty() && planners.iter().any(|p| p == "lip-mpc-safe") {
+        notes.push(format!("lip-mpc-safe options: {flags}."));
+    }
     notes.push(if sim == Sim::Mujoco {
         "World: the Digit-class robot in MuJoCo under the 1 kHz task-space controller; falls and collisions (any robot-obstacle contact) from the physics.".to_string()
     } else if d.any() {

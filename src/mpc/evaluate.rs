@@ -31,6 +31,9 @@ pub struct Evaluation {
 /// Evaluates `controls` (N rows) from `x0` for the problem `(robot, mpc, stance, goal, obstacles)`.
 /// Each row's violation is measured in the units of the spec's expression (for reach, the
 /// squared distance minus `L_max^2`; for a DCBF, `-(h(x_{k+1}) + (gamma - 1) h(x_k))`).
+/// With `in_step_samples > 0` (beyond the spec) the in-step rows `-h(p(t_i))` (margin plus
+/// [`Lip::in_step_allowance`]) count too; with
+/// the default 0 this is exactly spec §4's `max_violation`.
 pub fn evaluate(
     robot: &RobotParams,
     mpc: &MpcParams,
@@ -41,6 +44,7 @@ pub fn evaluate(
     controls: &[[f64; NU]],
 ) -> Evaluation {
     let xs = rollout(robot, x0, controls);
+    let lip = Lip::new(robot);
     let n = controls.len();
     let bearing = |x: &[f64; NX]| (goal[1] - x[2]).atan2(goal[0] - x[0]);
     let m = ((x0[4] - bearing(x0)) / (2.0 * PI)).round();
@@ -53,6 +57,8 @@ pub fn evaluate(
     let lon = |x: &[f64; NX]| x[4].cos() * x[1] + x[4].sin() * x[3];
     let lat = |x: &[f64; NX]| -x[4].sin() * x[1] + x[4].cos() * x[3];
     let barriers: Vec<_> = obstacles.iter().map(|o| o.barrier(mpc.safety_margin)).collect();
+    let allowance = lip.in_step_allowance(mpc.in_step_samples, mpc.leg_reach);
+    let in_step: Vec<_> = obstacles.iter().map(|o| o.barrier(mpc.safety_margin + allowance)).collect();
     let mut worst: f64 = 0.0;
     let mut viol = |v: f64| {
         // NaN must never hide as "no violation".
@@ -80,6 +86,15 @@ pub fn evaluate(
         }
         for b in &barriers {
             viol(-(b.value([next[0], next[2]]) + (mpc.gamma - 1.0) * b.value([x[0], x[2]])));
+        }
+        // beyond the spec: the CoM inside step k, on the continuous LIP about the stance foot
+        let samples = mpc.in_step_samples;
+        for i in 1..=samples {
+            let t = robot.step_duration * i as f64 / (samples + 1) as f64;
+            let p = lip.predict_in_step(x, [u[0], u[1]], t);
+            for b in &in_step {
+                viol(-b.value([p[0], p[2]]));
+            }
         }
     }
     Evaluation { objective, max_violation: worst }

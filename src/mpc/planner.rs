@@ -336,6 +336,9 @@ impl Planner {
         let status = match info.status {
             // x_0 alone violates a row: no control can help, the plan is the least-violating one.
             _ if self.problem.x0_violation() > FEASIBILITY_TOL => Status::Infeasible,
+            // elastic obstacle rows: the optimum of the penalised problem violates a row, so the
+            // hard problem has no solution near it; the plan is the least-violating (safest) one
+            Status::Optimal if !feasible && self.mpc.soft_dcbf > 0.0 => Status::Infeasible,
             Status::Optimal if !feasible => Status::NumericalError,
             Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
             s => s,

@@ -6,8 +6,8 @@
 //! | stage | rows (in this order) |
 //! |---|---|
 //! | `k = 1..N` | velocity on `x_k`: longitudinal low/high, lateral low/high (the lateral sign is fixed by the foot of `u_{k-1}`, known from `stance`); on `k = 1..N-1` with maneuverability on, `lon <= vx_max` is left out because the maneuverability rows imply it |
-//! | `k = 1..N-1` | reach on `(x_k, u_k)`; maneuverability `+omega`, `-omega` (if enabled); one DCBF row per obstacle |
-//! | `k = 0` | reach and DCBF rows; the maneuverability rows depend on `omega_0` only and become its bound |
+//! | `k = 1..N-1` | reach on `(x_k, u_k)`; maneuverability `+omega`, `-omega` (if enabled); one DCBF row per obstacle; with `in_step_samples = M > 0`, `M` in-step rows per obstacle |
+//! | `k = 0` | reach, DCBF and in-step rows; the maneuverability rows depend on `omega_0` only and become its bound |
 //! | bounds | turning rate `|omega_k| <= Omega_max` on `u_k`; on `u_0` also the maneuverability rows ([`MpcProblem::omega_bound`]) |
 //!
 //! The report (objective, `max_violation`) never relies on this placement: it is recomputed
@@ -16,6 +16,13 @@
 //! The DCBF row needs `x_{k+1}`; since the dynamics are linear and an equality of the problem,
 //! we substitute `p_{k+1} = c p_k + (s/beta) v_k + (1 - c) f_k` and the row becomes a function
 //! of `(x_k, u_k)`: the same feasible set, and the row stays on stage `k`.
+//!
+//! In-step rows (beyond the spec, `in_step_samples = M`): within step `k` the CoM follows the
+//! continuous LIP about the stance foot, `p(t) = f_k + (p_k - f_k) cosh(beta t) + v_k sinh(beta t) / beta`,
+//! linear in `(x_k, u_k)`; the rows `-h_j(p(t_i)) <= 0` at `t_i = i T / (M + 1)`, `i = 1..M`, keep
+//! the CoM out of the inflated region between the step ends. Their `h_j` inflates by the margin
+//! plus [`Lip::in_step_allowance`], which covers the path's bend between the instants. With `soft_dcbf > 0` the DCBF and
+//! in-step rows are elastic ([`stageipm::RowKind::Soft`], exact L1 penalty `soft_dcbf`).
 //!
 //! Cost: `l_0 = 0` (`x_0` is fixed), `l_k = q |p_k - goal|^2 + r e_k^2` for `k = 1..N` with
 //! `e_k = theta_k - atan2(gy - py_k, gx - px_k) - 2 pi m`, `m` fixed from `x_0`. When `p_k`
@@ -26,7 +33,7 @@ use crate::input::FieldError;
 use crate::lip::{Lip, Stance, NU, NX};
 use crate::obstacle::{Barrier, Obstacle};
 use crate::params::{MpcParams, RobotParams};
-use stageipm::{StageDims, StageProblem};
+use stageipm::{RowKind, StageDims, StageProblem};
 use std::f64::consts::PI;
 
 const PX: usize = 0;
@@ -60,6 +67,9 @@ pub enum Row {
     ManeuverMinus,
     /// `-(h_j(p_{k+1}) + (gamma - 1) h_j(p_k)) <= 0`
     Dcbf(usize),
+    /// `-h_j(p(t_i)) <= 0` at the in-step instant `t_i = i T / (M + 1)`, `i = 1..M` (`h_j` with
+    /// the sampling allowance added to the margin)
+    InStep { obstacle: usize, sample: usize },
 }
 
 /// Value, gradient (over all 8 stage variables) and Hessian of one row, stage-local.
@@ -92,6 +102,8 @@ pub struct MpcProblem {
     stance: Stance,
     goal: [f64; 2],
     barriers: Vec<Barrier>,
+    /// the obstacles inflated for the in-step rows (margin plus the sampling allowance)
+    in_step_barriers: Vec<Barrier>,
     /// `2 pi m` of the heading error.
     wrap: f64,
 }
@@ -127,6 +139,7 @@ impl MpcProblem {
             stance: Stance::Right,
             goal: [0.0; 2],
             barriers: Vec::new(),
+            in_step_barriers: Vec::new(),
             wrap: 0.0,
         })
     }
@@ -138,6 +151,11 @@ impl MpcProblem {
         self.goal = goal;
         self.barriers.clear();
         self.barriers.extend(obstacles.iter().map(|o| o.barrier(self.mpc.safety_margin)));
+        self.in_step_barriers.clear();
+        if self.mpc.in_step_samples > 0 {
+            let d = self.mpc.safety_margin + self.lip.in_step_allowance(self.mpc.in_step_samples, self.mpc.leg_reach);
+            self.in_step_barriers.extend(obstacles.iter().map(|o| o.barrier(d)));
+        }
         self.wrap = 2.0 * PI * winding(x0, goal);
     }
 
@@ -195,7 +213,7 @@ impl MpcProblem {
 
     fn n_step_rows(&self, k: usize) -> usize {
         if k < self.mpc.horizon {
-            1 + self.maneuver_rows(k) + self.barriers.len()
+            1 + self.maneuver_rows(k) + self.barriers.len() * (1 + self.mpc.in_step_samples)
         } else {
             0
         }
@@ -215,7 +233,18 @@ impl MpcProblem {
         if j <= nm {
             return if j == 1 { Row::ManeuverPlus } else { Row::ManeuverMinus };
         }
-        Row::Dcbf(j - 1 - nm)
+        let d = j - 1 - nm;
+        let nb = self.barriers.len();
+        if d < nb {
+            return Row::Dcbf(d);
+        }
+        let m = self.mpc.in_step_samples.max(1);
+        Row::InStep { obstacle: (d - nb) / m, sample: 1 + (d - nb) % m }
+    }
+
+    /// Instant `t_i = i T / (M + 1)` of in-step sample `i` (`1..=M`).
+    pub fn in_step_time(&self, sample: usize) -> f64 {
+        sample as f64 * self.lip.step_duration / (self.mpc.in_step_samples + 1) as f64
     }
 
     /// Largest `|omega_k|` allowed by the bounds. For `k >= 1` it is `Omega_max`; on stage 0 the
@@ -358,6 +387,19 @@ impl MpcProblem {
         (p0, p1)
     }
 
+    /// In-step position map: `p(t) = P_t z` (the continuous LIP about `f_k` from `x_k`).
+    fn in_step_map(&self, t: f64) -> [[f64; NZ]; 2] {
+        let b = self.lip.beta;
+        let (ch, sh) = ((b * t).cosh(), (b * t).sinh());
+        let mut pt = [[0.0; NZ]; 2];
+        for (axis, (p, v, f)) in [(PX, VX, FX), (PY, VY, FY)].into_iter().enumerate() {
+            pt[axis][p] = ch;
+            pt[axis][v] = sh / b;
+            pt[axis][f] = 1.0 - ch;
+        }
+        pt
+    }
+
     /// Evaluates row `i` of stage `k` at `z`.
     fn eval_row(&self, k: usize, i: usize, z: &[f64; NZ]) -> RowEval {
         self.eval_row_order(k, i, z, 2)
@@ -409,6 +451,10 @@ impl MpcProblem {
                 let b = &self.barriers[j];
                 Self::barrier_term(b, &p1, z, -1.0, &mut e);
                 Self::barrier_term(b, &p0, z, 1.0 - m.gamma, &mut e);
+            }
+            Row::InStep { obstacle, sample } => {
+                let pt = self.in_step_map(self.in_step_time(sample));
+                Self::barrier_term(&self.in_step_barriers[obstacle], &pt, z, -1.0, &mut e);
             }
         }
         e
@@ -575,6 +621,15 @@ impl StageProblem for MpcProblem {
             for i in 0..nz {
                 hess[j * nz + i] = 0.5 * (h[i][j] + h[j][i]);
             }
+        }
+    }
+
+    /// The obstacle rows (DCBF and in-step) are elastic when `soft_dcbf > 0`.
+    fn row_kind(&self, k: usize, i: usize) -> RowKind {
+        if self.mpc.soft_dcbf > 0.0 && matches!(self.row(k, i), Row::Dcbf(_) | Row::InStep { .. }) {
+            RowKind::Soft { l1: self.mpc.soft_dcbf, l2: 0.0 }
+        } else {
+            RowKind::Hard
         }
     }
 

@@ -7,6 +7,7 @@ use super::ddmpc::{DdMpcProblem, NU as DD_NU};
 use super::gait::{place_foot, GaitTarget};
 use super::planner::{NavPlanner, PlanContext, PlanError, SolveStats, StepCommand};
 use super::plant::Foot;
+use super::safe::SafeOptions;
 use crate::lip::Lip;
 use crate::mpc::problem::bearing;
 use crate::params::{MpcParams, RobotParams};
@@ -20,7 +21,8 @@ pub const FEASIBILITY_TOL: f64 = 1e-6;
 
 /// Build a planner by name. `mpc` is the modified LIP-MPC's parameters; `lip-mpc-original`
 /// turns off its heading cost and maneuverability rows; `dd-mpc` uses its cost, limits, DCBFs.
-pub fn make(name: &str, robot: &RobotParams, mpc: &MpcParams) -> Result<Box<dyn NavPlanner>, String> {
+/// `safe` are the options of `lip-mpc-safe` (the others ignore them).
+pub fn make(name: &str, robot: &RobotParams, mpc: &MpcParams, safe: &SafeOptions) -> Result<Box<dyn NavPlanner>, String> {
     match name {
         "lip-mpc" => Ok(Box::new(super::lipmpc::LipMpcPlanner::new(name, robot, mpc)?)),
         "lip-mpc-original" => {
@@ -28,7 +30,7 @@ pub fn make(name: &str, robot: &RobotParams, mpc: &MpcParams) -> Result<Box<dyn 
             Ok(Box::new(super::lipmpc::LipMpcPlanner::new(name, robot, &m)?))
         }
         "dd-mpc" => Ok(Box::new(DdMpcPlanner::new(robot, mpc)?)),
-        "lip-mpc-safe" => Ok(Box::new(super::safe::SafePlanner::new(robot, mpc, super::safe::SafeOptions::default())?)),
+        "lip-mpc-safe" => Ok(Box::new(super::safe::SafePlanner::new(robot, mpc, *safe)?)),
         other => Err(format!("unknown planner `{other}` (expected one of {})", PLANNERS.join(", "))),
     }
 }

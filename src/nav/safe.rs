@@ -5,8 +5,15 @@
 //! - a longer horizon (a solve costs microseconds, so more steps of look-ahead are cheap);
 //! - a global guide ([`crate::guide`]): the MPC's goal is an intermediate goal on the
 //!   shortest path around the inflated obstacles, so the local planner does not walk into
-//!   dead ends and its heading term points along the path rather than through walls.
-//! Infeasible cycles already return the least-violating plan (the solver's elastic mode).
+//!   dead ends and its heading term points along the path rather than through walls;
+//! - soft DCBF rows ([`MpcParams::soft_dcbf`]): the obstacle rows are elastic with an exact L1
+//!   penalty, so a cycle whose hard problem is infeasible still returns the least-violating
+//!   (safest) plan while every other row stays hard; on a feasible cycle nothing changes;
+//! - in-step CoM rows ([`MpcParams::in_step_samples`]): the barrier is also imposed at instants
+//!   inside each step, where the CoM swings between the constrained step ends.
+//!
+//! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0` it is the paper's
+//! (modified) `lip-mpc` exactly, so each idea can be measured alone against it.
 
 use super::lipmpc::LipMpcPlanner;
 use super::planner::{NavPlanner, PlanContext, PlanError, StepCommand};
@@ -14,7 +21,8 @@ use super::geometry::Shape;
 use crate::guide::{Guide, GuideParams};
 use crate::params::{MpcParams, RobotParams};
 
-/// Options of the safe planner, each with its default.
+/// Options of the safe planner, each with its default (chosen from the measurements in the
+/// README, not per map).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SafeOptions {
     /// MPC horizon in steps. Default 5 (the paper's 3 is too short to turn around a wall).
@@ -23,11 +31,41 @@ pub struct SafeOptions {
     pub guide: bool,
     /// Guide settings (clearance, look-ahead, grid). Defaults of [`GuideParams`].
     pub guide_params: GuideParams,
+    /// Exact L1 penalty of elastic DCBF and in-step rows; 0 keeps them hard.
+    /// Default [`SafeOptions::SOFT_DCBF`].
+    pub soft_dcbf: f64,
+    /// In-step CoM rows per obstacle and step; 0 is off. Default [`SafeOptions::IN_STEP_SAMPLES`].
+    pub in_step_samples: usize,
+}
+
+impl SafeOptions {
+    /// Default L1 penalty of the soft obstacle rows: far above the rows' multipliers on the
+    /// suites' cycles (objectives are of order 1..100), so exact whenever the hard problem is
+    /// feasible, and the solver's own elastic weight.
+    pub const SOFT_DCBF: f64 = 1e4;
+    /// Default number of in-step samples.
+    pub const IN_STEP_SAMPLES: usize = 2;
+
+    /// The paper's modified LIP-MPC (`lip-mpc`): every idea off.
+    pub fn paper() -> SafeOptions {
+        SafeOptions { horizon: 3, guide: false, soft_dcbf: 0.0, in_step_samples: 0, ..SafeOptions::default() }
+    }
+
+    /// The MPC parameters these options give, from the base ones.
+    pub fn mpc(&self, base: &MpcParams) -> MpcParams {
+        MpcParams { horizon: self.horizon, soft_dcbf: self.soft_dcbf, in_step_samples: self.in_step_samples, ..*base }
+    }
 }
 
 impl Default for SafeOptions {
     fn default() -> Self {
-        SafeOptions { horizon: 5, guide: true, guide_params: GuideParams::default() }
+        SafeOptions {
+            horizon: 5,
+            guide: true,
+            guide_params: GuideParams::default(),
+            soft_dcbf: SafeOptions::SOFT_DCBF,
+            in_step_samples: SafeOptions::IN_STEP_SAMPLES,
+        }
     }
 }
 
@@ -47,7 +85,8 @@ impl SafePlanner {
         if options.horizon == 0 {
             return Err("lip-mpc-safe: horizon must be at least 1".into());
         }
-        let m = MpcParams { horizon: options.horizon, ..*mpc };
+        let m = options.mpc(mpc);
+        m.validate().map_err(|e| format!("lip-mpc-safe: {e}"))?;
         Ok(SafePlanner {
             inner: LipMpcPlanner::new("lip-mpc-safe", robot, &m)?,
             options,

@@ -5,6 +5,7 @@
 use super::geometry::Shape;
 use super::metrics::{Outcome, RunMetrics};
 use super::planners;
+use super::safe::SafeOptions;
 use super::run::{run, LoopConfig, NavScenario, RunResult, RunTrace};
 use crate::params::{MpcParams, RobotParams};
 use crate::sim::lip::{Disturbances, LipPlant, LipPlantConfig};
@@ -41,6 +42,8 @@ pub struct SuiteConfig {
     pub disturbances: Disturbances,
     /// The robot falls when the CoM is this far from the stance foot (LIP world).
     pub fall_distance: f64,
+    /// Options of `lip-mpc-safe` (default [`SafeOptions::default`]).
+    pub safe: SafeOptions,
 }
 
 impl SuiteConfig {
@@ -51,6 +54,7 @@ impl SuiteConfig {
             sim: Sim::Lip,
             disturbances: Disturbances::default(),
             fall_distance: 2.0 * mpc.leg_reach,
+            safe: SafeOptions::default(),
         }
     }
 
@@ -141,7 +145,7 @@ fn failed(job: &Job, reason: String) -> RunResult {
 
 /// One run. A planner that cannot be built gives a failed run with the reason.
 pub fn run_job(job: &Job, cfg: &SuiteConfig) -> RunResult {
-    let mut planner = match planners::make(&job.planner, &cfg.robot, &cfg.mpc) {
+    let mut planner = match planners::make(&job.planner, &cfg.robot, &cfg.mpc, &cfg.safe) {
         Ok(p) => p,
         Err(e) => return failed(job, format!("planner could not be built: {e}")),
     };
