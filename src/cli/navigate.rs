@@ -79,7 +79,7 @@ pub struct NavigateArgs {
 /// is the paper's `lip-mpc`.
 #[derive(clap::Args, Debug, Default)]
 pub struct SafeArgs {
-    /// lip-mpc-safe: MPC horizon in steps [default: 5].
+    /// lip-mpc-safe: MPC horizon in steps [default: 3].
     #[arg(long)]
     pub safe_horizon: Option<usize>,
     /// lip-mpc-safe: global guide (grid A* around the inflated obstacles) supplying the

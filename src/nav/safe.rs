@@ -2,7 +2,8 @@
 //!
 //! Each idea is a named option of [`SafeOptions`] with a documented default, so that its
 //! effect can be measured on its own (`lipmpc navigate --planner lip-mpc-safe`):
-//! - a longer horizon (a solve costs microseconds, so more steps of look-ahead are cheap);
+//! - a longer horizon (a solve costs microseconds, so more steps of look-ahead are cheap;
+//!   measured, it makes more cycles infeasible, so the default stays the paper's 3);
 //! - a global guide ([`crate::guide`]): the MPC's goal is an intermediate goal on the
 //!   shortest path around the inflated obstacles, so the local planner does not walk into
 //!   dead ends and its heading term points along the path rather than through walls;
@@ -25,7 +26,9 @@ use crate::params::{MpcParams, RobotParams};
 /// README, not per map).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SafeOptions {
-    /// MPC horizon in steps. Default 5 (the paper's 3 is too short to turn around a wall).
+    /// MPC horizon in steps. Default 3, the paper's: with the guide supplying the detour a
+    /// longer one adds nothing, and alone 5 steps doubled the cycles without a feasible plan
+    /// (paper20 violate 10 -> 19) by chaining more DCBF rows the robot cannot stop for.
     pub horizon: usize,
     /// Use the global guide's intermediate goal. Default true.
     pub guide: bool,
@@ -39,9 +42,9 @@ pub struct SafeOptions {
 }
 
 impl SafeOptions {
-    /// Default L1 penalty of the soft obstacle rows: far above the rows' multipliers on the
-    /// suites' cycles (objectives are of order 1..100), so exact whenever the hard problem is
-    /// feasible, and the solver's own elastic weight.
+    /// Default L1 penalty of the soft obstacle rows: large against a cycle's cost (of order
+    /// 1..100), so exact whenever the hard problem is feasible with multipliers below it; the
+    /// solver's own elastic weight.
     pub const SOFT_DCBF: f64 = 1e4;
     /// Default number of in-step samples.
     pub const IN_STEP_SAMPLES: usize = 2;
@@ -60,7 +63,7 @@ impl SafeOptions {
 impl Default for SafeOptions {
     fn default() -> Self {
         SafeOptions {
-            horizon: 5,
+            horizon: 3,
             guide: true,
             guide_params: GuideParams::default(),
             soft_dcbf: SafeOptions::SOFT_DCBF,
@@ -125,5 +128,23 @@ impl NavPlanner for SafePlanner {
         let goal = self.subgoal(ctx);
         let local = PlanContext { goal, ..*ctx };
         self.inner.plan(&local)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_options_give_the_spec_problem_and_defaults_turn_the_ideas_on() {
+        let base = MpcParams::default();
+        assert_eq!(SafeOptions::paper().mpc(&base), base);
+        let d = SafeOptions::default();
+        let m = d.mpc(&base);
+        assert_eq!((m.horizon, m.soft_dcbf, m.in_step_samples), (d.horizon, SafeOptions::SOFT_DCBF, SafeOptions::IN_STEP_SAMPLES));
+        assert!(d.guide && m.soft_dcbf > 0.0 && m.in_step_samples > 0);
+        assert!(SafePlanner::new(&RobotParams::default(), &base, SafeOptions { horizon: 0, ..d }).is_err());
+        let e = SafePlanner::new(&RobotParams::default(), &base, SafeOptions { soft_dcbf: f64::NAN, ..d }).err().unwrap();
+        assert!(e.contains("mpc.soft_dcbf"), "{e}");
     }
 }
