@@ -250,3 +250,51 @@ fn bad_input_names_the_field() {
     assert_eq!(code, 2);
     assert!(out.is_empty() && err.contains("/nonexistent/problem.json"));
 }
+
+/// The in-step option of a problem file (beyond the spec, `mpc.in_step_samples`): from a state
+/// of a closed-loop `lip-mpc` run past one obstacle, the spec's problem plans a step whose CoM arc
+/// dips about 1 cm into the inflated circle between touchdowns; with two in-step rows the plan
+/// stays out at 40 instants of every step, and still meets every row.
+#[test]
+fn in_step_rows_keep_the_planned_com_arc_out_of_the_margin() {
+    let problem = |mpc: Value| {
+        json!({
+            "mpc": mpc,
+            "state": [3.428606706649979, 0.3200222894678756, 2.064005483583735, 0.4520813827850678, 0.6805596318872178],
+            "stance": "left",
+            "goal": [6.0, 6.0],
+            "obstacles": [{"circle": {"center": [3.0, 3.0], "radius": 0.6}}]
+        })
+    };
+    let beta = 9.81f64.sqrt();
+    let deepest = |sol: &Value| -> f64 {
+        let (xs, us) = (sol["states"].as_array().unwrap(), sol["controls"].as_array().unwrap());
+        let mut worst = f64::INFINITY;
+        for (x, u) in xs.iter().zip(us) {
+            let x: Vec<f64> = x.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            let u: Vec<f64> = u.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            for i in 1..40 {
+                let t = 0.4 * i as f64 / 40.0;
+                let (ch, sh) = ((beta * t).cosh(), (beta * t).sinh());
+                let px = u[0] + (x[0] - u[0]) * ch + x[1] * sh / beta;
+                let py = u[1] + (x[2] - u[1]) * ch + x[3] * sh / beta;
+                worst = worst.min((px - 3.0).hypot(py - 3.0) - 1.0);
+            }
+        }
+        worst
+    };
+    let solve = |mpc: Value| -> Value {
+        let (code, out, err) = run(&["solve", "-"], Some(&problem(mpc).to_string()));
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let spec = solve(json!({}));
+    assert_eq!(spec["status"], "optimal");
+    assert!(deepest(&spec) < -0.005, "the spec's plan dips in: {}", deepest(&spec));
+    for mpc in [json!({"in_step_samples": 2}), json!({"in_step_samples": 2, "soft_dcbf": 1e4})] {
+        let s = solve(mpc.clone());
+        assert_eq!(s["status"], "optimal", "{mpc}");
+        assert!(s["max_violation"].as_f64().unwrap() <= 1e-6);
+        assert!(deepest(&s) >= 0.0, "{mpc}: {} m into the margin", deepest(&s));
+    }
+}
