@@ -1,5 +1,7 @@
-//! Solve times: our `stageipm::Solver` (default settings; cold `solve` from a fixed guess and
-//! warm `solve_warm`) against IPOPT (`stageipm-ipopt`, exact Hessian, `tol = 1e-8`,
+//! Solve times: our `stageipm::Solver` (with the settings each planner ships:
+//! `Planner::default_settings()` for the LIP-MPC — predictor-corrector, merit line search,
+//! `tol = 1e-9` — and the solver's defaults for the DD-MPC; cold `solve` from a fixed guess
+//! and warm `solve_warm`) against IPOPT (`stageipm-ipopt`, exact Hessian, `tol = 1e-8`,
 //! `bound_relax_factor = 0`, same start) on LIP-MPC problems from one `paper20` state and on
 //! the DD-MPC problem.
 //!
@@ -112,10 +114,11 @@ fn run_case<P: StageProblem>(
     pa: &P,
     pb: &P,
     guess: &[Vec<f64>],
+    settings: Settings,
     summary: Option<&mut Vec<Row>>,
 ) {
     let n = guess.len();
-    let mut ours = Solver::new(pa, Settings::default()).expect("solver fits the problem");
+    let mut ours = Solver::new(pa, settings).expect("solver fits the problem");
     let cold = |s: &mut Solver| {
         for (k, u) in guess.iter().enumerate() {
             s.set_u(k, u);
@@ -208,7 +211,7 @@ fn lip_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), n: us
     let mut guess = Vec::new();
     cold_guess(&Lip::new(&robot), &x0, map.goal, &mpc, &mut guess);
     let guess: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
-    run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, &guess, rows);
+    run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, &guess, Planner::default_settings(), rows);
 }
 
 /// DD-MPC case at N = 3 with the map's obstacles; guess: mid speed, no turn.
@@ -222,7 +225,8 @@ fn ddmpc_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), row
     let mut pb = pa.clone();
     pb.set(xb, map.goal, &map.obstacles);
     let guess = vec![vec![0.5 * (mpc.vx[0] + mpc.vx[1]), 0.0]; mpc.horizon];
-    run_case(c, &format!("ddmpc N={} obs={}", mpc.horizon, map.obstacles.len()), &pa, &pb, &guess, rows);
+    // the DD-MPC planner's own settings: the solver's defaults
+    run_case(c, &format!("ddmpc N={} obs={}", mpc.horizon, map.obstacles.len()), &pa, &pb, &guess, Settings::default(), rows);
 }
 
 fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {

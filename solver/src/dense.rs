@@ -4,19 +4,43 @@
 //! dominates; these loops are allocation-free and the compiler vectorises them well enough.
 //! The dense reference path in the tests uses faer.
 
-/// `c (m x n) = a^T (m x p)^T ... ` : `c = a^T b` where `a` is `p x m`, `b` is `p x n`.
-/// With `acc`, adds to `c` instead of overwriting.
+/// `a . b` over the shorter length (callers pass equal lengths).
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `c = a^T b` where `a` is `p x m`, `b` is `p x n` (both column-major, so every entry is a
+/// dot product of two contiguous columns). With `acc`, adds to `c` instead of overwriting.
 pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64], acc: bool) {
-    for j in 0..n {
-        let bj = &b[j * p..j * p + p];
-        for i in 0..m {
-            let ai = &a[i * p..i * p + p];
-            let mut sum = 0.0;
-            for l in 0..p {
-                sum += ai[l] * bj[l];
-            }
-            let cij = &mut c[i + j * m];
+    if p == 0 {
+        if !acc {
+            c[..m * n].fill(0.0);
+        }
+        return;
+    }
+    for (bj, cj) in b.chunks_exact(p).take(n).zip(c.chunks_exact_mut(m)) {
+        for (ai, cij) in a.chunks_exact(p).take(m).zip(cj.iter_mut()) {
+            let sum = dot(ai, bj);
             *cij = if acc { *cij + sum } else { sum };
+        }
+    }
+}
+
+/// `c += a^T b` for `a`, `b` of size `p x n` whose product is known to be symmetric
+/// (`a^T W a` with `b = W a`): only the lower triangle is computed, and added to both.
+pub fn gemm_tn_sym_acc(a: &[f64], b: &[f64], p: usize, n: usize, c: &mut [f64]) {
+    if p == 0 {
+        return;
+    }
+    for j in 0..n {
+        let bj = &b[j * p..(j + 1) * p];
+        let sum = dot(&a[j * p..(j + 1) * p], bj);
+        c[j + j * n] += sum;
+        for i in j + 1..n {
+            let sum = dot(&a[i * p..(i + 1) * p], bj);
+            c[i + j * n] += sum;
+            c[j + i * n] += sum;
         }
     }
 }
@@ -24,46 +48,42 @@ pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64]
 /// `c = a b` where `a` is `m x p` and `b` is `p x n` (sub-block of columns of a larger
 /// matrix is allowed through `b`'s slice). With `acc`, adds to `c`.
 pub fn gemm_nn(a: &[f64], b: &[f64], m: usize, p: usize, n: usize, c: &mut [f64], acc: bool) {
+    if m == 0 {
+        return;
+    }
     for j in 0..n {
-        let cj = &mut c[j * m..j * m + m];
-        if !acc {
-            cj.fill(0.0);
-        }
-        for l in 0..p {
-            let blj = b[l + j * p];
-            if blj != 0.0 {
-                let al = &a[l * m..l * m + m];
-                for i in 0..m {
-                    cj[i] += al[i] * blj;
-                }
-            }
-        }
+        gemv_n(a, &b[j * p..(j + 1) * p], m, p, &mut c[j * m..(j + 1) * m], acc);
     }
 }
 
 /// `y (+)= a^T x`, `a` is `p x m`, `x` has length `p`, `y` length `m`.
 pub fn gemv_t(a: &[f64], x: &[f64], p: usize, m: usize, y: &mut [f64], acc: bool) {
-    for i in 0..m {
-        let ai = &a[i * p..i * p + p];
-        let mut sum = 0.0;
-        for l in 0..p {
-            sum += ai[l] * x[l];
+    if p == 0 {
+        if !acc {
+            y[..m].fill(0.0);
         }
-        y[i] = if acc { y[i] + sum } else { sum };
+        return;
+    }
+    let x = &x[..p];
+    for (ai, yi) in a.chunks_exact(p).take(m).zip(y.iter_mut()) {
+        let sum = dot(ai, x);
+        *yi = if acc { *yi + sum } else { sum };
     }
 }
 
 /// `y (+)= a x`, `a` is `m x p`.
 pub fn gemv_n(a: &[f64], x: &[f64], m: usize, p: usize, y: &mut [f64], acc: bool) {
+    let y = &mut y[..m];
     if !acc {
-        y[..m].fill(0.0);
+        y.fill(0.0);
     }
-    for l in 0..p {
-        let xl = x[l];
+    if m == 0 {
+        return;
+    }
+    for (al, &xl) in a.chunks_exact(m).take(p).zip(x) {
         if xl != 0.0 {
-            let al = &a[l * m..l * m + m];
-            for i in 0..m {
-                y[i] += al[i] * xl;
+            for (yi, ai) in y.iter_mut().zip(al) {
+                *yi += ai * xl;
             }
         }
     }
@@ -138,8 +158,9 @@ pub fn norm_inf(v: &[f64]) -> f64 {
     m
 }
 
+/// Every entry finite? (No early exit: the branch-free fold is faster on stage-sized blocks.)
 pub fn all_finite(v: &[f64]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 #[cfg(test)]

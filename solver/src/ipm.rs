@@ -92,6 +92,13 @@ impl Solver {
         if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, None) {
             return Err(Status::NumericalError);
         }
+        for st in self.ws.stages.iter_mut().filter(|st| st.any_fixed) {
+            for i in 0..st.z.len() {
+                if st.fixed[i] {
+                    st.z[i] = st.fixed_at[i];
+                }
+            }
+        }
         let st0 = &mut self.ws.stages[0];
         let nx0 = st0.dims.nx;
         p.initial_state(&mut st0.z[..nx0]);
@@ -158,6 +165,10 @@ impl Solver {
         let mut stall = 0usize;
         self.filter.clear();
         let (mut filter_ready, mut theta_max, mut theta_min) = (false, f64::INFINITY, 0.0);
+        // the predictor-corrector's safeguard: after a failed line search or repeated short
+        // steps it hands over to the monotone rule from the current mu (IPOPT's free/fixed modes)
+        let mut strategy = set.mu_strategy;
+        let mut short_steps = 0usize;
         loop {
             let mut err = errors(&self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
@@ -167,7 +178,7 @@ impl Solver {
                 return Outcome::Done(Status::Optimal);
             }
             // barrier update (possibly several in a row, as IPOPT)
-            match set.mu_strategy {
+            match strategy {
                 MuStrategy::Monotone => {
                     while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > set.tol / 10.0 {
                         self.mu = (set.tol / 10.0).max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
@@ -187,6 +198,7 @@ impl Solver {
                         self.mu = mu_new;
                     }
                 }
+                MuStrategy::PredictorCorrector => {} // chosen after the affine step below
             }
             if *iters >= set.max_iter {
                 return Outcome::Done(Status::MaxIterations);
@@ -198,8 +210,10 @@ impl Solver {
             if !eval_hessian(p, &mut self.ws.stages) {
                 return Outcome::Done(Status::NumericalError);
             }
-            let mu = self.mu;
-            condense_rows(&mut self.ws.stages, mu);
+            let pc = strategy == MuStrategy::PredictorCorrector;
+            clear_corrections(&mut self.ws.stages);
+            // the predictor: the affine-scaling direction (mu = 0)
+            condense_rows(&mut self.ws.stages, if pc { 0.0 } else { self.mu });
             // inertia correction: IPOPT's delta_w schedule
             let mut delta = 0.0_f64;
             loop {
@@ -222,6 +236,22 @@ impl Solver {
                 delta_last = delta;
             }
             riccati::solve(&mut self.ws.stages);
+            if pc {
+                recover_row_steps(&mut self.ws.stages, 0.0);
+                if !step_is_finite(&self.ws.stages) {
+                    return Outcome::Done(Status::NumericalError);
+                }
+                let mu_new = mehrotra_mu(&mut self.ws.stages, set.tol / 10.0);
+                if mu_new != self.mu {
+                    self.filter.clear();
+                }
+                self.mu = mu_new;
+                // the corrector: same factorisation, new right-hand side
+                condense_rows(&mut self.ws.stages, self.mu);
+                build_rhs(&mut self.ws.stages);
+                riccati::solve(&mut self.ws.stages);
+            }
+            let mu = self.mu;
             for _ in 0..set.refinement_steps {
                 riccati::refine(&mut self.ws.stages);
             }
@@ -293,6 +323,18 @@ impl Solver {
                     break false;
                 }
             };
+            if pc && (!accepted || alpha < 0.05) {
+                short_steps += if accepted { 1 } else { usize::MAX / 2 };
+                if short_steps >= 3 {
+                    strategy = MuStrategy::Monotone;
+                    self.filter.clear();
+                    if !accepted {
+                        continue;
+                    }
+                }
+            } else {
+                short_steps = 0;
+            }
             if !accepted {
                 // no acceptable point along the Newton direction: restoration is needed
                 let primal = errors(&self.ws.stages, mu).primal;
@@ -351,6 +393,7 @@ impl Solver {
                 ok = false;
                 break;
             }
+            clear_corrections(stages);
             condense_rows(stages, 0.0);
             build_reduced(stages, 0.0);
             ok = riccati::factor(stages).is_ok();
@@ -433,8 +476,11 @@ impl Solver {
         // local infeasibility, so its stall test is off (else it stops far from the optimum)
         let stall = self.settings.infeasible_stall_iter;
         self.settings.infeasible_stall_iter = usize::MAX;
+        // the elastic problem starts far from its optimum: the monotone rule is the robust one
+        let strategy = std::mem::replace(&mut self.settings.mu_strategy, MuStrategy::Monotone);
         let outcome = self.iterate(p, start, iters);
         self.settings.infeasible_stall_iter = stall;
+        self.settings.mu_strategy = strategy;
         let status = match outcome {
             Outcome::Done(s) => s,
             Outcome::LooksInfeasible => Status::Infeasible,
@@ -561,6 +607,15 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
         }
         p.constraints_jacobian(k, x, u, &mut st.gjac);
         ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(&st.gjac);
+        if st.any_fixed {
+            // a fixed control is a parameter: no gradient, no coupling in the Newton step
+            let (nx1, ng) = (st.nx_next, st.dims.ng);
+            for a in (0..st.z.len()).filter(|&a| st.fixed[a]) {
+                st.grad[a] = 0.0;
+                st.fjac[a * nx1..(a + 1) * nx1].fill(0.0);
+                st.gjac[a * ng..(a + 1) * ng].fill(0.0);
+            }
+        }
     }
     ok
 }
@@ -576,6 +631,16 @@ fn eval_hessian<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
         let (x, u) = st.z.split_at(nx);
         p.lagrangian_hessian(k, x, u, 1.0, pi_next, &st.rows.lam[..st.dims.ng], &mut st.hess);
         ok &= all_finite(&st.hess);
+        if st.any_fixed {
+            let nz = st.z.len();
+            for a in (0..nz).filter(|&a| st.fixed[a]) {
+                for b in 0..nz {
+                    st.hess[a + b * nz] = 0.0;
+                    st.hess[b + a * nz] = 0.0;
+                }
+                st.hess[a + a * nz] = 1.0;
+            }
+        }
     }
     ok
 }
@@ -587,48 +652,40 @@ fn condense_rows(stages: &mut [Stage], mu: f64) {
         for i in 0..r.m {
             let (s, lam) = (r.s[i], r.lam[i]);
             let res = r.g[i] + s - r.t[i];
+            let (mu_s, mu_t) = (mu - r.corr_s[i], mu - r.corr_t[i]);
             let (inv_dt, e) = if r.soft[i] {
                 let (t, zeta) = (r.t[i], r.zeta[i]);
                 let rt = r.l1[i] + r.l2[i] * t - lam - zeta;
                 let inv_dt = 1.0 / (r.l2[i] + zeta / t);
-                (inv_dt, (mu / t - zeta - rt) * inv_dt)
+                (inv_dt, (mu_t / t - zeta - rt) * inv_dt)
             } else {
                 (0.0, 0.0)
             };
             r.sigma[i] = 1.0 / (s / lam + inv_dt);
-            r.c[i] = res + mu / lam - s - e;
+            r.c[i] = res + mu_s / lam - s - e;
         }
     }
 }
 
-/// `hred = H + G^T Sigma G + delta I`, `qred = grad + G^T (lam + Sigma c)`.
+/// `hred = H + G^T Sigma G + delta I` and the right-hand side ([`build_rhs`]): the stage's
+/// inequality rows folded into its block (bound rows touch the diagonal only).
 fn build_reduced(stages: &mut [Stage], delta: f64) {
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
         let ng = st.dims.ng;
         st.hred.copy_from_slice(&st.hess);
-        st.qred.copy_from_slice(&st.grad);
         let r = &st.rows;
-        for i in 0..ng {
-            let w = r.sigma[i];
-            let y = r.lam[i] + w * r.c[i];
-            for b in 0..nz {
-                let gb = st.gjac[i + b * ng];
-                if gb == 0.0 {
-                    continue;
-                }
-                st.qred[b] += gb * y;
-                let wgb = w * gb;
-                for a in 0..nz {
-                    st.hred[a + b * nz] += st.gjac[i + a * ng] * wgb;
+        if ng > 0 {
+            for (wcol, gcol) in st.wg.chunks_exact_mut(ng).zip(st.gjac.chunks_exact(ng)) {
+                for ((w, g), sigma) in wcol.iter_mut().zip(gcol).zip(&r.sigma) {
+                    *w = sigma * g;
                 }
             }
+            gemm_tn_sym_acc(&st.gjac, &st.wg, ng, nz, &mut st.hred);
         }
         for j in ng..r.m {
-            let b = j - ng;
-            let idx = r.bidx[b];
+            let idx = r.bidx[j - ng];
             st.hred[idx + idx * nz] += r.sigma[j];
-            st.qred[idx] += r.bsign[b] * (r.lam[j] + r.sigma[j] * r.c[j]);
         }
         if delta > 0.0 {
             for a in 0..nz {
@@ -636,6 +693,66 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
             }
         }
         st.hkeep.copy_from_slice(&st.hred);
+    }
+    build_rhs(stages);
+}
+
+/// `qred = grad + G^T (lam + Sigma c)`: the only part of the reduced system that depends on
+/// `mu` (through `c`), so a second right-hand side reuses the factorisation.
+fn build_rhs(stages: &mut [Stage]) {
+    for st in stages.iter_mut() {
+        let nz = st.dims.nz();
+        let ng = st.dims.ng;
+        st.qred.copy_from_slice(&st.grad);
+        let r = &st.rows;
+        if ng > 0 {
+            for (y, ((lam, sigma), c)) in st.rowy.iter_mut().zip(r.lam.iter().zip(&r.sigma).zip(&r.c)) {
+                *y = lam + sigma * c;
+            }
+            gemv_t(&st.gjac, &st.rowy, ng, nz, &mut st.qred, true);
+        }
+        for j in ng..r.m {
+            let b = j - ng;
+            st.qred[r.bidx[b]] += r.bsign[b] * (r.lam[j] + r.sigma[j] * r.c[j]);
+        }
+    }
+}
+
+/// Mehrotra's centring from the affine step in `ds, dlam, dt, dzeta`: the average
+/// complementarity `mu_aff` after the longest step to the boundary, and
+/// `mu = (mu_aff / mu_avg)^3 mu_avg` (at least `mu_min`). Stores the second-order
+/// corrections of the corrector step.
+fn mehrotra_mu(stages: &mut [Stage], mu_min: f64) -> f64 {
+    let (ap, ad) = fraction_to_boundary(stages, 1.0);
+    let (mut sum, mut sum_aff, mut cnt) = (0.0, 0.0, 0usize);
+    for st in stages.iter_mut() {
+        let r = &mut st.rows;
+        for i in 0..r.m {
+            sum += r.s[i] * r.lam[i];
+            sum_aff += (r.s[i] + ap * r.ds[i]) * (r.lam[i] + ad * r.dlam[i]);
+            r.corr_s[i] = r.ds[i] * r.dlam[i];
+            cnt += 1;
+            if r.soft[i] {
+                sum += r.t[i] * r.zeta[i];
+                sum_aff += (r.t[i] + ap * r.dt[i]) * (r.zeta[i] + ad * r.dzeta[i]);
+                r.corr_t[i] = r.dt[i] * r.dzeta[i];
+                cnt += 1;
+            }
+        }
+    }
+    if cnt == 0 || !(sum > 0.0) {
+        return mu_min;
+    }
+    let (avg, avg_aff) = (sum / cnt as f64, (sum_aff / cnt as f64).max(0.0));
+    let sigma = (avg_aff / avg).min(1.0).powi(3);
+    (sigma * avg).max(mu_min)
+}
+
+/// No second-order terms: the plain Newton step.
+fn clear_corrections(stages: &mut [Stage]) {
+    for st in stages.iter_mut() {
+        st.rows.corr_s.fill(0.0);
+        st.rows.corr_t.fill(0.0);
     }
 }
 
@@ -657,15 +774,16 @@ fn recover_row_steps(stages: &mut [Stage], mu: f64) {
                 r.bsign[b] * st.dz[r.bidx[b]]
             };
             let (s, lam) = (r.s[i], r.lam[i]);
+            let (mu_s, mu_t) = (mu - r.corr_s[i], mu - r.corr_t[i]);
             let dlam = r.sigma[i] * (gdz + r.c[i]);
             r.dlam[i] = dlam;
-            r.ds[i] = mu / lam - s - (s / lam) * dlam;
+            r.ds[i] = mu_s / lam - s - (s / lam) * dlam;
             if r.soft[i] {
                 let (t, zeta) = (r.t[i], r.zeta[i]);
                 let rt = r.l1[i] + r.l2[i] * t - lam - zeta;
-                let dt = (dlam + mu / t - zeta - rt) / (r.l2[i] + zeta / t);
+                let dt = (dlam + mu_t / t - zeta - rt) / (r.l2[i] + zeta / t);
                 r.dt[i] = dt;
-                r.dzeta[i] = mu / t - zeta - (zeta / t) * dt;
+                r.dzeta[i] = mu_t / t - zeta - (zeta / t) * dt;
             } else {
                 r.dt[i] = 0.0;
                 r.dzeta[i] = 0.0;
@@ -845,6 +963,9 @@ fn errors(stages: &[Stage], mu: f64) -> Errors {
         let r = &st.rows;
         let first = if k == 0 { nx } else { 0 };
         for a in first..nz {
+            if st.fixed[a] {
+                continue;
+            }
             let mut d = st.grad[a];
             if k < n {
                 let next = &stages[k + 1];
@@ -971,6 +1092,7 @@ impl Solver {
         if !eval_derivatives(p, &mut self.ws.stages) || !eval_hessian(p, &mut self.ws.stages) {
             return Err(Status::NumericalError);
         }
+        clear_corrections(&mut self.ws.stages);
         condense_rows(&mut self.ws.stages, mu);
         build_reduced(&mut self.ws.stages, delta);
         riccati::factor(&mut self.ws.stages).map_err(|_| Status::NumericalError)?;

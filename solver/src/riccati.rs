@@ -31,7 +31,7 @@ pub fn factor(stages: &mut [Stage]) -> Result<(), usize> {
         let (nx, nu, nz, nx1) = (st.dims.nx, st.dims.nu, st.dims.nz(), st.nx_next);
         // pf = P_{k+1} F_k ; hred += F^T pf
         gemm_nn(&next.pmat, &st.fjac, nx1, nx1, nz, &mut st.pf, false);
-        gemm_tn(&st.fjac, &st.pf, nx1, nz, nz, &mut st.hred, true);
+        gemm_tn_sym_acc(&st.fjac, &st.pf, nx1, nz, &mut st.hred);
         // Ruu = hred[u,u], Sux = hred[u,x]
         for j in 0..nu {
             for i in 0..nu {

@@ -9,6 +9,12 @@ pub enum MuStrategy {
     /// Mehrotra-style: `mu` follows the current average complementarity times
     /// `(1 - alpha_aff)^3`-like centring, never increasing by more than the monotone rule allows.
     Adaptive,
+    /// Mehrotra's predictor-corrector: each iteration first solves for the affine-scaling
+    /// step (`mu = 0`) with the same factorisation, sets `mu = (mu_aff / mu_avg)^3 mu_avg`
+    /// from the complementarity that step would reach, and then solves once more with that
+    /// `mu` and the second-order correction `ds_aff dlam_aff`. One factorisation, two
+    /// back-substitutions per iteration; typically far fewer iterations on MPC problems.
+    PredictorCorrector,
 }
 
 /// Globalisation of the Newton steps.

@@ -7,6 +7,9 @@
 
 use crate::problem::{RowKind, StageDims, StageProblem};
 
+/// Bounds closer than this (relative to `max(1, |bound|)`) fix the variable.
+pub const FIXED_WIDTH: f64 = 1e-8;
+
 /// Inequality rows of one stage in slack form: `g + s - t = 0`, `s >= 0`, and for elastic
 /// rows `t >= 0` with cost `l1 t + l2/2 t^2` (for hard rows `t` stays 0).
 #[derive(Clone, Debug, Default)]
@@ -46,6 +49,10 @@ pub struct Rows {
     /// condensed row weight `sigma_i` and offset `c_i`: `dlam = sigma (G dz + c)`
     pub sigma: Vec<f64>,
     pub c: Vec<f64>,
+    /// Mehrotra's second-order terms `ds_aff dlam_aff` and `dt_aff dzeta_aff` (zero otherwise):
+    /// row `i` targets `s lam = mu - corr_s[i]`, `t zeta = mu - corr_t[i]`
+    pub corr_s: Vec<f64>,
+    pub corr_t: Vec<f64>,
 }
 
 impl Rows {
@@ -79,6 +86,8 @@ impl Rows {
             dzeta: v(),
             sigma: v(),
             c: v(),
+            corr_s: v(),
+            corr_t: v(),
         }
     }
 }
@@ -102,6 +111,9 @@ pub struct Stage {
     pub fval: Vec<f64>,
     pub fjac: Vec<f64>,
     pub gjac: Vec<f64>,
+    /// scratch of the row folding: `Sigma G` (ng x nz) and `lam + Sigma c` (ng)
+    pub wg: Vec<f64>,
+    pub rowy: Vec<f64>,
     // at the trial point
     pub cost_trial: f64,
     pub fval_trial: Vec<f64>,
@@ -134,6 +146,12 @@ pub struct Stage {
     /// copies of `z` and `pi` while a polishing step is tried
     pub z_bak: Vec<f64>,
     pub pi_bak: Vec<f64>,
+    /// Controls whose bounds pin them (`ub - lb <= FIXED_WIDTH`): held at the midpoint
+    /// `fixed_at[i]` and taken out of the Newton step, as IPOPT's `make_parameter`. A pair of
+    /// bound rows with no interior would otherwise stall every step at the boundary.
+    pub fixed: Vec<bool>,
+    pub fixed_at: Vec<f64>,
+    pub any_fixed: bool,
 }
 
 impl Stage {
@@ -154,6 +172,8 @@ impl Stage {
             fval: vec![0.0; nx_next],
             fjac: vec![0.0; nx_next * nz],
             gjac: vec![0.0; dims.ng * nz],
+            wg: vec![0.0; dims.ng * nz],
+            rowy: vec![0.0; dims.ng],
             cost_trial: 0.0,
             fval_trial: vec![0.0; nx_next],
             dz: z(),
@@ -176,6 +196,9 @@ impl Stage {
             pisave: vec![0.0; dims.nx],
             z_bak: z(),
             pi_bak: vec![0.0; dims.nx],
+            fixed: vec![false; nz],
+            fixed_at: z(),
+            any_fixed: false,
         }
     }
 
@@ -272,13 +295,23 @@ impl Workspace {
             p.bounds(k, &mut xlb[..nx], &mut xub[..nx], &mut ulb[..nu], &mut uub[..nu]);
             let rows = &mut st.rows;
             let mut m = ng;
+            st.any_fixed = false;
             for i in 0..nx + nu {
                 let (lb, ub) = if i < nx { (xlb[i], xub[i]) } else { (ulb[i - nx], uub[i - nx]) };
                 if lb.is_nan() || ub.is_nan() || lb > ub {
                     return false;
                 }
+                st.fixed[i] = false;
                 if k == 0 && i < nx {
                     continue; // x_0 is fixed
+                }
+                // only controls: a state is tied to its predecessor by the dynamics
+                let pinned = lb.is_finite() && ub.is_finite() && ub - lb <= FIXED_WIDTH * lb.abs().max(ub.abs()).max(1.0);
+                if i >= nx && pinned {
+                    st.fixed[i] = true;
+                    st.fixed_at[i] = 0.5 * (lb + ub);
+                    st.any_fixed = true;
+                    continue;
                 }
                 for (sign, b) in [(-1.0, lb), (1.0, ub)] {
                     if b.is_finite() {

@@ -11,7 +11,7 @@ use common::random::{RandomOptions, RandomProblem, Rng};
 use common::{DiskProblem, LqProblem};
 use faer::linalg::solvers::DenseSolveCore;
 use faer::Mat;
-use stageipm::{Settings, Solver, StageDims, StageProblem, Status};
+use stageipm::{MuStrategy, Settings, Solver, StageDims, StageProblem, Status};
 use stageipm_ipopt::IpoptStatus;
 
 fn random_lq(seed: u64, n: usize, nx: usize, nu: usize) -> LqProblem {
@@ -369,4 +369,29 @@ fn pendulum_swing_matches_ipopt() {
     let p = Pendulum { n: 40, dt: 0.1, umax: 0.8 };
     let (ours, ipopt) = compare_with_ipopt("pendulum", &p);
     eprintln!("pendulum: {ours} iterations (IPOPT {ipopt})");
+}
+
+/// A control pinned by equal (or nearly equal) bounds is held at their midpoint and taken
+/// out of the Newton step; the rest is still optimal: the same objective as IPOPT, which
+/// makes such variables parameters. A pair of bound rows with no interior would otherwise
+/// leave every step stuck at the fraction-to-boundary rule.
+#[test]
+fn pinned_control_is_held_and_the_rest_is_optimal() {
+    for (lo, hi) in [(0.25, 0.25), (0.25 - 1e-9, 0.25 + 1e-9)] {
+        let mut p = random_lq(7, 12, 3, 2);
+        p.ulb = vec![f64::NEG_INFINITY, lo];
+        p.uub = vec![f64::INFINITY, hi];
+        let r = ipopt_solve(&p);
+        assert_eq!(r.status, IpoptStatus::SolveSucceeded);
+        for mu_strategy in [MuStrategy::Monotone, MuStrategy::PredictorCorrector] {
+            let mut s = Solver::new(&p, Settings { mu_strategy, ..Settings::default() }).unwrap();
+            let info = s.solve(&p);
+            assert_eq!(info.status, Status::Optimal, "{mu_strategy:?} [{lo}, {hi}]: {info:?}");
+            assert!(info.iterations <= 30, "{mu_strategy:?}: {} iterations", info.iterations);
+            for k in 0..p.n {
+                assert_eq!(s.u(k)[1], 0.5 * (lo + hi), "u[{k}] not held");
+            }
+            assert!((info.objective - r.objective).abs() <= 1e-6 * (1.0 + r.objective.abs()), "{} vs IPOPT {}", info.objective, r.objective);
+        }
+    }
 }

@@ -34,11 +34,13 @@ proptest! {
         bounds in 0.0f64..0.6,
         nonlinearity in 0.0f64..0.5,
         filter in any::<bool>(),
+        predictor_corrector in any::<bool>(),
     ) {
         let o = RandomOptions { horizon, max_nx, max_nu, max_ng, soft, bounds, nonlinearity, pull: 3.0 };
         let p = RandomProblem::new(seed, o);
         let line_search = if filter { LineSearch::Filter } else { LineSearch::Merit };
-        let mut s = Solver::new(&p, Settings { line_search, ..Settings::default() }).unwrap();
+        let mu_strategy = if predictor_corrector { MuStrategy::PredictorCorrector } else { MuStrategy::Monotone };
+        let mut s = Solver::new(&p, Settings { line_search, mu_strategy, ..Settings::default() }).unwrap();
         let info = s.solve(&p);
         prop_assert_eq!(info.status, Status::Optimal, "{:?}", info);
         prop_assert!(!info.elastic);

@@ -119,7 +119,14 @@ impl Planner {
         // The exact-L1 merit line search: on the IPOPT reference set (tests/ipopt_reference.rs)
         // it reaches IPOPT's local optimum on every problem, the filter misses one; the LIP-MPC's
         // cost is well scaled, where the merit function's scale sensitivity does not bite.
-        Settings { tol: 1e-9, line_search: stageipm::LineSearch::Merit, ..Settings::default() }
+        // Mehrotra's predictor-corrector: about half the iterations of the monotone rule on
+        // LIP-MPC problems (examples/solve_profile.rs); the monotone rule is the fallback.
+        Settings {
+            tol: 1e-9,
+            line_search: stageipm::LineSearch::Merit,
+            mu_strategy: MuStrategy::PredictorCorrector,
+            ..Settings::default()
+        }
     }
 
     /// As [`Planner::new`] with explicit solver settings.
@@ -205,11 +212,14 @@ impl Planner {
         }
         if best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
-            // First with the given settings; if no start reaches an optimum, once more with the
-            // adaptive barrier rule, which copes better with the heading term near the goal.
-            for strategy in [None, Some(MuStrategy::Adaptive)] {
+            // First with the given settings, then with the monotone barrier rule (the most
+            // robust; with multistart always, since the two rules reach different local optima
+            // of the nonconvex problem), and if still no start reaches an optimum, with the
+            // adaptive rule, which copes better with the heading term near the goal.
+            for (round, strategy) in [None, Some(MuStrategy::Monotone), Some(MuStrategy::Adaptive)].into_iter().enumerate() {
                 let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
-                if best.as_ref().is_some_and(|a| a.status == Status::Optimal) || spent {
+                let optimal = best.as_ref().is_some_and(|a| a.status == Status::Optimal);
+                if (optimal && (round == 2 || !self.options.multistart)) || spent {
                     break;
                 }
                 let solver = self.solver.as_mut().expect("sized above");
@@ -358,14 +368,17 @@ struct Attempt {
 }
 
 impl Attempt {
-    /// Optimal beats everything, then lower objective among optimal ones; otherwise the
-    /// status rank, then the smaller violation.
+    /// Optimal beats everything (lower objective first); then a plan that meets every row
+    /// (the safest, even if not converged), by lower objective; then the status rank, the
+    /// smaller violation and, at equal violation (e.g. `x_0` alone violates a row, whatever
+    /// the controls), the lower objective.
     fn better_than(&self, other: &Attempt) -> bool {
-        let (ra, rb) = (rank(self.status), rank(other.status));
-        if ra != rb {
-            return ra < rb;
+        let key = |a: &Attempt| (a.status != Status::Optimal, !(a.max_violation <= FEASIBILITY_TOL), rank(a.status));
+        let (ka, kb) = (key(self), key(other));
+        if ka != kb {
+            return ka < kb;
         }
-        if self.status == Status::Optimal {
+        if !ka.1 || (self.max_violation - other.max_violation).abs() <= 1e-8 {
             return self.objective < other.objective;
         }
         self.max_violation < other.max_violation

@@ -62,24 +62,35 @@ pub enum Row {
     Dcbf(usize),
 }
 
-/// Value, gradient (over all 8 stage variables) and Hessian of one row, stage-local.
-struct RowEval {
+/// What every row of one stage shares, computed once per evaluation call: the heading's
+/// trigonometry, the body-frame velocities and the CoM now (`p0`) and after the step (`p1`).
+struct StagePoint {
+    z: [f64; NZ],
+    sn: f64,
+    cs: f64,
+    /// `cos(theta) vx + sin(theta) vy`
+    lon: f64,
+    /// `-sin(theta) vx + cos(theta) vy`
+    lat: f64,
+    p0: [f64; 2],
+    p1: [f64; 2],
+}
+
+/// A velocity or maneuverability row is `w_lon lon + w_lat lat + w_om omega + c`: one form
+/// gives value, gradient and (summed over rows, weighted) Hessian.
+#[derive(Clone, Copy)]
+struct VelocityRow {
+    w_lon: f64,
+    w_lat: f64,
+    w_om: f64,
+    c: f64,
+}
+
+/// Stage cost with gradient and Hessian over `z`.
+struct CostEval {
     value: f64,
     grad: [f64; NZ],
     hess: [[f64; NZ]; NZ],
-    /// highest derivative wanted: 0 value, 1 gradient, 2 Hessian (the solver asks for each
-    /// separately; computing only what is asked keeps an evaluation cheap)
-    order: u8,
-}
-
-impl RowEval {
-    fn zero() -> RowEval {
-        RowEval::with_order(2)
-    }
-
-    fn with_order(order: u8) -> RowEval {
-        RowEval { value: 0.0, grad: [0.0; NZ], hess: [[0.0; NZ]; NZ], order }
-    }
 }
 
 /// The LIP-MPC for one planning cycle. Build once with [`MpcProblem::new`]; [`MpcProblem::set`]
@@ -94,6 +105,8 @@ pub struct MpcProblem {
     barriers: Vec<Barrier>,
     /// `2 pi m` of the heading error.
     wrap: f64,
+    /// `p_{k+1} = map1[0] p_k + map1[1] v_k + map1[2] f_k` per axis (the substituted dynamics)
+    map1: [f64; 3],
 }
 
 /// `atan2(gy - py, gx - px)` with gradient and Hessian in `(px, py)`; all zero at the goal.
@@ -120,8 +133,11 @@ impl MpcProblem {
     pub fn new(robot: &RobotParams, mpc: &MpcParams) -> Result<MpcProblem, FieldError> {
         robot.validate()?;
         mpc.validate()?;
+        let lip = Lip::new(robot);
+        let (a, b) = (lip.a_axis(), lip.b_axis());
         Ok(MpcProblem {
-            lip: Lip::new(robot),
+            map1: [a[0][0], a[0][1], b[0]],
+            lip,
             mpc: *mpc,
             x0: [0.0; NX],
             stance: Stance::Right,
@@ -255,168 +271,103 @@ impl MpcProblem {
         }
     }
 
-    /// Stage variables as a fixed 8-vector (`u` zero-padded at stage N).
-    fn stage_z(x: &[f64], u: &[f64]) -> [f64; NZ] {
+    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N).
+    fn stage_point(&self, x: &[f64], u: &[f64]) -> StagePoint {
         let mut z = [0.0; NZ];
         z[..NX].copy_from_slice(&x[..NX]);
         z[NX..NX + u.len()].copy_from_slice(u);
-        z
-    }
-
-    /// Longitudinal velocity `cos(theta) vx + sin(theta) vy` with derivatives in `z`.
-    fn longitudinal(z: &[f64; NZ], sign: f64, e: &mut RowEval) {
         let (sn, cs) = z[TH].sin_cos();
-        let lon = cs * z[VX] + sn * z[VY];
-        let lat = -sn * z[VX] + cs * z[VY];
-        e.value += sign * lon;
-        if e.order == 0 {
-            return;
-        }
-        e.grad[VX] += sign * cs;
-        e.grad[VY] += sign * sn;
-        e.grad[TH] += sign * lat;
-        if e.order == 1 {
-            return;
-        }
-        e.hess[TH][TH] += -sign * lon;
-        for (i, v) in [(VX, -sn), (VY, cs)] {
-            e.hess[i][TH] += sign * v;
-            e.hess[TH][i] += sign * v;
+        let [a, b, c] = self.map1;
+        StagePoint {
+            z,
+            sn,
+            cs,
+            lon: cs * z[VX] + sn * z[VY],
+            lat: -sn * z[VX] + cs * z[VY],
+            p0: [z[PX], z[PY]],
+            p1: [a * z[PX] + b * z[VX] + c * z[FX], a * z[PY] + b * z[VY] + c * z[FY]],
         }
     }
 
-    /// Lateral velocity `-sin(theta) vx + cos(theta) vy` with derivatives in `z`.
-    fn lateral(z: &[f64; NZ], sign: f64, e: &mut RowEval) {
-        let (sn, cs) = z[TH].sin_cos();
-        let lon = cs * z[VX] + sn * z[VY];
-        let lat = -sn * z[VX] + cs * z[VY];
-        e.value += sign * lat;
-        if e.order == 0 {
-            return;
-        }
-        e.grad[VX] += -sign * sn;
-        e.grad[VY] += sign * cs;
-        e.grad[TH] += -sign * lon;
-        if e.order == 1 {
-            return;
-        }
-        e.hess[TH][TH] += -sign * lat;
-        for (i, v) in [(VX, -cs), (VY, -sn)] {
-            e.hess[i][TH] += sign * v;
-            e.hess[TH][i] += sign * v;
-        }
-    }
-
-    /// Adds `w * h(p)` with `p = P z` for a linear map `P` (rows `px`, `py` over `z`).
-    fn barrier_term(b: &Barrier, p_map: &[[f64; NZ]; 2], z: &[f64; NZ], w: f64, e: &mut RowEval) {
-        let p = [dot(&p_map[0], z), dot(&p_map[1], z)];
-        e.value += w * b.value(p);
-        if e.order == 0 {
-            return;
-        }
-        let g = b.gradient(p);
-        for i in 0..NZ {
-            e.grad[i] += w * (g[0] * p_map[0][i] + g[1] * p_map[1][i]);
-        }
-        if e.order == 1 {
-            return;
-        }
-        Self::add_map_hessian(&b.hessian(), p_map, w, e);
-    }
-
-    /// `e.hess += w P^T M P` for a 2x2 `M` and the position map `P` (sparse: only the columns
-    /// of `p`, `v` and `f` of each axis are non-zero).
-    fn add_map_hessian(m: &[[f64; 2]; 2], p_map: &[[f64; NZ]; 2], w: f64, e: &mut RowEval) {
-        const COLS: [usize; 6] = [PX, VX, FX, PY, VY, FY];
-        for &i in &COLS {
-            for &j in &COLS {
-                let mut s = 0.0;
-                for a in 0..2 {
-                    for c in 0..2 {
-                        s += p_map[a][i] * m[a][c] * p_map[c][j];
-                    }
-                }
-                e.hess[i][j] += w * s;
-            }
-        }
-    }
-
-    /// Position maps: `p_k = P0 z`, `p_{k+1} = P1 z` (the substituted dynamics).
-    fn position_maps(&self) -> ([[f64; NZ]; 2], [[f64; NZ]; 2]) {
-        let mut p0 = [[0.0; NZ]; 2];
-        p0[0][PX] = 1.0;
-        p0[1][PY] = 1.0;
-        let a = self.lip.a_axis();
-        let b = self.lip.b_axis();
-        let mut p1 = [[0.0; NZ]; 2];
-        p1[0][PX] = a[0][0];
-        p1[0][VX] = a[0][1];
-        p1[0][FX] = b[0];
-        p1[1][PY] = a[0][0];
-        p1[1][VY] = a[0][1];
-        p1[1][FY] = b[0];
-        (p0, p1)
-    }
-
-    /// Evaluates row `i` of stage `k` at `z`.
-    fn eval_row(&self, k: usize, i: usize, z: &[f64; NZ]) -> RowEval {
-        self.eval_row_order(k, i, z, 2)
-    }
-
-    /// As [`Self::eval_row`], computing derivatives only up to `order`.
-    fn eval_row_order(&self, k: usize, i: usize, z: &[f64; NZ], order: u8) -> RowEval {
+    /// The linear form of a velocity or maneuverability row; `None` for the other rows.
+    fn velocity_row(&self, k: usize, row: Row) -> Option<VelocityRow> {
         let m = &self.mpc;
-        let mut e = RowEval::with_order(order);
-        match self.row(k, i) {
-            Row::LonLow => {
-                Self::longitudinal(z, -1.0, &mut e);
-                e.value += m.vx[0];
+        let r = |w_lon, w_lat, w_om, c| Some(VelocityRow { w_lon, w_lat, w_om, c });
+        match row {
+            Row::LonLow => r(-1.0, 0.0, 0.0, m.vx[0]),
+            Row::LonHigh => r(1.0, 0.0, 0.0, -m.vx[1]),
+            Row::LatLow => r(0.0, -self.lateral_sign(k), 0.0, m.vy[0]),
+            Row::LatHigh => r(0.0, self.lateral_sign(k), 0.0, -m.vy[1]),
+            Row::ManeuverPlus => r(1.0, 0.0, m.alpha / PI, -m.vx[1]),
+            Row::ManeuverMinus => r(1.0, 0.0, -m.alpha / PI, -m.vx[1]),
+            Row::Reach | Row::Dcbf(_) => None,
+        }
+    }
+
+    /// Value of `row` at `sp`; with `grad` (zeroed by the caller), also its gradient over `z`.
+    fn row_value(&self, k: usize, row: Row, sp: &StagePoint, grad: Option<&mut [f64; NZ]>) -> f64 {
+        let z = &sp.z;
+        if let Some(v) = self.velocity_row(k, row) {
+            if let Some(g) = grad {
+                g[VX] = v.w_lon * sp.cs - v.w_lat * sp.sn;
+                g[VY] = v.w_lon * sp.sn + v.w_lat * sp.cs;
+                g[TH] = v.w_lon * sp.lat - v.w_lat * sp.lon;
+                g[OM] = v.w_om;
             }
-            Row::LonHigh => {
-                Self::longitudinal(z, 1.0, &mut e);
-                e.value -= m.vx[1];
-            }
-            Row::LatLow => {
-                Self::lateral(z, -self.lateral_sign(k), &mut e);
-                e.value += m.vy[0];
-            }
-            Row::LatHigh => {
-                Self::lateral(z, self.lateral_sign(k), &mut e);
-                e.value -= m.vy[1];
-            }
+            return v.w_lon * sp.lon + v.w_lat * sp.lat + v.w_om * z[OM] + v.c;
+        }
+        match row {
             Row::Reach => {
                 let (dx, dy) = (z[PX] - z[FX], z[PY] - z[FY]);
-                e.value = dx * dx + dy * dy - m.leg_reach * m.leg_reach;
-                e.grad[PX] = 2.0 * dx;
-                e.grad[FX] = -2.0 * dx;
-                e.grad[PY] = 2.0 * dy;
-                e.grad[FY] = -2.0 * dy;
-                for (p, f) in [(PX, FX), (PY, FY)] {
-                    e.hess[p][p] = 2.0;
-                    e.hess[f][f] = 2.0;
-                    e.hess[p][f] = -2.0;
-                    e.hess[f][p] = -2.0;
+                if let Some(g) = grad {
+                    g[PX] = 2.0 * dx;
+                    g[FX] = -2.0 * dx;
+                    g[PY] = 2.0 * dy;
+                    g[FY] = -2.0 * dy;
                 }
-            }
-            Row::ManeuverPlus | Row::ManeuverMinus => {
-                let sign = if self.row(k, i) == Row::ManeuverPlus { 1.0 } else { -1.0 };
-                Self::longitudinal(z, 1.0, &mut e);
-                e.value += sign * m.alpha / PI * z[OM] - m.vx[1];
-                e.grad[OM] += sign * m.alpha / PI;
+                dx * dx + dy * dy - self.mpc.leg_reach * self.mpc.leg_reach
             }
             Row::Dcbf(j) => {
-                let (p0, p1) = self.position_maps();
+                // -(h(p_{k+1}) + (gamma - 1) h(p_k))
                 let b = &self.barriers[j];
-                Self::barrier_term(b, &p1, z, -1.0, &mut e);
-                Self::barrier_term(b, &p0, z, 1.0 - m.gamma, &mut e);
+                let w0 = 1.0 - self.mpc.gamma;
+                if let Some(g) = grad {
+                    let (g1, g0) = (b.gradient(sp.p1), b.gradient(sp.p0));
+                    let [a, bv, c] = self.map1;
+                    for (axis, (p, v, f)) in [(PX, VX, FX), (PY, VY, FY)].into_iter().enumerate() {
+                        g[p] = -a * g1[axis] + w0 * g0[axis];
+                        g[v] = -bv * g1[axis];
+                        g[f] = -c * g1[axis];
+                    }
+                }
+                -b.value(sp.p1) + w0 * b.value(sp.p0)
+            }
+            _ => unreachable!("velocity rows are handled above"),
+        }
+    }
+
+    /// `h += P^T M P` for the position map `P = [m0 0 m1 0 0 m2 0 0; 0 0 m0 m1 0 0 m2 0]`
+    /// (columns px, vx, py, vy, theta, fx, fy, omega) and a symmetric 2x2 `M`.
+    fn add_map_hessian(msum: &[[f64; 2]; 2], map: [f64; 3], h: &mut [[f64; NZ]; NZ]) {
+        const AXIS: [[usize; 3]; 2] = [[PX, VX, FX], [PY, VY, FY]];
+        for a in 0..2 {
+            for c in 0..2 {
+                let w = msum[a][c];
+                if w == 0.0 {
+                    continue;
+                }
+                for (i, &ci) in AXIS[a].iter().enumerate() {
+                    for (j, &cj) in AXIS[c].iter().enumerate() {
+                        h[ci][cj] += w * map[i] * map[j];
+                    }
+                }
             }
         }
-        e
     }
 
     /// Stage cost with gradient and Hessian over `z` (zero at stage 0).
-    fn eval_cost(&self, k: usize, z: &[f64; NZ]) -> RowEval {
-        let mut e = RowEval::zero();
+    fn eval_cost(&self, k: usize, z: &[f64; NZ]) -> CostEval {
+        let mut e = CostEval { value: 0.0, grad: [0.0; NZ], hess: [[0.0; NZ]; NZ] };
         if k == 0 {
             return e;
         }
@@ -451,10 +402,6 @@ impl MpcProblem {
     }
 }
 
-fn dot(a: &[f64; NZ], b: &[f64; NZ]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 impl StageProblem for MpcProblem {
     fn horizon(&self) -> usize {
         self.mpc.horizon
@@ -470,11 +417,11 @@ impl StageProblem for MpcProblem {
     }
 
     fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
-        self.eval_cost(k, &Self::stage_z(x, u)).value
+        self.eval_cost(k, &self.stage_point(x, u).z).value
     }
 
     fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
-        let e = self.eval_cost(k, &Self::stage_z(x, u));
+        let e = self.eval_cost(k, &self.stage_point(x, u).z);
         let nz = grad.len();
         grad.copy_from_slice(&e.grad[..nz]);
     }
@@ -498,20 +445,20 @@ impl StageProblem for MpcProblem {
     }
 
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
-        let z = Self::stage_z(x, u);
+        let sp = self.stage_point(x, u);
         for (i, gi) in g.iter_mut().enumerate() {
-            *gi = self.eval_row_order(k, i, &z, 0).value;
+            *gi = self.row_value(k, self.row(k, i), &sp, None);
         }
     }
 
     fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
-        let z = Self::stage_z(x, u);
+        let sp = self.stage_point(x, u);
         let ng = self.dims(k).ng;
-        let nz = x.len() + u.len();
         for i in 0..ng {
-            let e = self.eval_row_order(k, i, &z, 1);
-            for j in 0..nz {
-                jac[j * ng + i] = e.grad[j];
+            let mut grad = [0.0; NZ];
+            self.row_value(k, self.row(k, i), &sp, Some(&mut grad));
+            for (j, &gj) in grad[..x.len() + u.len()].iter().enumerate() {
+                jac[j * ng + i] = gj;
             }
         }
     }
@@ -526,49 +473,61 @@ impl StageProblem for MpcProblem {
         lambda: &[f64],
         hess: &mut [f64],
     ) {
-        // The dynamics are linear: pi_next contributes nothing.
-        let z = Self::stage_z(x, u);
+        // The dynamics are linear: pi_next contributes nothing. Every row's Hessian is linear
+        // in a few weights, so the rows are summed first: velocity rows by their lon/lat
+        // weights, reach rows by their multiplier, DCBF rows by `sum lambda_j M_j`.
+        let sp = self.stage_point(x, u);
         let nz = x.len() + u.len();
-        let mut h = [[0.0; NZ]; NZ];
-        let c = self.eval_cost(k, &z);
-        for a in 0..NZ {
-            for b in 0..NZ {
-                h[a][b] = sigma * c.hess[a][b];
+        let c = self.eval_cost(k, &sp.z);
+        let mut h = c.hess;
+        for row in h.iter_mut() {
+            for v in row.iter_mut() {
+                *v *= sigma;
             }
         }
-        // DCBF rows: each Hessian is -P1^T M_j P1 + (1 - gamma) P0^T M_j P0, linear in M_j, so
-        // the weighted sum needs two products in all instead of two per obstacle
+        let (mut w_lon, mut w_lat, mut w_reach) = (0.0, 0.0, 0.0);
         let mut msum = [[0.0; 2]; 2];
         for (i, &l) in lambda.iter().enumerate() {
             if l == 0.0 {
                 continue;
             }
-            if let Row::Dcbf(j) = self.row(k, i) {
+            let row = self.row(k, i);
+            if let Some(v) = self.velocity_row(k, row) {
+                w_lon += l * v.w_lon;
+                w_lat += l * v.w_lat;
+            } else if let Row::Dcbf(j) = row {
                 let m = self.barriers[j].hessian();
                 for a in 0..2 {
                     for b in 0..2 {
                         msum[a][b] += l * m[a][b];
                     }
                 }
-                continue;
+            } else {
+                w_reach += l;
             }
-            let e = self.eval_row(k, i, &z);
-            for a in 0..NZ {
-                for b in 0..NZ {
-                    h[a][b] += l * e.hess[a][b];
-                }
+        }
+        // d2 lon: (th,th) -lon, (vx,th) -sin, (vy,th) cos; d2 lat: (th,th) -lat, (vx,th) -cos, (vy,th) -sin
+        h[TH][TH] -= w_lon * sp.lon + w_lat * sp.lat;
+        let hvx = -w_lon * sp.sn - w_lat * sp.cs;
+        let hvy = w_lon * sp.cs - w_lat * sp.sn;
+        h[VX][TH] += hvx;
+        h[TH][VX] += hvx;
+        h[VY][TH] += hvy;
+        h[TH][VY] += hvy;
+        if w_reach != 0.0 {
+            for (p, f) in [(PX, FX), (PY, FY)] {
+                h[p][p] += 2.0 * w_reach;
+                h[f][f] += 2.0 * w_reach;
+                h[p][f] -= 2.0 * w_reach;
+                h[f][p] -= 2.0 * w_reach;
             }
         }
         if msum != [[0.0; 2]; 2] {
-            let (p0, p1) = self.position_maps();
-            let mut e = RowEval::zero();
-            Self::add_map_hessian(&msum, &p1, -1.0, &mut e);
-            Self::add_map_hessian(&msum, &p0, 1.0 - self.mpc.gamma, &mut e);
-            for a in 0..NZ {
-                for b in 0..NZ {
-                    h[a][b] += e.hess[a][b];
-                }
-            }
+            // each DCBF Hessian is -P1^T M_j P1 + (1 - gamma) P0^T M_j P0
+            let neg = msum.map(|r| r.map(|v| -v));
+            Self::add_map_hessian(&neg, self.map1, &mut h);
+            let w0 = 1.0 - self.mpc.gamma;
+            Self::add_map_hessian(&msum.map(|r| r.map(|v| w0 * v)), [1.0, 0.0, 0.0], &mut h);
         }
         // Mirror so both triangles are bitwise equal (rounding in the products differs).
         for j in 0..nz {

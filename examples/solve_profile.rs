@@ -1,0 +1,79 @@
+//! Repeats one LIP-MPC solve for profiling (`valgrind --tool=callgrind` or `perf`): the
+//! benchmark's N = 3 case with the 8 obstacles of paper20/env-01, from its start walked 4 steps.
+//!
+//! `cargo build --release --example solve_profile && valgrind --tool=callgrind
+//! target/release/examples/solve_profile [N] [repeats] [cold|warm]`
+
+use lipmpc::lip::{Lip, Stance, NX};
+use lipmpc::mpc::planner::cold_guess;
+use lipmpc::mpc::{MpcProblem, PlanRequest, Planner};
+use lipmpc::params::{MpcParams, RobotParams};
+use lipmpc::scenario::Scenario;
+use stageipm::{Settings, Solver};
+use std::path::Path;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let n: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(3);
+    let repeats: usize = args.get(2).and_then(|a| a.parse().ok()).unwrap_or(100);
+    let warm = args.get(3).is_some_and(|a| a == "warm");
+    let map = Scenario::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20/env-01.json")))
+        .expect("env-01 scenario");
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let mut planner = Planner::new(robot, MpcParams::default()).expect("default planner");
+    let mut x: [f64; NX] = [map.start.position[0], 0.0, map.start.position[1], 0.0, map.start.heading];
+    let mut stance = Stance::Right;
+    for _ in 0..4 {
+        let req = PlanRequest { state: x, stance, goal: map.goal, obstacles: map.obstacles.clone() };
+        let plan = planner.plan(&req).expect("plan");
+        x = lip.step(&x, &plan.controls[0]);
+        stance = stance.other();
+    }
+    let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+    let mut p = MpcProblem::new(&robot, &mpc).expect("problem");
+    p.set(&x, stance, map.goal, &map.obstacles);
+    // warm: alternate with the problem at a perturbed start, as the benchmark does
+    let mut q = p.clone();
+    let mut xq = x;
+    for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
+        *v += d;
+    }
+    q.set(&xq, stance, map.goal, &map.obstacles);
+    let mut guess = Vec::new();
+    cold_guess(&lip, &x, map.goal, &mpc, &mut guess);
+    let mut settings = Settings::default();
+    if let Some(m) = std::env::var("MU_WARM").ok().and_then(|v| v.parse().ok()) {
+        settings.mu_init_warm = m;
+    }
+    if std::env::var("ADAPTIVE").is_ok() {
+        settings.mu_strategy = stageipm::MuStrategy::Adaptive;
+    }
+    if std::env::var("PC").is_ok() {
+        settings.mu_strategy = stageipm::MuStrategy::PredictorCorrector;
+    }
+    settings.verbose = std::env::var("VERBOSE").is_ok();
+    let mut s = Solver::new(&p, settings).expect("solver");
+    let start = std::time::Instant::now();
+    let mut iters = 0;
+    if warm {
+        for (k, u) in guess.iter().enumerate() {
+            s.set_u(k, u);
+        }
+        let i = s.solve(&p);
+        eprintln!("initial cold solve: {} iterations, {}", i.iterations, i.status.as_str());
+    }
+    for r in 0..repeats {
+        if !warm {
+            for (k, u) in guess.iter().enumerate() {
+                s.set_u(k, u);
+            }
+            iters += s.solve(&p).iterations;
+        } else {
+            iters += s.solve_warm(if r % 2 == 0 { &q } else { &p }).iterations;
+        }
+    }
+    let t = start.elapsed().as_secs_f64() / repeats as f64;
+    println!("N={n} {} {:.1} us per solve, {:.1} iterations, status {}, objective {:.9}", if warm { "warm" } else { "cold" },
+        t * 1e6, iters as f64 / repeats as f64, s.info().status.as_str(), s.info().objective);
+}
