@@ -2,14 +2,16 @@
 //! benchmark's N = 3 case with the 8 obstacles of paper20/env-01, from its start walked 4 steps.
 //!
 //! `cargo build --release --example solve_profile && valgrind --tool=callgrind
-//! target/release/examples/solve_profile [N] [repeats] [cold|warm]`
+//! target/release/examples/solve_profile [N] [repeats] [cold|warm]`; the solver uses the
+//! planner's settings (`MONOTONE=1`: the monotone barrier rule, `MU_WARM=..`: `mu_init_warm`,
+//! `VERBOSE=1`: one line per iteration).
 
 use lipmpc::lip::{Lip, Stance, NX};
 use lipmpc::mpc::planner::cold_guess;
 use lipmpc::mpc::{MpcProblem, PlanRequest, Planner};
 use lipmpc::params::{MpcParams, RobotParams};
 use lipmpc::scenario::Scenario;
-use stageipm::{Settings, Solver};
+use stageipm::Solver;
 use std::path::Path;
 
 fn main() {
@@ -42,15 +44,19 @@ fn main() {
     q.set(&xq, stance, map.goal, &map.obstacles);
     let mut guess = Vec::new();
     cold_guess(&lip, &x, map.goal, &mpc, &mut guess);
-    let mut settings = Settings::default();
+    // the planner's settings (what the LIP-MPC ships); MONOTONE=1 for the monotone rule
+    let mut settings = Planner::default_settings();
     if let Some(m) = std::env::var("MU_WARM").ok().and_then(|v| v.parse().ok()) {
         settings.mu_init_warm = m;
     }
-    if std::env::var("ADAPTIVE").is_ok() {
-        settings.mu_strategy = stageipm::MuStrategy::Adaptive;
+    if let Some(t) = std::env::var("TOL").ok().and_then(|v| v.parse().ok()) {
+        settings.tol = t;
     }
-    if std::env::var("PC").is_ok() {
-        settings.mu_strategy = stageipm::MuStrategy::PredictorCorrector;
+    if std::env::var("FILTER").is_ok() {
+        settings.line_search = stageipm::LineSearch::Filter;
+    }
+    if std::env::var("MONOTONE").is_ok() {
+        settings.mu_strategy = stageipm::MuStrategy::Monotone;
     }
     settings.verbose = std::env::var("VERBOSE").is_ok();
     let mut s = Solver::new(&p, settings).expect("solver");

@@ -121,7 +121,7 @@ fn nominal_stand_geometry_matches_the_facts_sheet() {
     let sole = m.id(ObjKind::Site, &digit::sole_site(Side::Left)).unwrap();
     let upper_mass: f64 = m.body_mass(torso) + arms.iter().map(|&b| m.body_mass(b)).sum::<f64>();
     let leg_mass: f64 = (1..m.nbody()).filter(|&b| m.body_root(b) == torso).map(|b| m.body_mass(b)).sum::<f64>() - upper_mass;
-    let mut sim = Simulation::new(m).unwrap();
+    let sim = Simulation::new(m).unwrap();
     // All joints at zero: the nominal stand, pelvis origin 1.04 m up.
     let com = sim.subtree_com(torso);
     assert!(com[2] > 0.97 && com[2] < 0.99, "standing CoM height {}", com[2]);

@@ -5,6 +5,9 @@
 pub enum Status {
     /// KKT conditions met to the tolerances.
     Optimal,
+    /// KKT conditions met to `acceptable_tol` (and the primal tolerance) for
+    /// `acceptable_iter` iterations in a row, but not to `tol` (IPOPT's "solved to acceptable level").
+    Acceptable,
     /// No point satisfies the hard rows (locally); the iterate is the least-violation point found.
     Infeasible,
     /// Iteration limit reached; the iterate is the last accepted one.
@@ -20,6 +23,7 @@ impl Status {
     pub fn as_str(&self) -> &'static str {
         match self {
             Status::Optimal => "optimal",
+            Status::Acceptable => "acceptable",
             Status::Infeasible => "infeasible",
             Status::MaxIterations => "max_iterations",
             Status::TimeLimit => "time_limit",

@@ -169,6 +169,7 @@ impl Solver {
         // steps it hands over to the monotone rule from the current mu (IPOPT's free/fixed modes)
         let mut strategy = set.mu_strategy;
         let mut short_steps = 0usize;
+        let mut acceptable = 0usize;
         loop {
             let mut err = errors(&self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
@@ -176,6 +177,17 @@ impl Solver {
                     self.polish(p, err);
                 }
                 return Outcome::Done(Status::Optimal);
+            }
+            if err.kkt(false) <= set.acceptable_tol && err.primal <= set.tol_primal {
+                acceptable += 1;
+                if set.acceptable_iter > 0 && acceptable >= set.acceptable_iter {
+                    if set.polish {
+                        self.polish(p, err);
+                    }
+                    return Outcome::Done(Status::Acceptable);
+                }
+            } else {
+                acceptable = 0;
             }
             // barrier update (possibly several in a row, as IPOPT)
             match strategy {
@@ -493,7 +505,7 @@ impl Solver {
         match status {
             Status::NumericalError => Status::NumericalError,
             _ if !feasible => Status::Infeasible,
-            Status::Optimal => Status::Optimal,
+            Status::Optimal | Status::Acceptable => status,
             Status::TimeLimit => Status::TimeLimit,
             _ => {
                 // a feasible point but no convergence: one more hard attempt from it
@@ -962,28 +974,27 @@ fn errors(stages: &[Stage], mu: f64) -> Errors {
         let (nx, nz, ng) = (st.dims.nx, st.dims.nz(), st.dims.ng);
         let r = &st.rows;
         let first = if k == 0 { nx } else { 0 };
+        // bound rows are stored in variable order (see `Workspace::load_rows`): one cursor
+        let mut j = ng;
+        let lam = &r.lam[..ng];
+        let nx1 = st.nx_next;
         for a in first..nz {
-            if st.fixed[a] {
-                continue;
+            while j < r.m && r.bidx[j - ng] < a {
+                j += 1;
             }
-            let mut d = st.grad[a];
+            let mut d = st.grad[a] + dot(&st.gjac[a * ng..(a + 1) * ng], lam);
             if k < n {
-                let next = &stages[k + 1];
-                for i in 0..st.nx_next {
-                    d += st.fjac[i + a * st.nx_next] * next.pi[i];
-                }
+                d += dot(&st.fjac[a * nx1..(a + 1) * nx1], &stages[k + 1].pi);
             }
             if a < nx {
                 d -= st.pi[a];
             }
-            for i in 0..ng {
-                d += st.gjac[i + a * ng] * r.lam[i];
+            while j < r.m && r.bidx[j - ng] == a {
+                d += r.bsign[j - ng] * r.lam[j];
+                j += 1;
             }
-            for j in ng..r.m {
-                let b = j - ng;
-                if r.bidx[b] == a {
-                    d += r.bsign[b] * r.lam[j];
-                }
+            if st.fixed[a] {
+                continue;
             }
             e.dual = e.dual.max(d.abs());
         }

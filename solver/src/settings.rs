@@ -36,6 +36,13 @@ pub struct Settings {
     pub tol: f64,
     /// Primal feasibility tolerance on dynamics and rows (unscaled, absolute). Default `1e-8`.
     pub tol_primal: f64,
+    /// "Acceptable" KKT tolerance (IPOPT `acceptable_tol`): when the scaled KKT error stays
+    /// below it, with the primal tolerance met, for [`Settings::acceptable_iter`] iterations in
+    /// a row, the solve stops with [`crate::Status::Acceptable`] (round-off can keep a tight
+    /// `tol` out of reach). Default `1e-6`.
+    pub acceptable_tol: f64,
+    /// Consecutive acceptable iterations before stopping there; 0 turns it off. Default 10.
+    pub acceptable_iter: usize,
     /// Iteration limit. Default 200.
     pub max_iter: usize,
     /// Wall-time limit in seconds for one `solve`. Default: none (`f64::INFINITY`).
@@ -96,6 +103,9 @@ impl Settings {
         if !pos(self.tol) {
             return Err("tol must be positive and finite");
         }
+        if !pos(self.acceptable_tol) {
+            return Err("acceptable_tol must be positive and finite");
+        }
         if !pos(self.tol_primal) {
             return Err("tol_primal must be positive and finite");
         }
@@ -129,6 +139,8 @@ impl Default for Settings {
         Settings {
             tol: 1e-6,
             tol_primal: 1e-8,
+            acceptable_tol: 1e-6,
+            acceptable_iter: 10,
             max_iter: 200,
             time_limit: f64::INFINITY,
             mu_init: 0.1,

@@ -395,3 +395,23 @@ fn pinned_control_is_held_and_the_rest_is_optimal() {
         }
     }
 }
+
+/// A tolerance below round-off cannot be met: the solve stops at IPOPT's "acceptable level"
+/// (KKT error under `acceptable_tol` for `acceptable_iter` iterations in a row) at the same
+/// optimum; with that rule off it never claims to have converged.
+#[test]
+fn unreachable_tolerance_stops_at_the_acceptable_level() {
+    let p = random_lq(3, 10, 3, 2);
+    let mut exact = Solver::new(&p, Settings::default()).unwrap();
+    let reference = exact.solve(&p);
+    assert_eq!(reference.status, Status::Optimal);
+    let tight = Settings { tol: 1e-300, polish: false, max_iter: 80, ..Settings::default() };
+    let mut s = Solver::new(&p, tight.clone()).unwrap();
+    let info = s.solve(&p);
+    assert_eq!(info.status, Status::Acceptable, "{info:?}");
+    assert!(info.iterations < 80);
+    assert!((info.objective - reference.objective).abs() <= 1e-6 * (1.0 + reference.objective.abs()));
+    let mut s = Solver::new(&p, Settings { acceptable_iter: 0, ..tight }).unwrap();
+    let status = s.solve(&p).status;
+    assert!(matches!(status, Status::MaxIterations | Status::NumericalError), "{status:?}");
+}

@@ -47,11 +47,12 @@ impl Plan {
         self.controls.iter().map(|u| u[2])
     }
 
-    /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`) is not
-    /// in the spec's list and is reported as `max_iterations`: both mean "stopped early".
+    /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`) and
+    /// `acceptable` (only when the rolled-out plan does not confirm it) are not in the spec's
+    /// list and are reported as `max_iterations`: all mean "stopped early".
     pub fn status_str(&self) -> &'static str {
         match self.status {
-            Status::TimeLimit => Status::MaxIterations.as_str(),
+            Status::TimeLimit | Status::Acceptable => Status::MaxIterations.as_str(),
             s => s.as_str(),
         }
     }
@@ -116,11 +117,13 @@ impl Planner {
     /// an objective excess of about `rows * mu`, which at `tol = 1e-6` is ~1e-6 absolute,
     /// large against objectives of order 0.1 near the goal.
     pub fn default_settings() -> Settings {
-        // The exact-L1 merit line search: on the IPOPT reference set (tests/ipopt_reference.rs)
-        // it reaches IPOPT's local optimum on every problem, the filter misses one; the LIP-MPC's
-        // cost is well scaled, where the merit function's scale sensitivity does not bite.
         // Mehrotra's predictor-corrector: about half the iterations of the monotone rule on
-        // LIP-MPC problems (examples/solve_profile.rs); the monotone rule is the fallback.
+        // LIP-MPC problems (examples/solve_profile.rs); the planner also tries the monotone
+        // rule (always with multistart, else when no start reaches an optimum). The exact-L1
+        // merit line search: on the IPOPT reference set (tests/ipopt_reference.rs) the best of
+        // both rules reaches IPOPT's local optimum on every problem, with the filter it misses
+        // one; the LIP-MPC's cost is well scaled, where the merit function's scale sensitivity
+        // does not bite.
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
@@ -347,7 +350,7 @@ impl Planner {
             // x_0 alone violates a row: no control can help, the plan is the least-violating one.
             _ if self.problem.x0_violation() > FEASIBILITY_TOL => Status::Infeasible,
             Status::Optimal if !feasible => Status::NumericalError,
-            Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
+            Status::Acceptable | Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
             s => s,
         };
         Attempt { status, controls, objective: ev.objective, max_violation: ev.max_violation }
@@ -396,10 +399,13 @@ fn set_primal(solver: &mut Solver, lip: &Lip, x0: &[f64; NX], controls: &[[f64; 
     }
 }
 
-/// Preference between attempts: optimal, then infeasible (a least-violation point), then the rest.
+/// Preference between attempts: optimal, then acceptable (converged to the looser level, which
+/// [`Planner::judge`] turns into optimal when the rolled-out plan confirms it), then infeasible
+/// (a least-violation point), then the rest.
 fn rank(s: Status) -> u8 {
     match s {
         Status::Optimal => 0,
+        Status::Acceptable => 1,
         Status::Infeasible => 1,
         Status::MaxIterations | Status::TimeLimit => 2,
         Status::NumericalError => 3,

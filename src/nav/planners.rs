@@ -151,6 +151,7 @@ impl NavPlanner for DdMpcPlanner {
             let cold = (status, if status == Status::NumericalError { guess } else { Self::controls(&solver, n) });
             let rank = |st: Status| match st {
                 Status::Optimal => 0,
+                Status::Acceptable => 1,
                 Status::Infeasible => 1,
                 Status::MaxIterations | Status::TimeLimit => 2,
                 Status::NumericalError => 3,
