@@ -13,13 +13,50 @@ pub struct Start {
     pub heading: f64,
 }
 
-/// One map: `{"name", "start": {"position", "heading"}, "goal", "obstacles"}`.
+/// One map: `{"name", "start": {"position", "heading"}, "goal", "obstacles"}`, and optionally
+/// `"appear"`: obstacles that appear during the run (a fault of issue 9, not in the spec's
+/// format, which files without it keep).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
     pub name: String,
     pub start: Start,
     pub goal: [f64; 2],
     pub obstacles: Vec<Obstacle>,
+    /// In time order. The world and the planner have each from its time on; in collision
+    /// reports they are numbered after `obstacles`, in this order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub appear: Vec<Appearing>,
+}
+
+/// An obstacle that appears at `time` (s). JSON: `{"time": 5.0, "circle": {...}}` (or
+/// `"ellipse"`), the obstacle object of `obstacles` with a time.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Appearing {
+    pub time: f64,
+    #[serde(flatten)]
+    pub obstacle: Obstacle,
+}
+
+impl Appearing {
+    fn list_from_json(v: &Value, path: &str) -> Result<Vec<Appearing>, FieldError> {
+        let arr = v.as_array().ok_or_else(|| FieldError::new(path, format!("expected an array, found {}", input::kind(v))))?;
+        let mut out: Vec<Appearing> = Vec::with_capacity(arr.len());
+        for (i, a) in arr.iter().enumerate() {
+            let here = format!("{path}[{i}]");
+            let mut obj = input::object(a, &here)?.clone();
+            let t = obj.remove("time").ok_or_else(|| FieldError::new(input::join(&here, "time"), "missing"))?;
+            let time = input::number(&t, &input::join(&here, "time"))?;
+            if time < 0.0 {
+                return Err(FieldError::new(input::join(&here, "time"), format!("must be >= 0, got {time}")));
+            }
+            if out.last().is_some_and(|p| p.time > time) {
+                return Err(FieldError::new(input::join(&here, "time"), "times must not decrease along the list"));
+            }
+            let obstacle = Obstacle::from_json(&Value::Object(obj), &here)?;
+            out.push(Appearing { time, obstacle });
+        }
+        Ok(out)
+    }
 }
 
 impl Scenario {
@@ -36,7 +73,11 @@ impl Scenario {
             Some(o) => Obstacle::list_from_json(o, "obstacles")?,
             None => Vec::new(),
         };
-        Ok(Scenario { name, start: Start { position, heading }, goal, obstacles })
+        let appear = match obj.get("appear") {
+            Some(a) => Appearing::list_from_json(a, "appear")?,
+            None => Vec::new(),
+        };
+        Ok(Scenario { name, start: Start { position, heading }, goal, obstacles, appear })
     }
 
     /// Parses scenario text.
@@ -85,5 +126,23 @@ mod tests {
         assert_eq!(e.field, "goal");
         let e = Scenario::parse("{").unwrap_err();
         assert!(e.message.contains("not valid JSON"));
+    }
+
+    #[test]
+    fn appearing_obstacles_parse_and_refusals_name_the_field() {
+        let head = r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [5, 0], "appear": "#;
+        let s = Scenario::parse(&format!(r#"{head}[{{"time": 2.5, "circle": {{"center": [2, 0], "radius": 0.3}}}}]}}"#)).unwrap();
+        assert_eq!(s.appear, [Appearing { time: 2.5, obstacle: Obstacle::Circle { center: [2.0, 0.0], radius: 0.3 } }]);
+        // the JSON written back reads the same
+        let back: Scenario = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
+        assert_eq!(back, s);
+        assert!(!serde_json::to_string(&Scenario { appear: vec![], ..s.clone() }).unwrap().contains("appear"));
+        let bad = |body: &str| Scenario::parse(&format!("{head}{body}}}")).unwrap_err();
+        assert_eq!(bad(r#"[{"circle": {"center": [2, 0], "radius": 0.3}}]"#).field, "appear[0].time");
+        assert_eq!(bad(r#"[{"time": 1, "circle": {"center": [2, 0], "radius": -1}}]"#).field, "appear[0].circle.radius");
+        assert_eq!(bad(r#"[{"time": -1, "circle": {"center": [2, 0], "radius": 1}}]"#).field, "appear[0].time");
+        let e = bad(r#"[{"time": 2, "circle": {"center": [2, 0], "radius": 1}}, {"time": 1, "circle": {"center": [2, 0], "radius": 1}}]"#);
+        assert_eq!(e.field, "appear[1].time");
+        assert_eq!(bad(r#"{"time": 1}"#).field, "appear");
     }
 }

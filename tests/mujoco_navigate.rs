@@ -98,7 +98,7 @@ fn dd_mpc_and_original_lip_mpc_run_on_the_same_maps() {
 /// commanded with a landing happens over the step that follows it.
 #[test]
 fn plant_maps_the_weight_shift_landings_and_turns() {
-    let s = NavScenario { name: "open".into(), start: Start { position: [1.0, -2.0], heading: 0.3 }, goal: [9.0, 0.0], obstacles: vec![] };
+    let s = NavScenario { name: "open".into(), start: Start { position: [1.0, -2.0], heading: 0.3 }, goal: [9.0, 0.0], obstacles: vec![], appear: vec![] };
     let mut p = MujocoPlant::new(&s, 1.0, 0.4).unwrap();
     let m = p.measure();
     assert_eq!(m.stance, Foot::Right);

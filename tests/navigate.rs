@@ -19,6 +19,7 @@ fn scenario(name: &str, obstacles: Vec<Obstacle>) -> NavScenario {
         start: Start { position: [0.0, 0.0], heading: FRAC_PI_4 },
         goal: [6.0, 6.0],
         obstacles,
+        appear: vec![],
     }
 }
 

@@ -2,6 +2,7 @@
 //! (default: the built-in paper20 suite with all three planners).
 
 use lipmpc::nav::builtin;
+use lipmpc::nav::faults::{Faults, Push};
 use lipmpc::nav::planners::{self, PLANNERS};
 use lipmpc::nav::run::NavScenario;
 use lipmpc::nav::suite::{self, Sim, SuiteConfig};
@@ -68,6 +69,45 @@ pub struct NavigateArgs {
     /// Measurement noise on heading (rad).
     #[arg(long)]
     pub noise_heading: Option<f64>,
+    /// Fault: probability that a planner cycle is skipped (the plant keeps its last command).
+    /// Seeded by --seed.
+    #[arg(long, default_value_t = 0.0)]
+    pub skip_probability: f64,
+    /// Fault: these planner cycles (0-based, 20 Hz) are skipped, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub skip_cycles: Vec<usize>,
+    /// Fault: probability that a cycle's solver is starved (gets --budget-iterations only, as
+    /// if it hit its time limit; the LIP-MPC then falls back on its last feasible plan, shifted).
+    #[arg(long, default_value_t = 0.0)]
+    pub starve_probability: f64,
+    /// Fault: these cycles' solvers are starved, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub starve_cycles: Vec<usize>,
+    /// Solver iterations of a starved cycle.
+    #[arg(long, default_value_t = 1)]
+    pub budget_iterations: usize,
+    /// Fault: the planner gets the CoM and heading estimate one cycle (50 ms) late.
+    #[arg(long)]
+    pub delay: bool,
+    /// Fault (--sim mujoco): push the pelvis, `TIME:FX,FY[:DURATION]` (s, N, s; duration
+    /// default 0.1), repeatable. An external disturbance applied on purpose.
+    #[arg(long)]
+    pub push: Vec<String>,
+}
+
+fn faults(args: &NavigateArgs) -> Result<Faults, String> {
+    let f = Faults {
+        seed: args.seed,
+        skip_probability: args.skip_probability,
+        skip_cycles: args.skip_cycles.clone(),
+        starve_probability: args.starve_probability,
+        starve_cycles: args.starve_cycles.clone(),
+        budget_iterations: args.budget_iterations,
+        delay: args.delay,
+        pushes: args.push.iter().map(|p| Push::parse(p)).collect::<Result<_, _>>()?,
+    };
+    f.validate()?;
+    Ok(f)
 }
 
 fn load_params(path: &Option<PathBuf>) -> Result<(RobotParams, MpcParams), String> {
@@ -210,6 +250,12 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
     if sim == Sim::Mujoco && cfg.disturbances.any() {
         return Err("--disturb and the disturbance options apply to --sim lip only".into());
     }
+    cfg.faults = faults(&args)?;
+    for (_, list) in &groups {
+        for s in list {
+            suite::world_supports(sim, s, &cfg.faults)?;
+        }
+    }
     let mut jobs = suite::jobs(&groups, &planners);
     let total_all = jobs.len();
     if let Some(s) = &args.shard {
@@ -258,6 +304,19 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
     } else {
         "No disturbances: the plant is the planner's exact LIP.".to_string()
     });
+    if cfg.faults.any() || groups.iter().any(|(_, l)| l.iter().any(|s| !s.appear.is_empty())) {
+        let total = |f: fn(&lipmpc::nav::faults::FaultCounts) -> usize| results.iter().map(|r| f(&r.metrics.faults)).sum::<usize>();
+        notes.push(format!(
+            "{} Over all runs: {} fallback cycles (last feasible plan, shifted), {} starved, {} skipped, {} delayed cycles, {} pushes, {} obstacles appeared.",
+            cfg.faults.describe(),
+            total(|c| c.fallback_cycles),
+            total(|c| c.starved_cycles),
+            total(|c| c.skipped_cycles),
+            total(|c| c.delayed_cycles),
+            total(|c| c.pushes),
+            total(|c| c.appeared_obstacles)
+        ));
+    }
     write_runs(&args.out, &results, mpc.safety_margin, mpc.vx)?;
     write_summary(&args.out, &results, &planners, &notes, mpc.safety_margin, mpc.vx)?;
     if !args.quiet {

@@ -34,6 +34,9 @@ pub struct Plan {
     pub solve_time_s: f64,
     /// Largest violation of any row of spec §2 (recomputed from `controls` and `x_0`).
     pub max_violation: f64,
+    /// The solve stopped early (time limit or iteration budget) and `controls` are the last
+    /// feasible plan shifted by the steps taken since it was made (see [`Planner::plan`]).
+    pub fallback: bool,
 }
 
 impl Plan {
@@ -64,6 +67,14 @@ struct Previous {
     controls: Vec<[f64; NU]>,
 }
 
+/// The last plan that met every row, for the fallback of a cycle that stops early.
+#[derive(Clone, Debug)]
+struct Kept {
+    controls: Vec<[f64; NU]>,
+    /// Steps begun since it was planned (stance changes between cycles).
+    age: usize,
+}
+
 /// The receding-horizon LIP-MPC planner.
 pub struct Planner {
     robot: RobotParams,
@@ -74,6 +85,9 @@ pub struct Planner {
     previous: Option<Previous>,
     guesses: Vec<Vec<[f64; NU]>>,
     options: PlannerOptions,
+    kept: Option<Kept>,
+    /// Stance of the last cycle (a change means a step began).
+    last_stance: Option<Stance>,
 }
 
 /// How hard one planning cycle tries, with the defaults of a one-off `solve` (best answer).
@@ -134,6 +148,8 @@ impl Planner {
             previous: None,
             guesses: Vec::new(),
             options: PlannerOptions::default(),
+            kept: None,
+            last_stance: None,
         })
     }
 
@@ -162,13 +178,28 @@ impl Planner {
     /// Forgets the last solution: the next cycle starts cold.
     pub fn reset(&mut self) {
         self.previous = None;
+        self.kept = None;
+        self.last_stance = None;
     }
 
     /// Plans one cycle. With a previous solution it first warm-starts from it; when that is
     /// not optimal (or there is none) it solves cold from each of the [`cold_guesses`] and keeps
     /// the best: optimal with the lowest objective, else the least violation.
+    ///
+    /// Fallback: when the cycle stops early (the time limit or the iteration budget, status
+    /// `max_iterations`/`time_limit`) the planner returns the last plan that met every row,
+    /// shifted by the steps begun since (a cycle per step at least is assumed): its step `k` is
+    /// the stored step `k + age`, the last one repeated. It is taken when it violates the rows
+    /// at the new `x_0` no more than the early-stopped point does (or not at all), and marked
+    /// [`Plan::fallback`]. A plan older than the horizon is not used.
     pub fn plan(&mut self, req: &PlanRequest) -> Result<Plan, FieldError> {
         req.validate()?;
+        if self.last_stance.is_some_and(|s| s != req.stance) {
+            if let Some(k) = self.kept.as_mut() {
+                k.age += 1;
+            }
+        }
+        self.last_stance = Some(req.stance);
         self.problem.set(&req.state, req.stance, req.goal, &req.obstacles);
         let fits = self.solver.as_ref().is_some_and(|s| s.fits(&self.problem));
         if !fits {
@@ -247,6 +278,10 @@ impl Planner {
             let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &best.controls);
             best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation, controls: best.controls };
         }
+        let fallback = self.fallback(req, &mut best);
+        if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
+            self.kept = Some(Kept { controls: best.controls.clone(), age: 0 });
+        }
         let states = rollout(&self.robot, &req.state, &best.controls);
         if best.status != Status::NumericalError {
             self.previous = Some(Previous { stance: req.stance, controls: best.controls.clone() });
@@ -259,7 +294,25 @@ impl Planner {
             iterations,
             solve_time_s: solve_time,
             max_violation: best.max_violation,
+            fallback,
         })
+    }
+
+    /// Replaces an early-stopped `best` by the kept plan, shifted, when that is no worse (see
+    /// [`Planner::plan`]). Returns whether it did.
+    fn fallback(&self, req: &PlanRequest, best: &mut Attempt) -> bool {
+        let n = self.mpc.horizon;
+        if !matches!(best.status, Status::MaxIterations | Status::TimeLimit) {
+            return false;
+        }
+        let Some(kept) = self.kept.as_ref().filter(|k| k.age < n) else { return false };
+        let shifted: Vec<[f64; NU]> = (0..n).map(|k| kept.controls[(k + kept.age).min(n - 1)]).collect();
+        let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &shifted);
+        if !(ev.max_violation <= FEASIBILITY_TOL.max(best.max_violation)) {
+            return false;
+        }
+        *best = Attempt { status: best.status, controls: shifted, objective: ev.objective, max_violation: ev.max_violation };
+        true
     }
 
     /// One solve from the solver's stored point (cold: controls kept, states rolled out; warm:

@@ -9,6 +9,8 @@ use crate::params::{MpcParams, RobotParams};
 pub struct LipMpcPlanner {
     name: String,
     planner: Planner,
+    /// Iteration budget of the next cycle only (a starved-solver fault).
+    starve: Option<usize>,
 }
 
 impl LipMpcPlanner {
@@ -16,7 +18,7 @@ impl LipMpcPlanner {
         let mut planner = Planner::new(*robot, *mpc).map_err(|e| e.to_string())?;
         // a 20 Hz loop: the first optimal start wins, and a cycle has a bounded budget
         planner.set_options(PlannerOptions::realtime());
-        Ok(LipMpcPlanner { name: name.to_string(), planner })
+        Ok(LipMpcPlanner { name: name.to_string(), planner, starve: None })
     }
 }
 
@@ -27,7 +29,17 @@ impl NavPlanner for LipMpcPlanner {
 
     fn plan(&mut self, ctx: &PlanContext) -> Result<StepCommand, PlanError> {
         let req = PlanRequest { state: ctx.state, stance: ctx.stance, goal: ctx.goal, obstacles: ctx.obstacles.to_vec() };
-        let plan = self.planner.plan(&req).map_err(|e| PlanError(e.to_string()))?;
+        let plan = match self.starve.take() {
+            Some(budget) => {
+                let normal = *self.planner.options();
+                self.planner.set_options(PlannerOptions { iteration_budget: budget.min(normal.iteration_budget), ..normal });
+                let plan = self.planner.plan(&req);
+                self.planner.set_options(normal);
+                plan
+            }
+            None => self.planner.plan(&req),
+        };
+        let plan = plan.map_err(|e| PlanError(e.to_string()))?;
         let u0 = plan.controls.first().ok_or_else(|| PlanError("empty plan".into()))?;
         if !u0.iter().all(|v| v.is_finite()) {
             return Err(PlanError(format!("LIP-MPC returned non-finite controls (status {})", plan.status_str())));
@@ -42,8 +54,14 @@ impl NavPlanner for LipMpcPlanner {
                 iterations: plan.iterations,
                 solve_time_s: plan.solve_time_s,
                 max_violation: plan.max_violation,
+                fallback: plan.fallback,
             },
             predicted: plan.states.iter().map(|x| [x[0], x[2]]).collect(),
         })
+    }
+
+    fn starve_next_cycle(&mut self, iterations: usize) -> bool {
+        self.starve = Some(iterations);
+        true
     }
 }

@@ -61,6 +61,9 @@ pub struct RunMetrics {
     /// Cycles whose solution did not meet every constraint.
     pub violating_cycles: usize,
     pub steps: usize,
+    /// What the loop's faults did (all zero without faults).
+    #[serde(default)]
+    pub faults: super::faults::FaultCounts,
 }
 
 /// Nearest-rank percentile of `v` (sorted in place); 0 for an empty slice.

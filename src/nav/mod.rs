@@ -3,6 +3,7 @@
 //! [`suite`] runs many scenarios and planners, [`planners`] holds the compared planners.
 pub mod builtin;
 pub mod ddmpc;
+pub mod faults;
 pub mod gait;
 pub mod geometry;
 pub mod lipmpc;

@@ -30,6 +30,9 @@ pub struct SolveStats {
     pub iterations: usize,
     pub solve_time_s: f64,
     pub max_violation: f64,
+    /// The solve stopped early and the plan is the last feasible one, shifted.
+    #[serde(default)]
+    pub fallback: bool,
 }
 
 /// The planner's decision for the step after the current one.
@@ -59,4 +62,10 @@ pub trait NavPlanner: Send {
     /// Name used on the command line and in tables (`lip-mpc`, `dd-mpc`, ...).
     fn name(&self) -> &str;
     fn plan(&mut self, ctx: &PlanContext) -> Result<StepCommand, PlanError>;
+    /// Starves the next cycle's solver (a fault, [`crate::nav::faults`]): at most `iterations`
+    /// solver iterations, as if it hit its time limit. Returns whether the planner has such a
+    /// budget (planners without one ignore it).
+    fn starve_next_cycle(&mut self, _iterations: usize) -> bool {
+        false
+    }
 }

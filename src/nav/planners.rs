@@ -194,6 +194,7 @@ impl NavPlanner for DdMpcPlanner {
                 iterations,
                 solve_time_s: time,
                 max_violation,
+                fallback: false,
             },
             predicted,
         })

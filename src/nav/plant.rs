@@ -3,6 +3,8 @@
 //! ([`crate::sim::lip::LipPlant`]) implements it; a physics simulation can too.
 
 pub use crate::lip::Stance as Foot;
+use crate::nav::faults::Push;
+use crate::obstacle::Obstacle;
 
 /// What the robot's estimator reports (possibly noisy).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,4 +55,14 @@ pub trait Plant {
     fn command(&mut self, landing: [f64; 2], heading_change: f64);
     /// Advance simulated time by `dt`, appending what happened to `events`.
     fn advance(&mut self, dt: f64, events: &mut Vec<PlantEvent>);
+    /// An obstacle appears now (a fault, [`crate::nav::faults`]): from now on the world has it
+    /// (collisions with it count). Worlds that cannot add one say so.
+    fn obstacle_appears(&mut self, _obstacle: &Obstacle) -> Result<(), String> {
+        Err("this world cannot add obstacles during a run".into())
+    }
+    /// Starts a push on the robot (a fault applied on purpose, [`crate::nav::faults::Push`]);
+    /// it lasts `push.duration` from now. Worlds without a body to push say so.
+    fn push(&mut self, _push: &Push) -> Result<(), String> {
+        Err("this world has no pushes (the LIP world has velocity kicks: `kick_rate`)".into())
+    }
 }

@@ -2,6 +2,7 @@
 //! end-of-step state from the measured state and the time left in the step, ask the planner for
 //! the next footstep, send it to the plant; measure the true path for the metrics.
 
+use super::faults::{FaultCounts, FaultStream, Faults};
 use super::geometry::{Geometry, Shape};
 use super::metrics::{percentile, Outcome, RunMetrics};
 use super::plant::{Foot, Measurement, Plant, PlantEvent};
@@ -28,6 +29,8 @@ pub struct LoopConfig {
     pub step_duration: f64,
     /// Safety margin `d` of the inflated obstacles (for `enter` and the inflated clearance).
     pub safety_margin: f64,
+    /// Faults of the loop (default: none).
+    pub faults: Faults,
 }
 
 impl Default for LoopConfig {
@@ -41,6 +44,7 @@ impl Default for LoopConfig {
             gravity: 9.81,
             step_duration: 0.4,
             safety_margin: 0.4,
+            faults: Faults::default(),
         }
     }
 }
@@ -92,6 +96,12 @@ pub struct Cycle {
     pub max_violation: f64,
     pub landing: [f64; 2],
     pub heading_change: f64,
+    /// The solver was starved on purpose this cycle (a fault).
+    #[serde(default)]
+    pub starved: bool,
+    /// The plan was the last feasible one, shifted (the solve stopped early).
+    #[serde(default)]
+    pub fallback: bool,
 }
 
 /// Everything a run produced: what is judged and what is drawn.
@@ -125,8 +135,8 @@ pub fn predict_end_of_step(m: &Measurement, cfg: &LoopConfig) -> [f64; 5] {
 }
 
 /// Running judgement of the true motion.
-struct Judge<'a> {
-    true_shapes: &'a [Shape],
+struct Judge {
+    true_shapes: Vec<Shape>,
     inflated: Vec<Shape>,
     min_clear: f64,
     min_clear_inflated: f64,
@@ -136,10 +146,10 @@ struct Judge<'a> {
     last: Option<[f64; 2]>,
 }
 
-impl<'a> Judge<'a> {
-    fn new(obstacles: &'a [Shape], margin: f64) -> Self {
+impl Judge {
+    fn new(obstacles: &[Shape], margin: f64) -> Self {
         Judge {
-            true_shapes: obstacles,
+            true_shapes: obstacles.to_vec(),
             inflated: obstacles.iter().map(|s| s.grown(margin)).collect(),
             min_clear: f64::INFINITY,
             min_clear_inflated: f64::INFINITY,
@@ -149,12 +159,18 @@ impl<'a> Judge<'a> {
             last: None,
         }
     }
+    /// An obstacle that appeared: judged from now on.
+    fn add(&mut self, s: Shape, margin: f64) {
+        self.true_shapes.push(s);
+        self.inflated.push(s.grown(margin));
+    }
+
     fn touchdown(&mut self, p: [f64; 2]) {
         self.enter_at_steps |= self.inflated.iter().any(|s| s.barrier_value(p) < 0.0);
     }
 
     fn see(&mut self, p: [f64; 2]) {
-        for s in self.true_shapes {
+        for s in &self.true_shapes {
             self.min_clear = self.min_clear.min(s.signed_distance(p));
         }
         for s in &self.inflated {
@@ -194,6 +210,15 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
     let mut cycle = 0usize;
     let mut plan_this_step = true;
     let mut sim_time = 0.0;
+    let mut faults = FaultStream::new(&cfg.faults);
+    let mut counts = FaultCounts::default();
+    // what the planner sees: the scenario's obstacles and those that appeared so far
+    let mut visible: Vec<Shape> = scenario.obstacles.clone();
+    let mut appeared = 0;
+    let mut pushes = cfg.faults.pushes.clone();
+    pushes.sort_by(|a, b| a.time.total_cmp(&b.time));
+    let mut pushed = 0;
+    let mut last_measure: Option<Measurement> = None;
     while outcome.is_none() {
         let t = cycle as f64 * period;
         if t >= cfg.max_time - 1e-9 {
@@ -203,16 +228,49 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         }
         let truth = plant.truth();
         trace.samples.push(Sample { t: plant.time(), com: truth.com, heading: truth.heading });
-        let m = plant.measure();
+        while let Some(a) = scenario.appear.get(appeared).filter(|a| a.time <= t + 1e-9) {
+            if let Err(e) = plant.obstacle_appears(&a.obstacle) {
+                outcome = Some(Outcome::PlannerError);
+                reason = Some(format!("obstacle {} could not appear at t = {t:.2} s: {e}", visible.len()));
+                break;
+            }
+            judge.add(a.obstacle, cfg.safety_margin);
+            visible.push(a.obstacle);
+            appeared += 1;
+        }
+        if outcome.is_some() {
+            break;
+        }
+        let measured = plant.measure();
+        let m = match (cfg.faults.delay, last_measure) {
+            // the estimate of the last cycle; the contact state is current
+            (true, Some(old)) => {
+                counts.delayed_cycles += 1;
+                Measurement { com: old.com, heading: old.heading, ..measured }
+            }
+            _ => measured,
+        };
+        last_measure = Some(measured);
         let ctx = PlanContext {
             state: predict_end_of_step(&m, cfg),
             stance: m.stance.other(),
             goal: scenario.goal,
-            obstacles: &scenario.obstacles,
+            obstacles: &visible,
             time: t,
         };
-        match planner.plan(&ctx) {
-            Ok(cmd) => {
+        let fault = faults.cycle(cycle);
+        let starved = !fault.skip && fault.starve.is_some_and(|b| planner.starve_next_cycle(b));
+        let planned = if fault.skip {
+            // no new command: the plant keeps the last one it got
+            counts.skipped_cycles += 1;
+            None
+        } else {
+            counts.starved_cycles += starved as usize;
+            Some(planner.plan(&ctx))
+        };
+        match planned {
+            None => {}
+            Some(Ok(cmd)) => {
                 plant.command(cmd.landing, cmd.heading_change);
                 let s = &cmd.stats;
                 trace.cycles.push(Cycle {
@@ -226,13 +284,16 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
                     max_violation: s.max_violation,
                     landing: cmd.landing,
                     heading_change: cmd.heading_change,
+                    starved,
+                    fallback: s.fallback,
                 });
+                counts.fallback_cycles += s.fallback as usize;
                 if plan_this_step {
                     trace.plans.push(cmd.predicted);
                     plan_this_step = false;
                 }
             }
-            Err(e) => {
+            Some(Err(e)) => {
                 outcome = Some(Outcome::PlannerError);
                 reason = Some(format!("planner error at t = {t:.2} s: {e}"));
                 break;
@@ -241,6 +302,18 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         for j in 0..cfg.substeps {
             // time from the tick count: no drift from summing dt
             let now = (cycle * cfg.substeps + j + 1) as f64 * dt;
+            let before = (cycle * cfg.substeps + j) as f64 * dt;
+            while let Some(p) = pushes.get(pushed).filter(|p| p.time <= before + 1e-9) {
+                if let Err(e) = plant.push(p) {
+                    outcome.get_or_insert(Outcome::PlannerError);
+                    reason.get_or_insert(format!("push at t = {:.2} s could not be applied: {e}", p.time));
+                }
+                pushed += 1;
+            }
+            if outcome.is_some() {
+                break;
+            }
+            counts.pushes = pushed;
             sim_time = now;
             events.clear();
             plant.advance(dt, &mut events);
@@ -314,6 +387,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         cycles: n,
         violating_cycles: trace.cycles.iter().filter(|c| !c.feasible).count(),
         steps: trace.footsteps.len() - 1,
+        faults: FaultCounts { appeared_obstacles: appeared, ..counts },
     };
     RunResult { metrics, scenario: scenario.clone(), trace }
 }
@@ -341,7 +415,7 @@ mod tests {
             Ok(StepCommand {
                 landing: [ctx.state[0], ctx.state[2]],
                 heading_change: 0.0,
-                stats: SolveStats { status: "optimal".into(), feasible: true, iterations: 1, solve_time_s: 0.0, max_violation: 0.0 },
+                stats: SolveStats { status: "optimal".into(), feasible: true, iterations: 1, solve_time_s: 0.0, max_violation: 0.0, fallback: false },
                 predicted: vec![],
             })
         }
@@ -353,6 +427,7 @@ mod tests {
             start: Start { position: [0.0, 0.0], heading: 0.0 },
             goal: [5.0, 0.0],
             obstacles: vec![Shape::Circle { center: [0.0, 1.0], radius: 0.3 }],
+            appear: vec![],
         };
         let pc = LipPlantConfig {
             com_height: 1.0,

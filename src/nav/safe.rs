@@ -87,4 +87,8 @@ impl NavPlanner for SafePlanner {
         let local = PlanContext { goal, ..*ctx };
         self.inner.plan(&local)
     }
+
+    fn starve_next_cycle(&mut self, iterations: usize) -> bool {
+        self.inner.starve_next_cycle(iterations)
+    }
 }

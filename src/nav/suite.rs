@@ -2,6 +2,7 @@
 //! schedulers and run in parallel on threads. Results come back in job order whatever the
 //! thread count, and every run's randomness depends only on the base seed and the scenario.
 
+use super::faults::Faults;
 use super::geometry::Shape;
 use super::metrics::{Outcome, RunMetrics};
 use super::planners;
@@ -41,6 +42,8 @@ pub struct SuiteConfig {
     pub disturbances: Disturbances,
     /// The robot falls when the CoM is this far from the stance foot (LIP world).
     pub fall_distance: f64,
+    /// Faults of the loop; the seed is the suite's base seed.
+    pub faults: Faults,
 }
 
 impl SuiteConfig {
@@ -51,6 +54,7 @@ impl SuiteConfig {
             sim: Sim::Lip,
             disturbances: Disturbances::default(),
             fall_distance: 2.0 * mpc.leg_reach,
+            faults: Faults::default(),
         }
     }
 
@@ -60,6 +64,7 @@ impl SuiteConfig {
             gravity: self.robot.gravity,
             step_duration: self.robot.step_duration,
             safety_margin: self.mpc.safety_margin,
+            faults: self.faults.clone(),
             ..LoopConfig::default()
         }
     }
@@ -133,6 +138,7 @@ fn failed(job: &Job, reason: String) -> RunResult {
             cycles: 0,
             violating_cycles: 0,
             steps: 0,
+            faults: Default::default(),
         },
         scenario: job.scenario.clone(),
         trace: RunTrace { samples: vec![], footsteps: vec![], cycles: vec![], plans: vec![] },
@@ -145,7 +151,11 @@ pub fn run_job(job: &Job, cfg: &SuiteConfig) -> RunResult {
         Ok(p) => p,
         Err(e) => return failed(job, format!("planner could not be built: {e}")),
     };
-    let lc = cfg.loop_config();
+    let mut lc = cfg.loop_config();
+    lc.faults.seed = run_seed(cfg.faults.seed, &job.scenario.name);
+    if let Err(e) = world_supports(cfg.sim, &job.scenario, &cfg.faults) {
+        return failed(job, e);
+    }
     let mut result = match cfg.sim {
         Sim::Lip => {
             let mut dist = cfg.disturbances.clone();
@@ -169,6 +179,18 @@ pub fn run_job(job: &Job, cfg: &SuiteConfig) -> RunResult {
     };
     result.metrics.suite = job.suite.clone();
     result
+}
+
+/// Faults a world cannot produce are refused before the run: obstacles appear only in the LIP
+/// world (the MuJoCo scene is built once), pushes need a body (MuJoCo).
+pub fn world_supports(sim: Sim, scenario: &NavScenario, faults: &Faults) -> Result<(), String> {
+    if sim == Sim::Mujoco && !scenario.appear.is_empty() {
+        return Err(format!("scenario `{}`: obstacles that appear (`appear`) need the LIP world", scenario.name));
+    }
+    if sim == Sim::Lip && !faults.pushes.is_empty() {
+        return Err("pushes need the MuJoCo world (the LIP world has velocity kicks: `kick_rate`)".into());
+    }
+    Ok(())
 }
 
 #[cfg(feature = "mujoco")]
@@ -227,6 +249,7 @@ mod tests {
             start: crate::scenario::Start { position: [0.0, 0.0], heading: 0.0 },
             goal: [1.0, 1.0],
             obstacles: vec![],
+            appear: vec![],
         };
         let all = jobs(&[("g".into(), vec![s("a"), s("b"), s("c")])], &["p".into(), "q".into()]);
         assert_eq!(all.len(), 6);

@@ -158,6 +158,7 @@ pub struct LipPlant {
     rng: Rng,
     /// True obstacles grown by `collision_growth`.
     collision_shapes: Vec<Shape>,
+    collision_growth: f64,
     time: f64,
     time_in_step: f64,
     com: [f64; 4],
@@ -181,6 +182,7 @@ impl LipPlant {
             disturbances: cfg.disturbances.clone(),
             rng: Rng::new(cfg.disturbances.seed),
             collision_shapes: obstacles.iter().map(|s| s.grown(cfg.collision_growth)).collect(),
+            collision_growth: cfg.collision_growth,
             time: 0.0,
             time_in_step: 0.0,
             com: [start[0], 0.0, start[1], 0.0],
@@ -316,6 +318,12 @@ impl Plant for LipPlant {
         }
         self.kick(dt);
         self.check(events);
+    }
+
+    fn obstacle_appears(&mut self, obstacle: &Shape) -> Result<(), String> {
+        self.collision_shapes.push(obstacle.grown(self.collision_growth));
+        self.colliding.push(false);
+        Ok(())
     }
 }
 
