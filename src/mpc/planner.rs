@@ -189,9 +189,10 @@ impl Planner {
     /// Fallback: when the cycle stops early (the time limit or the iteration budget, status
     /// `max_iterations`/`time_limit`) the planner returns the last plan that met every row,
     /// shifted by the steps begun since (a cycle per step at least is assumed): its step `k` is
-    /// the stored step `k + age`, the last one repeated. It is taken when it violates the rows
-    /// at the new `x_0` no more than the early-stopped point does (or not at all), and marked
-    /// [`Plan::fallback`]. A plan older than the horizon is not used.
+    /// the stored step `k + age`, then [`pace`] steps. It is taken when its stored steps still
+    /// meet every row from the new `x_0` (whatever the unconverged point), and marked
+    /// [`Plan::fallback`]; its violation is reported over the whole horizon, padding included.
+    /// A plan older than the horizon is not used.
     pub fn plan(&mut self, req: &PlanRequest) -> Result<Plan, FieldError> {
         req.validate()?;
         if self.last_stance.is_some_and(|s| s != req.stance) {
@@ -306,11 +307,21 @@ impl Planner {
             return false;
         }
         let Some(kept) = self.kept.as_ref().filter(|k| k.age < n) else { return false };
-        let shifted: Vec<[f64; NU]> = (0..n).map(|k| kept.controls[(k + kept.age).min(n - 1)]).collect();
-        let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &shifted);
-        if !(ev.max_violation <= FEASIBILITY_TOL.max(best.max_violation)) {
+        let lip = self.problem.lip();
+        let mut x = req.state;
+        let mut shifted: Vec<[f64; NU]> = Vec::with_capacity(n);
+        for k in 0..n {
+            let u = if k + kept.age < n { kept.controls[k + kept.age] } else { pace(lip, &x) };
+            x = lip.step(&x, &u);
+            shifted.push(u);
+        }
+        // the stored steps must still meet every row from the new x_0 (they do unless the
+        // robot strayed from the plan or the world changed); the padding is judged, not required
+        let stored = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &shifted[..n - kept.age]);
+        if !(stored.max_violation <= FEASIBILITY_TOL) {
             return false;
         }
+        let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &shifted);
         *best = Attempt { status: best.status, controls: shifted, objective: ev.objective, max_violation: ev.max_violation };
         true
     }
@@ -434,6 +445,18 @@ fn set_primal(solver: &mut Solver, lip: &Lip, x0: &[f64; NX], controls: &[[f64; 
         x = lip.step(&x, u);
         solver.set_x(k + 1, &x);
     }
+}
+
+/// The step that goes on walking straight: the forward speed kept and the lateral sway mirrored
+/// (what the alternating stance asks for), in the heading frame, no turn. Per axis the foot goes
+/// at `p + g v` with `g = (c - 1)/(beta s)` (keeps `v`) or `(c + 1)/(beta s)` (flips it). It pads
+/// a shifted plan past the stored horizon.
+pub fn pace(lip: &Lip, x: &[f64; NX]) -> [f64; NU] {
+    let (sin, cos) = x[4].sin_cos();
+    let (lon, lat) = (cos * x[1] + sin * x[3], -sin * x[1] + cos * x[3]);
+    let (keep, flip) = ((lip.c - 1.0) / (lip.beta * lip.s), (lip.c + 1.0) / (lip.beta * lip.s));
+    let (d0, d1) = (keep * lon, flip * lat);
+    [x[0] + cos * d0 - sin * d1, x[2] + sin * d0 + cos * d1, 0.0]
 }
 
 /// Preference between attempts: optimal, then infeasible (a least-violation point), then the rest.

@@ -57,6 +57,7 @@ impl NavPlanner for LipMpcPlanner {
                 fallback: plan.fallback,
             },
             predicted: plan.states.iter().map(|x| [x[0], x[2]]).collect(),
+            footsteps: plan.controls.clone(),
         })
     }
 

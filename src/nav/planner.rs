@@ -45,6 +45,10 @@ pub struct StepCommand {
     pub stats: SolveStats,
     /// The planner's predicted CoM positions over its horizon (for pictures), starting at `x_0`.
     pub predicted: Vec<[f64; 2]>,
+    /// The planned steps `[fx, fy, omega]` (`u_0 .. u_{N-1}`, the first is this command), for a
+    /// loop that must go on without the planner for a while (a skipped cycle); empty for a
+    /// planner that plans no footsteps.
+    pub footsteps: Vec<[f64; 3]>,
 }
 
 /// A planner failure that leaves no usable command (bad data, non-finite numbers, ...).

@@ -197,6 +197,7 @@ impl NavPlanner for DdMpcPlanner {
                 fallback: false,
             },
             predicted,
+            footsteps: Vec::new(),
         })
     }
 }

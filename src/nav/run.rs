@@ -219,6 +219,8 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
     pushes.sort_by(|a, b| a.time.total_cmp(&b.time));
     let mut pushed = 0;
     let mut last_measure: Option<Measurement> = None;
+    // the last command's planned steps and the step count when it was made
+    let mut last_plan: Option<(Vec<[f64; 3]>, usize)> = None;
     while outcome.is_none() {
         let t = cycle as f64 * period;
         if t >= cfg.max_time - 1e-9 {
@@ -261,8 +263,15 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         let fault = faults.cycle(cycle);
         let starved = !fault.skip && fault.starve.is_some_and(|b| planner.starve_next_cycle(b));
         let planned = if fault.skip {
-            // no new command: the plant keeps the last one it got
+            // No new command. Within the step of the last command the plant keeps it; in a
+            // later step the loop sends that plan's step for now (the plan shifted).
             counts.skipped_cycles += 1;
+            if let Some((steps, at)) = &last_plan {
+                let ahead = trace.footsteps.len() - at;
+                if let Some(u) = steps.get(ahead).filter(|_| ahead > 0) {
+                    plant.command([u[0], u[1]], u[2]);
+                }
+            }
             None
         } else {
             counts.starved_cycles += starved as usize;
@@ -272,6 +281,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
             None => {}
             Some(Ok(cmd)) => {
                 plant.command(cmd.landing, cmd.heading_change);
+                last_plan = Some((cmd.footsteps.clone(), trace.footsteps.len()));
                 let s = &cmd.stats;
                 trace.cycles.push(Cycle {
                     t,
@@ -417,6 +427,7 @@ mod tests {
                 heading_change: 0.0,
                 stats: SolveStats { status: "optimal".into(), feasible: true, iterations: 1, solve_time_s: 0.0, max_violation: 0.0, fallback: false },
                 predicted: vec![],
+                footsteps: vec![],
             })
         }
     }
