@@ -28,34 +28,35 @@ impl Obstacle {
         }
     }
 
-    /// Refuses non-finite data and non-positive sizes; `path` names the obstacle in messages.
+    /// Refuses non-finite data and non-positive sizes; `path` names the obstacle in messages
+    /// (formatted only on refusal: the planner validates every cycle without allocating).
     pub fn validate(&self, path: &str) -> Result<(), FieldError> {
-        let fin = |field: String, x: f64| {
+        let fin = |field: &str, x: f64| {
             if x.is_finite() {
                 Ok(())
             } else {
-                Err(FieldError::new(field, "must be finite"))
+                Err(FieldError::new(format!("{path}.{field}"), "must be finite"))
             }
         };
-        let pos = |field: String, x: f64| {
+        let pos = |field: &str, x: f64| {
             if x.is_finite() && x > 0.0 {
                 Ok(())
             } else {
-                Err(FieldError::new(field, format!("must be positive and finite, got {x}")))
+                Err(FieldError::new(format!("{path}.{field}"), format!("must be positive and finite, got {x}")))
             }
         };
         match *self {
             Obstacle::Circle { center, radius } => {
-                fin(format!("{path}.circle.center[0]"), center[0])?;
-                fin(format!("{path}.circle.center[1]"), center[1])?;
-                pos(format!("{path}.circle.radius"), radius)
+                fin("circle.center[0]", center[0])?;
+                fin("circle.center[1]", center[1])?;
+                pos("circle.radius", radius)
             }
             Obstacle::Ellipse { center, semi_axes, angle } => {
-                fin(format!("{path}.ellipse.center[0]"), center[0])?;
-                fin(format!("{path}.ellipse.center[1]"), center[1])?;
-                pos(format!("{path}.ellipse.semi_axes[0]"), semi_axes[0])?;
-                pos(format!("{path}.ellipse.semi_axes[1]"), semi_axes[1])?;
-                fin(format!("{path}.ellipse.angle"), angle)
+                fin("ellipse.center[0]", center[0])?;
+                fin("ellipse.center[1]", center[1])?;
+                pos("ellipse.semi_axes[0]", semi_axes[0])?;
+                pos("ellipse.semi_axes[1]", semi_axes[1])?;
+                fin("ellipse.angle", angle)
             }
         }
     }

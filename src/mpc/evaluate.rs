@@ -9,14 +9,20 @@ use std::f64::consts::PI;
 
 /// States `x_0 .. x_N` obtained from `x_0` and `u_0 .. u_{N-1}` through `x+ = A x + B u`.
 pub fn rollout(robot: &RobotParams, x0: &[f64; NX], controls: &[[f64; NU]]) -> Vec<[f64; NX]> {
-    let lip = Lip::new(robot);
     let mut xs = Vec::with_capacity(controls.len() + 1);
+    rollout_into(robot, x0, controls, &mut xs);
+    xs
+}
+
+/// As [`rollout`], into `xs` (cleared; no allocation when it has the capacity).
+pub fn rollout_into(robot: &RobotParams, x0: &[f64; NX], controls: &[[f64; NU]], xs: &mut Vec<[f64; NX]>) {
+    let lip = Lip::new(robot);
+    xs.clear();
     xs.push(*x0);
     for u in controls {
         let next = lip.step(xs.last().expect("non-empty"), u);
         xs.push(next);
     }
-    xs
 }
 
 /// Objective and violations of one plan.
@@ -40,7 +46,23 @@ pub fn evaluate(
     obstacles: &[Obstacle],
     controls: &[[f64; NU]],
 ) -> Evaluation {
-    let xs = rollout(robot, x0, controls);
+    evaluate_into(robot, mpc, x0, stance, goal, obstacles, controls, &mut Vec::new())
+}
+
+/// As [`evaluate`], rolling out into `xs` (no allocation when it has the capacity).
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_into(
+    robot: &RobotParams,
+    mpc: &MpcParams,
+    x0: &[f64; NX],
+    stance: Stance,
+    goal: [f64; 2],
+    obstacles: &[Obstacle],
+    controls: &[[f64; NU]],
+    xs: &mut Vec<[f64; NX]>,
+) -> Evaluation {
+    rollout_into(robot, x0, controls, xs);
+    let xs = &xs[..];
     let n = controls.len();
     let bearing = |x: &[f64; NX]| (goal[1] - x[2]).atan2(goal[0] - x[0]);
     let m = ((x0[4] - bearing(x0)) / (2.0 * PI)).round();
@@ -52,7 +74,6 @@ pub fn evaluate(
     }
     let lon = |x: &[f64; NX]| x[4].cos() * x[1] + x[4].sin() * x[3];
     let lat = |x: &[f64; NX]| -x[4].sin() * x[1] + x[4].cos() * x[3];
-    let barriers: Vec<_> = obstacles.iter().map(|o| o.barrier(mpc.safety_margin)).collect();
     let mut worst: f64 = 0.0;
     let mut viol = |v: f64| {
         // NaN must never hide as "no violation".
@@ -78,7 +99,7 @@ pub fn evaluate(
         if mpc.maneuverability {
             viol(mpc.alpha / PI * u[2].abs() + lon(x) - mpc.vx[1]);
         }
-        for b in &barriers {
+        for b in obstacles.iter().map(|o| o.barrier(mpc.safety_margin)) {
             viol(-(b.value([next[0], next[2]]) + (mpc.gamma - 1.0) * b.value([x[0], x[2]])));
         }
     }

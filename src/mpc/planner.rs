@@ -9,7 +9,7 @@
 
 use crate::input::FieldError;
 use crate::lip::{Lip, Stance, NU, NX};
-use crate::mpc::evaluate::{evaluate, rollout};
+use crate::mpc::evaluate::{evaluate_into, rollout_into};
 use crate::mpc::problem::{bearing, MpcProblem};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
@@ -60,19 +60,21 @@ impl Plan {
     }
 }
 
-/// The last cycle's solution, kept for the warm start.
-#[derive(Clone, Debug)]
-struct Previous {
-    stance: Stance,
-    controls: Vec<[f64; NU]>,
-}
-
-/// The last plan that met every row, for the fallback of a cycle that stops early.
-#[derive(Clone, Debug)]
-struct Kept {
-    controls: Vec<[f64; NU]>,
-    /// Steps begun since it was planned (stance changes between cycles).
-    age: usize,
+/// Per-cycle buffers, sized at the first cycle and reused, so that a cycle does not allocate.
+#[derive(Clone, Debug, Default)]
+struct Buffers {
+    /// Controls of the best attempt so far.
+    best: Vec<[f64; NU]>,
+    /// Controls of the current attempt (or of the shifted plan).
+    cand: Vec<[f64; NU]>,
+    /// A start point (the warm start, or an attempt's controls kept aside).
+    start: Vec<[f64; NU]>,
+    /// States rolled out for an evaluation.
+    states: Vec<[f64; NX]>,
+    /// The last cycle's controls (the warm start).
+    previous: Vec<[f64; NU]>,
+    /// The last plan that met every row (the fallback of a cycle that stops early).
+    kept: Vec<[f64; NU]>,
 }
 
 /// The receding-horizon LIP-MPC planner.
@@ -82,12 +84,15 @@ pub struct Planner {
     problem: MpcProblem,
     settings: Settings,
     solver: Option<Solver>,
-    previous: Option<Previous>,
+    /// Stance of the warm start in `buf.previous`, if there is one.
+    previous: Option<Stance>,
     guesses: Vec<Vec<[f64; NU]>>,
     options: PlannerOptions,
-    kept: Option<Kept>,
+    /// Steps begun since `buf.kept` was planned (stance changes between cycles), if there is one.
+    kept_age: Option<usize>,
     /// Stance of the last cycle (a change means a step began).
     last_stance: Option<Stance>,
+    buf: Buffers,
 }
 
 /// How hard one planning cycle tries, with the defaults of a one-off `solve` (best answer).
@@ -148,8 +153,9 @@ impl Planner {
             previous: None,
             guesses: Vec::new(),
             options: PlannerOptions::default(),
-            kept: None,
+            kept_age: None,
             last_stance: None,
+            buf: Buffers::default(),
         })
     }
 
@@ -178,7 +184,7 @@ impl Planner {
     /// Forgets the last solution: the next cycle starts cold.
     pub fn reset(&mut self) {
         self.previous = None;
-        self.kept = None;
+        self.kept_age = None;
         self.last_stance = None;
     }
 
@@ -194,10 +200,27 @@ impl Planner {
     /// [`Plan::fallback`]; its violation is reported over the whole horizon, padding included.
     /// A plan older than the horizon is not used.
     pub fn plan(&mut self, req: &PlanRequest) -> Result<Plan, FieldError> {
+        let mut out = Plan {
+            status: Status::NumericalError,
+            objective: f64::NAN,
+            controls: Vec::new(),
+            states: Vec::new(),
+            iterations: 0,
+            solve_time_s: 0.0,
+            max_violation: f64::NAN,
+            fallback: false,
+        };
+        self.plan_into(req, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`Planner::plan`], into `out`, whose vectors are reused: after the first cycle (and
+    /// while the obstacle count does not grow) a cycle allocates nothing.
+    pub fn plan_into(&mut self, req: &PlanRequest, out: &mut Plan) -> Result<(), FieldError> {
         req.validate()?;
         if self.last_stance.is_some_and(|s| s != req.stance) {
-            if let Some(k) = self.kept.as_mut() {
-                k.age += 1;
+            if let Some(age) = self.kept_age.as_mut() {
+                *age += 1;
             }
         }
         self.last_stance = Some(req.stance);
@@ -208,6 +231,13 @@ impl Planner {
                 .map_err(|e| FieldError::new("obstacles", format!("solver cannot be sized: {e:?}")))?;
             self.solver = Some(solver);
             self.previous = None;
+            // every buffer at its full size now, so that no later path allocates
+            let (n, b) = (self.mpc.horizon, &mut self.buf);
+            for v in [&mut b.best, &mut b.cand, &mut b.start, &mut b.previous, &mut b.kept] {
+                v.reserve(n);
+            }
+            b.states.reserve(n + 1);
+            cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
         }
         let n = self.mpc.horizon;
         let mut iterations = 0;
@@ -223,17 +253,19 @@ impl Planner {
             solver.settings_mut().max_iter = max_iter.min(iter_budget);
         }
 
-        if let Some(prev) = self.previous.take() {
+        if let Some(stance) = self.previous.take() {
             // Same step: the previous solution as is. Next step: shifted, last control kept.
-            let shifted = prev.stance != req.stance;
+            let shifted = stance != req.stance;
             let solver = self.solver.as_mut().expect("sized above");
             if shifted {
                 solver.shift();
             }
-            let start: Vec<[f64; NU]> = (0..n).map(|k| prev.controls[if shifted { (k + 1).min(n - 1) } else { k }]).collect();
-            set_primal(solver, self.problem.lip(), &req.state, &start);
+            let prev = &self.buf.previous;
+            self.buf.start.clear();
+            self.buf.start.extend((0..n).map(|k| prev[if shifted { (k + 1).min(n - 1) } else { k }]));
+            set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             let a = self.attempt(req, true, &mut iterations, &mut solve_time);
-            best = Some(a);
+            self.keep(&mut best, a);
         }
         if best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
@@ -263,10 +295,7 @@ impl Planner {
                         solver.set_u(k, u);
                     }
                     let a = self.attempt(req, false, &mut iterations, &mut solve_time);
-                    best = Some(match best {
-                        Some(b) if !a.better_than(&b) => b,
-                        _ => a,
-                    });
+                    self.keep(&mut best, a);
                 }
                 self.solver.as_mut().expect("sized above").settings_mut().mu_strategy = given;
             }
@@ -275,61 +304,82 @@ impl Planner {
         if !(best.objective.is_finite() && best.max_violation.is_finite()) {
             // Every attempt diverged: report the (finite) first cold guess rather than NaN,
             // which JSON cannot carry.
-            cold_guess(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut best.controls);
-            let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &best.controls);
-            best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation, controls: best.controls };
+            cold_guess(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.buf.best);
+            let ev = self.evaluate(req, false);
+            best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation };
         }
         let fallback = self.fallback(req, &mut best);
+        let buf = &mut self.buf;
         if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
-            self.kept = Some(Kept { controls: best.controls.clone(), age: 0 });
+            buf.kept.clear();
+            buf.kept.extend_from_slice(&buf.best);
+            self.kept_age = Some(0);
         }
-        let states = rollout(&self.robot, &req.state, &best.controls);
         if best.status != Status::NumericalError {
-            self.previous = Some(Previous { stance: req.stance, controls: best.controls.clone() });
+            buf.previous.clear();
+            buf.previous.extend_from_slice(&buf.best);
+            self.previous = Some(req.stance);
         }
-        Ok(Plan {
-            status: best.status,
-            objective: best.objective,
-            controls: best.controls,
-            states,
-            iterations,
-            solve_time_s: solve_time,
-            max_violation: best.max_violation,
-            fallback,
-        })
+        out.controls.clear();
+        out.controls.extend_from_slice(&buf.best);
+        rollout_into(&self.robot, &req.state, &out.controls, &mut out.states);
+        out.status = best.status;
+        out.objective = best.objective;
+        out.iterations = iterations;
+        out.solve_time_s = solve_time;
+        out.max_violation = best.max_violation;
+        out.fallback = fallback;
+        Ok(())
+    }
+
+    /// Makes attempt `a` (its controls in `buf.cand`) the best when it beats `best`.
+    fn keep(&mut self, best: &mut Option<Attempt>, a: Attempt) {
+        if best.as_ref().is_none_or(|b| a.better_than(b)) {
+            std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
+            *best = Some(a);
+        }
+    }
+
+    /// Evaluates `buf.cand` (or `buf.best`) for this cycle's request.
+    fn evaluate(&mut self, req: &PlanRequest, cand: bool) -> crate::mpc::evaluate::Evaluation {
+        let b = &mut self.buf;
+        let controls = if cand { &b.cand } else { &b.best };
+        evaluate_into(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, controls, &mut b.states)
     }
 
     /// Replaces an early-stopped `best` by the kept plan, shifted, when that is no worse (see
     /// [`Planner::plan`]). Returns whether it did.
-    fn fallback(&self, req: &PlanRequest, best: &mut Attempt) -> bool {
+    fn fallback(&mut self, req: &PlanRequest, best: &mut Attempt) -> bool {
         let n = self.mpc.horizon;
         if !matches!(best.status, Status::MaxIterations | Status::TimeLimit) {
             return false;
         }
-        let Some(kept) = self.kept.as_ref().filter(|k| k.age < n) else { return false };
-        let lip = self.problem.lip();
+        let Some(age) = self.kept_age.filter(|&a| a < n) else { return false };
+        let lip = *self.problem.lip();
+        let b = &mut self.buf;
         let mut x = req.state;
-        let mut shifted: Vec<[f64; NU]> = Vec::with_capacity(n);
+        b.cand.clear();
         for k in 0..n {
-            let u = if k + kept.age < n { kept.controls[k + kept.age] } else { pace(lip, &x) };
+            let u = if k + age < n { b.kept[k + age] } else { pace(&lip, &x) };
             x = lip.step(&x, &u);
-            shifted.push(u);
+            b.cand.push(u);
         }
         // the stored steps must still meet every row from the new x_0 (they do unless the
         // robot strayed from the plan or the world changed); the padding is judged, not required
-        let stored = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &shifted[..n - kept.age]);
+        let (robot, mpc) = (&self.robot, &self.mpc);
+        let stored = evaluate_into(robot, mpc, &req.state, req.stance, req.goal, &req.obstacles, &b.cand[..n - age], &mut b.states);
         if !(stored.max_violation <= FEASIBILITY_TOL) {
             return false;
         }
-        let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &shifted);
-        *best = Attempt { status: best.status, controls: shifted, objective: ev.objective, max_violation: ev.max_violation };
+        let ev = self.evaluate(req, true);
+        std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
+        *best = Attempt { status: best.status, objective: ev.objective, max_violation: ev.max_violation };
         true
     }
 
     /// One solve from the solver's stored point (cold: controls kept, states rolled out; warm:
     /// the whole primal-dual iterate), judged on the rolled-out controls.
     fn attempt(&mut self, req: &PlanRequest, warm: bool, iterations: &mut usize, time: &mut f64) -> Attempt {
-        let n = self.mpc.horizon;
         let info = self.guarded_solve(warm);
         *iterations += info.iterations;
         *time += info.solve_time;
@@ -338,14 +388,17 @@ impl Planner {
             // The elastic fallback found a point that meets every row: the problem is feasible
             // after all. Solve the hard problem again from there.
             let solver = self.solver.as_mut().expect("sized");
-            let start = read_controls(solver, n);
-            set_primal(solver, self.problem.lip(), &req.state, &start);
+            // a's controls aside in `start` while the re-solve is judged in `cand`
+            std::mem::swap(&mut self.buf.start, &mut self.buf.cand);
+            set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             let info = self.guarded_solve(true);
             *iterations += info.iterations;
             *time += info.solve_time;
             let b = self.judge(req, &info);
             if b.better_than(&a) {
                 a = b;
+            } else {
+                std::mem::swap(&mut self.buf.start, &mut self.buf.cand);
             }
         }
         if a.status == Status::Infeasible && a.max_violation <= FEASIBILITY_TOL {
@@ -388,10 +441,13 @@ impl Planner {
     /// recomputed from the controls. A solve that stopped short of the (tight) tolerance but
     /// whose returned point meets the acceptable level counts as optimal (as IPOPT's
     /// "solved to acceptable level"); an "optimal" whose rollout violates a row does not.
-    fn judge(&self, req: &PlanRequest, info: &stageipm::Info) -> Attempt {
+    /// The attempt's controls are left in `buf.cand`.
+    fn judge(&mut self, req: &PlanRequest, info: &stageipm::Info) -> Attempt {
         let solver = self.solver.as_ref().expect("sized");
-        let controls = read_controls(solver, self.mpc.horizon);
-        let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &controls);
+        let n = self.mpc.horizon;
+        self.buf.cand.clear();
+        self.buf.cand.extend((0..n).map(|k| -> [f64; NU] { solver.u(k).try_into().expect("nu = 3") }));
+        let ev = self.evaluate(req, true);
         let feasible = ev.max_violation <= FEASIBILITY_TOL;
         let acceptable = feasible
             && info.dual_infeasibility <= ACCEPTABLE_TOL
@@ -404,7 +460,7 @@ impl Planner {
             Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
             s => s,
         };
-        Attempt { status, controls, objective: ev.objective, max_violation: ev.max_violation }
+        Attempt { status, objective: ev.objective, max_violation: ev.max_violation }
     }
 }
 
@@ -412,11 +468,10 @@ impl Planner {
 /// into round-off before reaching the tight target tolerance.
 pub const ACCEPTABLE_TOL: f64 = 1e-6;
 
-/// One solve's outcome.
-#[derive(Clone, Debug)]
+/// One solve's outcome (its controls live in the planner's buffers).
+#[derive(Clone, Copy, Debug)]
 struct Attempt {
     status: Status,
-    controls: Vec<[f64; NU]>,
     objective: f64,
     max_violation: f64,
 }

@@ -40,12 +40,15 @@ impl PlanRequest {
                 return Err(FieldError::new(format!("goal[{i}]"), format!("|{x}| exceeds {MAX_COORDINATE}")));
             }
         }
+        // the path is formatted only on refusal: a cycle validates without allocating
         for (i, o) in self.obstacles.iter().enumerate() {
-            let path = format!("obstacles[{i}]");
-            o.validate(&path)?;
+            let path = || format!("obstacles[{i}]");
+            if o.validate("").is_err() {
+                o.validate(&path())?;
+            }
             let c = o.center();
             if c[0].abs().max(c[1].abs()) > MAX_COORDINATE {
-                return Err(FieldError::new(path, format!("centre beyond {MAX_COORDINATE} m")));
+                return Err(FieldError::new(path(), format!("centre beyond {MAX_COORDINATE} m")));
             }
         }
         Ok(())
