@@ -17,6 +17,7 @@ use super::digit::Side;
 use super::scene::{self, SceneSpec};
 use super::swing::wrap;
 use super::walker::{DigitSim, SimError, SimEvent, StepTarget, WalkParams};
+use crate::nav::faults::Push;
 use crate::nav::plant::{Foot, Measurement, Plant, PlantEvent, Truth};
 use crate::obstacle::Obstacle;
 use crate::scenario::Scenario;
@@ -136,6 +137,16 @@ impl Plant for MujocoPlant {
         self.next_turn = heading_change.clamp(-MAX_TURN, MAX_TURN);
         // Only non-finite targets are refused; the loop then keeps the previous target.
         let _ = self.send(landing);
+    }
+
+    /// A horizontal force at the torso CoM for the push's duration: the simulation's only
+    /// external force, a disturbance applied on purpose (it never holds the robot up).
+    fn push(&mut self, push: &Push) -> Result<(), String> {
+        if self.stopped {
+            return Err("the simulation has stopped".into());
+        }
+        self.sim.push([push.force[0], push.force[1], 0.0], push.duration);
+        Ok(())
     }
 
     fn advance(&mut self, dt: f64, events: &mut Vec<PlantEvent>) {
