@@ -368,7 +368,7 @@ impl Planner {
         // robot strayed from the plan or the world changed); the padding is judged, not required
         let (robot, mpc) = (&self.robot, &self.mpc);
         let stored = evaluate_into(robot, mpc, &req.state, req.stance, req.goal, &req.obstacles, &b.cand[..n - age], &mut b.states);
-        if !(stored.max_violation <= FEASIBILITY_TOL) {
+        if stored.max_violation.is_nan() || stored.max_violation > FEASIBILITY_TOL {
             return false;
         }
         let ev = self.evaluate(req, true);
