@@ -258,7 +258,9 @@ fn cli_fault_options_are_reported() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let line = String::from_utf8(o.stdout).unwrap().lines().find(|l| l.starts_with('{')).unwrap().to_string();
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    assert!(stdout.contains("Faults (seed 0): skipped cycles") && stdout.contains("3 skipped"), "{stdout}");
+    let line = stdout.lines().find(|l| l.starts_with('{')).unwrap().to_string();
     let m: serde_json::Value = serde_json::from_str(&line).unwrap();
     let f = &m["faults"];
     assert_eq!(f["skipped_cycles"], 3, "{m}");

@@ -316,6 +316,7 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
             total(|c| c.pushes),
             total(|c| c.appeared_obstacles)
         ));
+        writeln!(stdout, "\n{}", notes.last().expect("just pushed")).map_err(|e| format!("stdout: {e}"))?;
     }
     write_runs(&args.out, &results, mpc.safety_margin, mpc.vx)?;
     write_summary(&args.out, &results, &planners, &notes, mpc.safety_margin, mpc.vx)?;
