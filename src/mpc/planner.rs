@@ -357,8 +357,8 @@ impl Planner {
         evaluate_into(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, controls, &mut b.states)
     }
 
-    /// Replaces an early-stopped `best` by the kept plan, shifted, when that is no worse (see
-    /// [`Planner::plan`]). Returns whether it did.
+    /// Replaces an early-stopped `best` by the kept plan, shifted, when its stored steps still
+    /// meet every row (see [`Planner::plan`]). Returns whether it did.
     fn fallback(&mut self, req: &PlanRequest, best: &mut Attempt) -> bool {
         let n = self.mpc.horizon;
         if !matches!(best.status, Status::MaxIterations | Status::TimeLimit) {
