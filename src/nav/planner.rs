@@ -30,6 +30,9 @@ pub struct SolveStats {
     pub iterations: usize,
     pub solve_time_s: f64,
     pub max_violation: f64,
+    /// The solve stopped early and the plan is the last feasible one, shifted.
+    #[serde(default)]
+    pub fallback: bool,
 }
 
 /// The planner's decision for the step after the current one.
@@ -42,6 +45,10 @@ pub struct StepCommand {
     pub stats: SolveStats,
     /// The planner's predicted CoM positions over its horizon (for pictures), starting at `x_0`.
     pub predicted: Vec<[f64; 2]>,
+    /// The planned steps `[fx, fy, omega]` (`u_0 .. u_{N-1}`, the first is this command), for a
+    /// loop that must go on without the planner for a while (a skipped cycle); empty for a
+    /// planner that plans no footsteps.
+    pub footsteps: Vec<[f64; 3]>,
 }
 
 /// A planner failure that leaves no usable command (bad data, non-finite numbers, ...).
@@ -59,4 +66,10 @@ pub trait NavPlanner: Send {
     /// Name used on the command line and in tables (`lip-mpc`, `dd-mpc`, ...).
     fn name(&self) -> &str;
     fn plan(&mut self, ctx: &PlanContext) -> Result<StepCommand, PlanError>;
+    /// Starves the next cycle's solver (a fault, [`crate::nav::faults`]): at most `iterations`
+    /// solver iterations, as if it hit its time limit. Returns whether the planner has such a
+    /// budget (planners without one ignore it).
+    fn starve_next_cycle(&mut self, _iterations: usize) -> bool {
+        false
+    }
 }

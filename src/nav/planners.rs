@@ -195,8 +195,10 @@ impl NavPlanner for DdMpcPlanner {
                 iterations,
                 solve_time_s: time,
                 max_violation,
+                fallback: false,
             },
             predicted,
+            footsteps: Vec::new(),
         })
     }
 }
