@@ -129,6 +129,10 @@ impl NavPlanner for SafePlanner {
         let local = PlanContext { goal, ..*ctx };
         self.inner.plan(&local)
     }
+
+    fn starve_next_cycle(&mut self, iterations: usize) -> bool {
+        self.inner.starve_next_cycle(iterations)
+    }
 }
 
 #[cfg(test)]
