@@ -122,7 +122,7 @@ fn starved_cycles_in_the_loop_fall_back_and_stay_safe() {
         disturbances: Disturbances::default(),
     };
     let mut plant = LipPlant::new(&pc, s.start.position, s.start.heading, &s.obstacles);
-    let mut rec = Recorder { inner: planners::make("lip-mpc", &robot, &cfg.mpc).unwrap(), log: Vec::new() };
+    let mut rec = Recorder { inner: planners::make("lip-mpc", &robot, &cfg.mpc, &cfg.safe).unwrap(), log: Vec::new() };
     let r = run(&s, &mut rec, &mut plant, &cfg.loop_config());
     assert_safe(&r);
     let f = &r.metrics.faults;
