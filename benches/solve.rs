@@ -45,6 +45,8 @@ struct Row {
     ours_warm_iter: usize,
     ipopt_iter: usize,
     runs: usize,
+    /// stages `N + 1`, for the cost per iteration and stage
+    stages: usize,
 }
 
 fn ipopt_options() -> IpoptOptions {
@@ -188,6 +190,7 @@ fn run_case<P: StageProblem>(
             ours_warm_iter: info_warm_b.iterations.max(info_warm_a.iterations),
             ipopt_iter: ip.iterations,
             runs: runs_c.min(runs_w).min(runs_i),
+            stages: n + 1,
         });
     }
 }
@@ -235,12 +238,12 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | runs (min) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|\n");
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | ours cold µs per iteration and stage | runs (min) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} |",
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {:.2} | {} |",
             r.case,
             r.ours_cold_us,
             r.ours_warm_us,
@@ -250,6 +253,7 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
             r.ours_cold_iter,
             r.ours_warm_iter,
             r.ipopt_iter,
+            r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,
             r.runs,
         );
     }

@@ -52,6 +52,9 @@ fn main() {
     if let Some(t) = std::env::var("TOL").ok().and_then(|v| v.parse().ok()) {
         settings.tol = t;
     }
+    if std::env::var("NOPOLISH").is_ok() {
+        settings.polish = false;
+    }
     if std::env::var("FILTER").is_ok() {
         settings.line_search = stageipm::LineSearch::Filter;
     }

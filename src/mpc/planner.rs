@@ -119,10 +119,13 @@ impl Default for PlannerOptions {
 }
 
 impl PlannerOptions {
-    /// Closed-loop use: the first optimal start wins, at most 600 iterations per cycle
-    /// (a few milliseconds; deterministic, whatever the machine's load).
+    /// Closed-loop use: the first optimal start wins, at most 150 iterations per cycle
+    /// (a few milliseconds at worst; deterministic, whatever the machine's load). On the
+    /// LIP plant's paper20 and cluttered20 suites 150 and 600 give the same Table I counts
+    /// within one run; the cycles that need more are infeasible ones, which then keep the
+    /// last feasible plan (see [`Planner::plan`]).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600 }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 150 }
     }
 }
 
