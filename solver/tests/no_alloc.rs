@@ -92,6 +92,10 @@ fn solves_do_not_allocate() {
         Settings { mu_strategy: stageipm::MuStrategy::Adaptive, ..Settings::default() },
         Status::Optimal,
     );
+    let pc = Settings { mu_strategy: stageipm::MuStrategy::PredictorCorrector, ..Settings::default() };
+    check("predictor-corrector", &q, pc.clone(), Status::Optimal);
+    check("predictor-corrector, infeasible", &p, pc.clone(), Status::Infeasible);
+    check("acceptable level", &q, Settings { tol: 1e-300, polish: false, ..pc }, Status::Acceptable);
     check("filter", &q, Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() }, Status::Optimal);
     check("no polish, 3 refinements", &q, Settings { polish: false, refinement_steps: 3, ..Settings::default() }, Status::Optimal);
     check("filter, infeasible", &p, Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() }, Status::Infeasible);
