@@ -15,3 +15,5 @@ pub mod guide;
 pub mod nav;
 pub mod report;
 pub mod sim;
+#[doc(hidden)]
+pub mod fuzzing;

@@ -54,6 +54,23 @@ impl SuiteConfig {
         }
     }
 
+    /// The exact LIP world of a run of `scenario`, at rest at its start, with the scenario's
+    /// own disturbance stream.
+    pub fn lip_plant(&self, scenario: &NavScenario) -> LipPlant {
+        let mut disturbances = self.disturbances.clone();
+        disturbances.seed = run_seed(self.disturbances.seed, &scenario.name);
+        let pc = LipPlantConfig {
+            com_height: self.robot.com_height,
+            gravity: self.robot.gravity,
+            step_duration: self.robot.step_duration,
+            fall_distance: self.fall_distance,
+            collision_growth: 0.2,
+            disturbances,
+        };
+        let obstacles: &[Shape] = &scenario.obstacles;
+        LipPlant::new(&pc, scenario.start.position, scenario.start.heading, obstacles)
+    }
+
     pub fn loop_config(&self) -> LoopConfig {
         LoopConfig {
             com_height: self.robot.com_height,
@@ -148,18 +165,7 @@ pub fn run_job(job: &Job, cfg: &SuiteConfig) -> RunResult {
     let lc = cfg.loop_config();
     let mut result = match cfg.sim {
         Sim::Lip => {
-            let mut dist = cfg.disturbances.clone();
-            dist.seed = run_seed(cfg.disturbances.seed, &job.scenario.name);
-            let pc = LipPlantConfig {
-                com_height: cfg.robot.com_height,
-                gravity: cfg.robot.gravity,
-                step_duration: cfg.robot.step_duration,
-                fall_distance: cfg.fall_distance,
-                collision_growth: 0.2,
-                disturbances: dist,
-            };
-            let obstacles: &[Shape] = &job.scenario.obstacles;
-            let mut plant = LipPlant::new(&pc, job.scenario.start.position, job.scenario.start.heading, obstacles);
+            let mut plant = cfg.lip_plant(&job.scenario);
             run(&job.scenario, planner.as_mut(), &mut plant, &lc)
         }
         Sim::Mujoco => match mujoco_plant(job, cfg) {
