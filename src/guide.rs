@@ -29,6 +29,9 @@ impl Default for GuideParams {
     }
 }
 
+/// Most grid cells along either axis.
+const MAX_CELLS: i64 = 4000;
+
 /// A polyline from start to goal that keeps out of the inflated obstacles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Guide {
@@ -137,7 +140,6 @@ impl Guide {
             lookahead: params.lookahead,
             progress: 0,
         };
-        let res = params.resolution.max(0.02);
         let (mut lo, mut hi) = ([start[0].min(goal[0]), start[1].min(goal[1])], [start[0].max(goal[0]), start[1].max(goal[1])]);
         for o in obstacles {
             let c = o.center();
@@ -150,8 +152,15 @@ impl Guide {
             hi = [hi[0].max(c[0] + r), hi[1].max(c[1] + r)];
         }
         let origin = [lo[0] - params.padding, lo[1] - params.padding];
-        let nx = (((hi[0] + params.padding - origin[0]) / res).ceil() as i64 + 1).min(4000) as i32;
-        let ny = (((hi[1] + params.padding - origin[1]) / res).ceil() as i64 + 1).min(4000) as i32;
+        let extent = [hi[0] + params.padding - origin[0], hi[1] + params.padding - origin[1]];
+        // A map wider than MAX_CELLS cells gets coarser cells: the grid always holds the start,
+        // the goal and every obstacle, so no path point lies outside it and a line-of-sight
+        // test costs at most a few grid diagonals of samples (found by the `scenario_cycle`
+        // fuzz target: a goal 1e117 m away overflowed the cell count, and one 1e6 m away
+        // made the line-of-sight tests run for minutes).
+        let res = params.resolution.max(0.02).max(extent[0].max(extent[1]) / (MAX_CELLS - 1) as f64);
+        let nx = ((extent[0] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
+        let ny = ((extent[1] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
         if !(nx > 1 && ny > 1) || !start.iter().chain(goal.iter()).all(|v| v.is_finite()) {
             return straight;
         }
@@ -268,6 +277,18 @@ mod tests {
         let d = (a[0].powi(2) + a[1].powi(2)).sqrt();
         assert!((d - 1.5).abs() < 0.2, "{a:?}");
         assert_eq!(g.subgoal([4.8, 4.9]), [5.0, 5.0]);
+    }
+
+    /// Found by the `scenario_cycle` fuzz target: the cell count overflowed.
+    #[test]
+    fn a_goal_beyond_any_grid_gives_a_finite_guide() {
+        let obs = [Obstacle::Circle { center: [2.5, 2.5], radius: 0.8 }];
+        for far in [1e6, 1e117] {
+            let mut g = Guide::plan([0.0, 0.0], [far, 10.0], &obs, 0.4, &GuideParams::default());
+            assert!(g.found && g.path.iter().flatten().all(|v| v.is_finite()), "{far}: {:?}", g.path);
+            assert_eq!(*g.path.last().unwrap(), [far, 10.0]);
+            assert!(g.subgoal([0.0, 0.0]).iter().all(|v| v.is_finite()));
+        }
     }
 
     #[test]

@@ -10,6 +10,9 @@ use crate::input::{self, FieldError};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+/// Largest accepted radius or semi-axis (m).
+pub const MAX_SIZE: f64 = 1e6;
+
 /// An obstacle at its true size. JSON: `{"circle": {"center": [x, y], "radius": R}}` or
 /// `{"ellipse": {"center": [x, y], "semi_axes": [a, b], "angle": phi}}`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -38,10 +41,13 @@ impl Obstacle {
             }
         };
         let pos = |field: String, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
+            if !(x.is_finite() && x > 0.0) {
                 Err(FieldError::new(field, format!("must be positive and finite, got {x}")))
+            } else if x > MAX_SIZE {
+                // its square (the barrier's constant) would overflow or swamp every other term
+                Err(FieldError::new(field, format!("{x:e} exceeds {MAX_SIZE} m")))
+            } else {
+                Ok(())
             }
         };
         match *self {
@@ -209,6 +215,8 @@ mod tests {
         assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0]");
         let bad = json!([{"ellipse": {"center": [3.0, 2.5], "semi_axes": [1.0, 0.0], "angle": 0}}]);
         assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0].ellipse.semi_axes[1]");
+        let bad = json!([{"circle": {"center": [3.0, 2.5], "radius": 1e200}}]);
+        assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().to_string(), "obstacles[0].circle.radius: 1e200 exceeds 1000000 m");
         let bad = json!([{"ellipse": {"center": [3.0, 2.5], "semi_axes": [1.0, 0.5]}}]);
         assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0].ellipse.angle");
     }

@@ -1,6 +1,7 @@
 //! Navigation scenarios (spec §5): start pose, goal and obstacles at their true sizes.
 
 use crate::input::{self, FieldError};
+use crate::mpc::request::MAX_COORDINATE;
 use crate::obstacle::Obstacle;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -36,7 +37,34 @@ impl Scenario {
             Some(o) => Obstacle::list_from_json(o, "obstacles")?,
             None => Vec::new(),
         };
-        Ok(Scenario { name, start: Start { position, heading }, goal, obstacles })
+        let scenario = Scenario { name, start: Start { position, heading }, goal, obstacles };
+        scenario.check_extent()?;
+        Ok(scenario)
+    }
+
+    /// Refuses coordinates no map of a walking robot has: beyond the planner's
+    /// [`MAX_COORDINATE`] (m or rad) squares lose all precision.
+    fn check_extent(&self) -> Result<(), FieldError> {
+        let mut numbers = vec![
+            ("start.position[0]".to_string(), self.start.position[0]),
+            ("start.position[1]".to_string(), self.start.position[1]),
+            ("start.heading".to_string(), self.start.heading),
+            ("goal[0]".to_string(), self.goal[0]),
+            ("goal[1]".to_string(), self.goal[1]),
+        ];
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let kind = match o {
+                Obstacle::Circle { .. } => "circle",
+                Obstacle::Ellipse { .. } => "ellipse",
+            };
+            for (j, c) in o.center().into_iter().enumerate() {
+                numbers.push((format!("obstacles[{i}].{kind}.center[{j}]"), c));
+            }
+        }
+        match numbers.into_iter().find(|(_, x)| x.abs() > MAX_COORDINATE) {
+            Some((field, x)) => Err(FieldError::new(field, format!("|{x:e}| exceeds {MAX_COORDINATE}"))),
+            None => Ok(()),
+        }
     }
 
     /// Parses scenario text.
@@ -83,6 +111,12 @@ mod tests {
         assert_eq!(e.field, "start.heading");
         let e = Scenario::parse(r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1]}"#).unwrap_err();
         assert_eq!(e.field, "goal");
+        // found by the `scenario_cycle` fuzz target (the guide's grid overflowed)
+        let e = Scenario::parse(r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1e117, 1]}"#).unwrap_err();
+        assert_eq!(e.to_string(), "goal[0]: |1e117| exceeds 1000000");
+        let far = r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1, 1],
+            "obstacles": [{"circle": {"center": [0, -2e6], "radius": 1}}]}"#;
+        assert_eq!(Scenario::parse(far).unwrap_err().field, "obstacles[0].circle.center[1]");
         let e = Scenario::parse("{").unwrap_err();
         assert!(e.message.contains("not valid JSON"));
     }

@@ -274,7 +274,9 @@ impl Workspace {
             let mut m = ng;
             for i in 0..nx + nu {
                 let (lb, ub) = if i < nx { (xlb[i], xub[i]) } else { (ulb[i - nx], uub[i - nx]) };
-                if lb.is_nan() || ub.is_nan() || lb > ub {
+                // a lower bound +inf or an upper bound -inf admits no value (and would be
+                // dropped below as "absent" when the other bound is the same infinity)
+                if lb.is_nan() || ub.is_nan() || lb > ub || lb == f64::INFINITY || ub == f64::NEG_INFINITY {
                     return false;
                 }
                 if k == 0 && i < nx {

@@ -288,6 +288,18 @@ fn inverted_bounds_are_a_numerical_error() {
     assert_eq!(s.solve(&p).status, Status::NumericalError);
 }
 
+/// Found by the `solver_stage_data` fuzz target: `-inf <= u <= -inf` was read as no bound.
+#[test]
+fn a_bound_at_the_wrong_infinity_is_a_numerical_error() {
+    for (lb, ub) in [(f64::NEG_INFINITY, f64::NEG_INFINITY), (f64::INFINITY, f64::INFINITY)] {
+        let mut p = LqProblem::double_integrator(5);
+        p.ulb = vec![lb];
+        p.uub = vec![ub];
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        assert_eq!(s.solve(&p).status, Status::NumericalError, "{lb} <= u <= {ub}");
+    }
+}
+
 #[test]
 fn negative_soft_penalty_is_a_numerical_error() {
     let mut p = LqProblem::double_integrator(5);
