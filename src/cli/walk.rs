@@ -47,7 +47,11 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
         return Err(format!("--turn {} must be within -30..30 degrees per step", args.turn));
     }
     let scenario = match &args.scenario {
-        Some(p) => Scenario::from_file(p)?,
+        // a refused scenario file exits with code 2, as for `solve` and `navigate`
+        Some(p) => Scenario::from_file(p).unwrap_or_else(|e| {
+            eprintln!("lipmpc: error: {e}");
+            std::process::exit(2)
+        }),
         None => Scenario::open_floor(),
     };
     let scene = SceneSpec::new(scenario);
