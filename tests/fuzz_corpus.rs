@@ -96,6 +96,7 @@ fn plan_check_rejects_nan_and_false_optimal() {
         iterations: 3,
         solve_time_s: 1e-4,
         max_violation: 0.0,
+        fallback: false,
     };
     assert!(fuzzing::check_plan(&good, 2).is_ok());
     let mut nan = good.clone();

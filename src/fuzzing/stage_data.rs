@@ -302,7 +302,7 @@ fn settings(b: &mut Bytes) -> Settings {
 }
 
 /// `Solver::new` refuses exactly the invalid shapes; a cold solve, then a warm one, then a
-/// shifted warm one each stay within `max_iter` and, when `optimal`, return a finite iterate
+/// shifted warm one each stay within `max_iter` and, when `optimal` or `acceptable`, return a finite iterate
 /// that meets the dynamics, hard rows and bounds.
 pub fn solver_stage_data(data: &[u8]) -> Result<Verdict, Violation> {
     let mut b = Bytes { data, pos: 0 };
@@ -327,15 +327,15 @@ pub fn solver_stage_data(data: &[u8]) -> Result<Verdict, Violation> {
         if info.iterations > settings.max_iter {
             return violated(format!("{pass} solve: {} iterations, max_iter {}", info.iterations, settings.max_iter));
         }
-        if info.status == Status::Optimal {
+        if matches!(info.status, Status::Optimal | Status::Acceptable) {
             let n = problem.horizon();
             let finite = (0..=n).all(|k| solver.x(k).iter().chain(solver.u(k)).all(|v| v.is_finite()));
             if !finite || !info.objective.is_finite() {
-                return violated(format!("{pass} solve: `optimal` with a non-finite iterate or objective {info:?}"));
+                return violated(format!("{pass} solve: `{}` with a non-finite iterate or objective {info:?}", info.status.as_str()));
             }
             let (worst, scale) = problem.violation(&solver);
             if !(worst <= 1e-6 + 1e-9 * scale) {
-                return violated(format!("{pass} solve: `optimal` point violates a constraint by {worst} (scale {scale})"));
+                return violated(format!("{pass} solve: `{}` point violates a constraint by {worst} (scale {scale})", info.status.as_str()));
             }
         }
         how.push(format!("{pass}: {}", info.status.as_str()));

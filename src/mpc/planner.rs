@@ -9,7 +9,7 @@
 
 use crate::input::FieldError;
 use crate::lip::{Lip, Stance, NU, NX};
-use crate::mpc::evaluate::{evaluate, rollout};
+use crate::mpc::evaluate::{evaluate_into, rollout_into};
 use crate::mpc::problem::{bearing, MpcProblem};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
@@ -34,6 +34,9 @@ pub struct Plan {
     pub solve_time_s: f64,
     /// Largest violation of any row of spec §2 (recomputed from `controls` and `x_0`).
     pub max_violation: f64,
+    /// The solve stopped early (time limit or iteration budget) and `controls` are the last
+    /// feasible plan shifted by the steps taken since it was made (see [`Planner::plan`]).
+    pub fallback: bool,
 }
 
 impl Plan {
@@ -47,21 +50,32 @@ impl Plan {
         self.controls.iter().map(|u| u[2])
     }
 
-    /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`) is not
-    /// in the spec's list and is reported as `max_iterations`: both mean "stopped early".
+    /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`) and
+    /// `acceptable` (only when the rolled-out plan does not confirm it) are not in the spec's
+    /// list and are reported as `max_iterations`: all mean "stopped early".
     pub fn status_str(&self) -> &'static str {
         match self.status {
-            Status::TimeLimit => Status::MaxIterations.as_str(),
+            Status::TimeLimit | Status::Acceptable => Status::MaxIterations.as_str(),
             s => s.as_str(),
         }
     }
 }
 
-/// The last cycle's solution, kept for the warm start.
-#[derive(Clone, Debug)]
-struct Previous {
-    stance: Stance,
-    controls: Vec<[f64; NU]>,
+/// Per-cycle buffers, sized at the first cycle and reused, so that a cycle does not allocate.
+#[derive(Clone, Debug, Default)]
+struct Buffers {
+    /// Controls of the best attempt so far.
+    best: Vec<[f64; NU]>,
+    /// Controls of the current attempt (or of the shifted plan).
+    cand: Vec<[f64; NU]>,
+    /// A start point (the warm start, or an attempt's controls kept aside).
+    start: Vec<[f64; NU]>,
+    /// States rolled out for an evaluation.
+    states: Vec<[f64; NX]>,
+    /// The last cycle's controls (the warm start).
+    previous: Vec<[f64; NU]>,
+    /// The last plan that met every row (the fallback of a cycle that stops early).
+    kept: Vec<[f64; NU]>,
 }
 
 /// The receding-horizon LIP-MPC planner.
@@ -71,9 +85,15 @@ pub struct Planner {
     problem: MpcProblem,
     settings: Settings,
     solver: Option<Solver>,
-    previous: Option<Previous>,
+    /// Stance of the warm start in `buf.previous`, if there is one.
+    previous: Option<Stance>,
     guesses: Vec<Vec<[f64; NU]>>,
     options: PlannerOptions,
+    /// Steps begun since `buf.kept` was planned (stance changes between cycles), if there is one.
+    kept_age: Option<usize>,
+    /// Stance of the last cycle (a change means a step began).
+    last_stance: Option<Stance>,
+    buf: Buffers,
 }
 
 /// How hard one planning cycle tries, with the defaults of a one-off `solve` (best answer).
@@ -116,10 +136,19 @@ impl Planner {
     /// an objective excess of about `rows * mu`, which at `tol = 1e-6` is ~1e-6 absolute,
     /// large against objectives of order 0.1 near the goal.
     pub fn default_settings() -> Settings {
-        // The exact-L1 merit line search: on the IPOPT reference set (tests/ipopt_reference.rs)
-        // it reaches IPOPT's local optimum on every problem, the filter misses one; the LIP-MPC's
-        // cost is well scaled, where the merit function's scale sensitivity does not bite.
-        Settings { tol: 1e-9, line_search: stageipm::LineSearch::Merit, ..Settings::default() }
+        // Mehrotra's predictor-corrector: about half the iterations of the monotone rule on
+        // LIP-MPC problems (examples/solve_profile.rs); the planner also tries the monotone
+        // rule (always with multistart, else when no start reaches an optimum). The exact-L1
+        // merit line search: on the IPOPT reference set (tests/ipopt_reference.rs) the best of
+        // both rules reaches IPOPT's local optimum on every problem, with the filter it misses
+        // one; the LIP-MPC's cost is well scaled, where the merit function's scale sensitivity
+        // does not bite.
+        Settings {
+            tol: 1e-9,
+            line_search: stageipm::LineSearch::Merit,
+            mu_strategy: MuStrategy::PredictorCorrector,
+            ..Settings::default()
+        }
     }
 
     /// As [`Planner::new`] with explicit solver settings.
@@ -134,6 +163,9 @@ impl Planner {
             previous: None,
             guesses: Vec::new(),
             options: PlannerOptions::default(),
+            kept_age: None,
+            last_stance: None,
+            buf: Buffers::default(),
         })
     }
 
@@ -162,13 +194,46 @@ impl Planner {
     /// Forgets the last solution: the next cycle starts cold.
     pub fn reset(&mut self) {
         self.previous = None;
+        self.kept_age = None;
+        self.last_stance = None;
     }
 
     /// Plans one cycle. With a previous solution it first warm-starts from it; when that is
     /// not optimal (or there is none) it solves cold from each of the [`cold_guesses`] and keeps
     /// the best: optimal with the lowest objective, else the least violation.
+    ///
+    /// Fallback: when the cycle stops early (the time limit or the iteration budget, status
+    /// `max_iterations`/`time_limit`) the planner returns the last plan that met every row,
+    /// shifted by the steps begun since (a cycle per step at least is assumed): its step `k` is
+    /// the stored step `k + age`, then [`pace`] steps. It is taken when its stored steps still
+    /// meet every row from the new `x_0` (whatever the unconverged point), and marked
+    /// [`Plan::fallback`]; its violation is reported over the whole horizon, padding included.
+    /// A plan older than the horizon is not used.
     pub fn plan(&mut self, req: &PlanRequest) -> Result<Plan, FieldError> {
+        let mut out = Plan {
+            status: Status::NumericalError,
+            objective: f64::NAN,
+            controls: Vec::new(),
+            states: Vec::new(),
+            iterations: 0,
+            solve_time_s: 0.0,
+            max_violation: f64::NAN,
+            fallback: false,
+        };
+        self.plan_into(req, &mut out)?;
+        Ok(out)
+    }
+
+    /// As [`Planner::plan`], into `out`, whose vectors are reused: after the first cycle (and
+    /// while the obstacle count does not grow) a cycle allocates nothing.
+    pub fn plan_into(&mut self, req: &PlanRequest, out: &mut Plan) -> Result<(), FieldError> {
         req.validate()?;
+        if self.last_stance.is_some_and(|s| s != req.stance) {
+            if let Some(age) = self.kept_age.as_mut() {
+                *age += 1;
+            }
+        }
+        self.last_stance = Some(req.stance);
         self.problem.set(&req.state, req.stance, req.goal, &req.obstacles);
         let fits = self.solver.as_ref().is_some_and(|s| s.fits(&self.problem));
         if !fits {
@@ -176,6 +241,13 @@ impl Planner {
                 .map_err(|e| FieldError::new("obstacles", format!("solver cannot be sized: {e:?}")))?;
             self.solver = Some(solver);
             self.previous = None;
+            // every buffer at its full size now, so that no later path allocates
+            let (n, b) = (self.mpc.horizon, &mut self.buf);
+            for v in [&mut b.best, &mut b.cand, &mut b.start, &mut b.previous, &mut b.kept] {
+                v.reserve(n);
+            }
+            b.states.reserve(n + 1);
+            cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
         }
         let n = self.mpc.horizon;
         let mut iterations = 0;
@@ -191,25 +263,30 @@ impl Planner {
             solver.settings_mut().max_iter = max_iter.min(iter_budget);
         }
 
-        if let Some(prev) = self.previous.take() {
+        if let Some(stance) = self.previous.take() {
             // Same step: the previous solution as is. Next step: shifted, last control kept.
-            let shifted = prev.stance != req.stance;
+            let shifted = stance != req.stance;
             let solver = self.solver.as_mut().expect("sized above");
             if shifted {
                 solver.shift();
             }
-            let start: Vec<[f64; NU]> = (0..n).map(|k| prev.controls[if shifted { (k + 1).min(n - 1) } else { k }]).collect();
-            set_primal(solver, self.problem.lip(), &req.state, &start);
+            let prev = &self.buf.previous;
+            self.buf.start.clear();
+            self.buf.start.extend((0..n).map(|k| prev[if shifted { (k + 1).min(n - 1) } else { k }]));
+            set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             let a = self.attempt(req, true, &mut iterations, &mut solve_time);
-            best = Some(a);
+            self.keep(&mut best, a);
         }
         if best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
-            // First with the given settings; if no start reaches an optimum, once more with the
-            // adaptive barrier rule, which copes better with the heading term near the goal.
-            for strategy in [None, Some(MuStrategy::Adaptive)] {
+            // First with the given settings, then with the monotone barrier rule (the most
+            // robust; with multistart always, since the two rules reach different local optima
+            // of the nonconvex problem), and if still no start reaches an optimum, with the
+            // adaptive rule, which copes better with the heading term near the goal.
+            for (round, strategy) in [None, Some(MuStrategy::Monotone), Some(MuStrategy::Adaptive)].into_iter().enumerate() {
                 let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
-                if best.as_ref().is_some_and(|a| a.status == Status::Optimal) || spent {
+                let optimal = best.as_ref().is_some_and(|a| a.status == Status::Optimal);
+                if (optimal && (round == 2 || !self.options.multistart)) || spent {
                     break;
                 }
                 let solver = self.solver.as_mut().expect("sized above");
@@ -231,10 +308,7 @@ impl Planner {
                         solver.set_u(k, u);
                     }
                     let a = self.attempt(req, false, &mut iterations, &mut solve_time);
-                    best = Some(match best {
-                        Some(b) if !a.better_than(&b) => b,
-                        _ => a,
-                    });
+                    self.keep(&mut best, a);
                 }
                 self.solver.as_mut().expect("sized above").settings_mut().mu_strategy = given;
             }
@@ -243,29 +317,82 @@ impl Planner {
         if !(best.objective.is_finite() && best.max_violation.is_finite()) {
             // Every attempt diverged: report the (finite) first cold guess rather than NaN,
             // which JSON cannot carry.
-            cold_guess(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut best.controls);
-            let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &best.controls);
-            best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation, controls: best.controls };
+            cold_guess(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.buf.best);
+            let ev = self.evaluate(req, false);
+            best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation };
         }
-        let states = rollout(&self.robot, &req.state, &best.controls);
+        let fallback = self.fallback(req, &mut best);
+        let buf = &mut self.buf;
+        if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
+            buf.kept.clear();
+            buf.kept.extend_from_slice(&buf.best);
+            self.kept_age = Some(0);
+        }
         if best.status != Status::NumericalError {
-            self.previous = Some(Previous { stance: req.stance, controls: best.controls.clone() });
+            buf.previous.clear();
+            buf.previous.extend_from_slice(&buf.best);
+            self.previous = Some(req.stance);
         }
-        Ok(Plan {
-            status: best.status,
-            objective: best.objective,
-            controls: best.controls,
-            states,
-            iterations,
-            solve_time_s: solve_time,
-            max_violation: best.max_violation,
-        })
+        out.controls.clear();
+        out.controls.extend_from_slice(&buf.best);
+        rollout_into(&self.robot, &req.state, &out.controls, &mut out.states);
+        out.status = best.status;
+        out.objective = best.objective;
+        out.iterations = iterations;
+        out.solve_time_s = solve_time;
+        out.max_violation = best.max_violation;
+        out.fallback = fallback;
+        Ok(())
+    }
+
+    /// Makes attempt `a` (its controls in `buf.cand`) the best when it beats `best`.
+    fn keep(&mut self, best: &mut Option<Attempt>, a: Attempt) {
+        if best.as_ref().is_none_or(|b| a.better_than(b)) {
+            std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
+            *best = Some(a);
+        }
+    }
+
+    /// Evaluates `buf.cand` (or `buf.best`) for this cycle's request.
+    fn evaluate(&mut self, req: &PlanRequest, cand: bool) -> crate::mpc::evaluate::Evaluation {
+        let b = &mut self.buf;
+        let controls = if cand { &b.cand } else { &b.best };
+        evaluate_into(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, controls, &mut b.states)
+    }
+
+    /// Replaces an early-stopped `best` by the kept plan, shifted, when its stored steps still
+    /// meet every row (see [`Planner::plan`]). Returns whether it did.
+    fn fallback(&mut self, req: &PlanRequest, best: &mut Attempt) -> bool {
+        let n = self.mpc.horizon;
+        if !matches!(best.status, Status::MaxIterations | Status::TimeLimit) {
+            return false;
+        }
+        let Some(age) = self.kept_age.filter(|&a| a < n) else { return false };
+        let lip = *self.problem.lip();
+        let b = &mut self.buf;
+        let mut x = req.state;
+        b.cand.clear();
+        for k in 0..n {
+            let u = if k + age < n { b.kept[k + age] } else { pace(&lip, &x) };
+            x = lip.step(&x, &u);
+            b.cand.push(u);
+        }
+        // the stored steps must still meet every row from the new x_0 (they do unless the
+        // robot strayed from the plan or the world changed); the padding is judged, not required
+        let (robot, mpc) = (&self.robot, &self.mpc);
+        let stored = evaluate_into(robot, mpc, &req.state, req.stance, req.goal, &req.obstacles, &b.cand[..n - age], &mut b.states);
+        if stored.max_violation.is_nan() || stored.max_violation > FEASIBILITY_TOL {
+            return false;
+        }
+        let ev = self.evaluate(req, true);
+        std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
+        *best = Attempt { status: best.status, objective: ev.objective, max_violation: ev.max_violation };
+        true
     }
 
     /// One solve from the solver's stored point (cold: controls kept, states rolled out; warm:
     /// the whole primal-dual iterate), judged on the rolled-out controls.
     fn attempt(&mut self, req: &PlanRequest, warm: bool, iterations: &mut usize, time: &mut f64) -> Attempt {
-        let n = self.mpc.horizon;
         let info = self.guarded_solve(warm);
         *iterations += info.iterations;
         *time += info.solve_time;
@@ -274,14 +401,17 @@ impl Planner {
             // The elastic fallback found a point that meets every row: the problem is feasible
             // after all. Solve the hard problem again from there.
             let solver = self.solver.as_mut().expect("sized");
-            let start = read_controls(solver, n);
-            set_primal(solver, self.problem.lip(), &req.state, &start);
+            // a's controls aside in `start` while the re-solve is judged in `cand`
+            std::mem::swap(&mut self.buf.start, &mut self.buf.cand);
+            set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             let info = self.guarded_solve(true);
             *iterations += info.iterations;
             *time += info.solve_time;
             let b = self.judge(req, &info);
             if b.better_than(&a) {
                 a = b;
+            } else {
+                std::mem::swap(&mut self.buf.start, &mut self.buf.cand);
             }
         }
         if a.status == Status::Infeasible && a.max_violation <= FEASIBILITY_TOL {
@@ -324,10 +454,13 @@ impl Planner {
     /// recomputed from the controls. A solve that stopped short of the (tight) tolerance but
     /// whose returned point meets the acceptable level counts as optimal (as IPOPT's
     /// "solved to acceptable level"); an "optimal" whose rollout violates a row does not.
-    fn judge(&self, req: &PlanRequest, info: &stageipm::Info) -> Attempt {
+    /// The attempt's controls are left in `buf.cand`.
+    fn judge(&mut self, req: &PlanRequest, info: &stageipm::Info) -> Attempt {
         let solver = self.solver.as_ref().expect("sized");
-        let controls = read_controls(solver, self.mpc.horizon);
-        let ev = evaluate(&self.robot, &self.mpc, &req.state, req.stance, req.goal, &req.obstacles, &controls);
+        let n = self.mpc.horizon;
+        self.buf.cand.clear();
+        self.buf.cand.extend((0..n).map(|k| -> [f64; NU] { solver.u(k).try_into().expect("nu = 3") }));
+        let ev = self.evaluate(req, true);
         let feasible = ev.max_violation <= FEASIBILITY_TOL;
         let acceptable = feasible
             && info.dual_infeasibility <= ACCEPTABLE_TOL
@@ -337,10 +470,10 @@ impl Planner {
             // x_0 alone violates a row: no control can help, the plan is the least-violating one.
             _ if self.problem.x0_violation() > FEASIBILITY_TOL => Status::Infeasible,
             Status::Optimal if !feasible => Status::NumericalError,
-            Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
+            Status::Acceptable | Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
             s => s,
         };
-        Attempt { status, controls, objective: ev.objective, max_violation: ev.max_violation }
+        Attempt { status, objective: ev.objective, max_violation: ev.max_violation }
     }
 }
 
@@ -348,24 +481,26 @@ impl Planner {
 /// into round-off before reaching the tight target tolerance.
 pub const ACCEPTABLE_TOL: f64 = 1e-6;
 
-/// One solve's outcome.
-#[derive(Clone, Debug)]
+/// One solve's outcome (its controls live in the planner's buffers).
+#[derive(Clone, Copy, Debug)]
 struct Attempt {
     status: Status,
-    controls: Vec<[f64; NU]>,
     objective: f64,
     max_violation: f64,
 }
 
 impl Attempt {
-    /// Optimal beats everything, then lower objective among optimal ones; otherwise the
-    /// status rank, then the smaller violation.
+    /// Optimal beats everything (lower objective first); then a plan that meets every row
+    /// (the safest, even if not converged), by lower objective; then the status rank, the
+    /// smaller violation and, at equal violation (e.g. `x_0` alone violates a row, whatever
+    /// the controls), the lower objective.
     fn better_than(&self, other: &Attempt) -> bool {
-        let (ra, rb) = (rank(self.status), rank(other.status));
-        if ra != rb {
-            return ra < rb;
+        let key = |a: &Attempt| (a.status != Status::Optimal, !(a.max_violation <= FEASIBILITY_TOL), rank(a.status));
+        let (ka, kb) = (key(self), key(other));
+        if ka != kb {
+            return ka < kb;
         }
-        if self.status == Status::Optimal {
+        if !ka.1 || (self.max_violation - other.max_violation).abs() <= 1e-8 {
             return self.objective < other.objective;
         }
         self.max_violation < other.max_violation
@@ -383,10 +518,25 @@ fn set_primal(solver: &mut Solver, lip: &Lip, x0: &[f64; NX], controls: &[[f64; 
     }
 }
 
-/// Preference between attempts: optimal, then infeasible (a least-violation point), then the rest.
+/// The step that goes on walking straight: the forward speed kept and the lateral sway mirrored
+/// (what the alternating stance asks for), in the heading frame, no turn. Per axis the foot goes
+/// at `p + g v` with `g = (c - 1)/(beta s)` (keeps `v`) or `(c + 1)/(beta s)` (flips it). It pads
+/// a shifted plan past the stored horizon.
+pub fn pace(lip: &Lip, x: &[f64; NX]) -> [f64; NU] {
+    let (sin, cos) = x[4].sin_cos();
+    let (lon, lat) = (cos * x[1] + sin * x[3], -sin * x[1] + cos * x[3]);
+    let (keep, flip) = ((lip.c - 1.0) / (lip.beta * lip.s), (lip.c + 1.0) / (lip.beta * lip.s));
+    let (d0, d1) = (keep * lon, flip * lat);
+    [x[0] + cos * d0 - sin * d1, x[2] + sin * d0 + cos * d1, 0.0]
+}
+
+/// Preference between attempts: optimal, then acceptable (converged to the looser level, which
+/// [`Planner::judge`] turns into optimal when the rolled-out plan confirms it), then infeasible
+/// (a least-violation point), then the rest.
 fn rank(s: Status) -> u8 {
     match s {
         Status::Optimal => 0,
+        Status::Acceptable => 1,
         Status::Infeasible => 1,
         Status::MaxIterations | Status::TimeLimit => 2,
         Status::NumericalError => 3,
