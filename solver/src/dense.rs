@@ -13,7 +13,9 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// `c = a^T b` where `a` is `p x m`, `b` is `p x n` (both column-major, so every entry is a
 /// dot product of two contiguous columns). With `acc`, adds to `c` instead of overwriting.
 pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64], acc: bool) {
-    if p == 0 {
+    // m == 0: `c` is empty (and `chunks_exact_mut(0)` would panic: found by the
+    // `solver_stage_data` fuzz target, a stage without states or controls next to rows)
+    if p == 0 || m == 0 {
         if !acc {
             c[..m * n].fill(0.0);
         }
@@ -197,5 +199,14 @@ mod tests {
         gemm_tn(&a, &a, 2, 3, 3, &mut d, false);
         assert_eq!(d[0], 17.0);
         assert_eq!(d[1 + 2 * 3], 2.0 * 3.0 + 5.0 * 6.0);
+    }
+
+    /// Found by the `solver_stage_data` fuzz target: an empty result panicked.
+    #[test]
+    fn products_with_an_empty_side_do_nothing() {
+        let a = [1.0, 2.0];
+        let mut c: [f64; 0] = [];
+        gemm_tn(&[], &a, 2, 0, 1, &mut c, false);
+        gemm_tn(&a, &[], 2, 1, 0, &mut c, true);
     }
 }
