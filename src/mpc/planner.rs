@@ -119,13 +119,12 @@ impl Default for PlannerOptions {
 }
 
 impl PlannerOptions {
-    /// Closed-loop use: the first optimal start wins, at most 150 iterations per cycle
-    /// (a few milliseconds at worst; deterministic, whatever the machine's load). On the
-    /// LIP plant's paper20 and cluttered20 suites 150 and 600 give the same Table I counts
-    /// within one run; the cycles that need more are infeasible ones, which then keep the
-    /// last feasible plan (see [`Planner::plan`]).
+    /// Closed-loop use: the first optimal start wins, at most 600 iterations per cycle
+    /// (a few milliseconds at worst; deterministic, whatever the machine's load). A smaller
+    /// budget shortens the tail of the cycle times but, with the plant disturbed, leaves more
+    /// cycles unsolved (150: a fall on paper20 env-02 with `--disturb --seed 1`, 600: none).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 150 }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600 }
     }
 }
 
