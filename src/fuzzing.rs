@@ -110,7 +110,7 @@ pub fn scenario_cycle(data: &[u8]) -> Result<Verdict, Violation> {
     let cfg = SuiteConfig::new(RobotParams::default(), MpcParams::default());
     let mut how = Vec::new();
     for name in CYCLE_PLANNERS {
-        let mut planner = planners::make(name, &cfg.robot, &cfg.mpc).map_err(|e| Violation(format!("{name}: {e}")))?;
+        let mut planner = planners::make(name, &cfg.robot, &cfg.mpc, &cfg.safe).map_err(|e| Violation(format!("{name}: {e}")))?;
         let mut plant = cfg.lip_plant(&scenario);
         let m = plant.measure();
         let ctx = PlanContext {
