@@ -80,7 +80,7 @@ fn lip_mpc_reaches_the_goal_on_three_paper20_maps_without_contact_or_fall() {
     }
 }
 
-/// `lip-mpc-safe` (default options: longer horizon, guide, soft DCBF, in-step rows) drives the
+/// `lip-mpc-safe` (default options: guide and in-step rows) drives the
 /// robot through a cluttered20 map where the paper's lip-mpc collides on the exact LIP.
 #[test]
 fn lip_mpc_safe_reaches_the_goal_on_a_cluttered_map_without_contact_or_fall() {

@@ -109,13 +109,11 @@ fn goes_around_an_obstacle_on_the_straight_line() {
 
 /// The paper's lip-mpc plus in-step CoM rows (`SafeOptions::paper()` with `in_step_samples`):
 /// on the map where lip-mpc grazes the inflated region within a step, the CoM now stays out at
-/// every simulated instant (the judge checks every 10 ms), for one and two samples per step.
-/// (With three, hard, under the realtime preset's 150 iterations, some cycles stop infeasible
-/// and the returned plan turns beyond `Omega_max`: a solver fallback matter, reported.)
+/// every simulated instant (the judge checks every 10 ms), for one to three samples per step.
 #[test]
 fn in_step_rows_keep_the_com_out_at_every_instant() {
     let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
-    for samples in 1..=2 {
+    for samples in 1..=3 {
         let mut cfg = exact();
         cfg.safe = SafeOptions { in_step_samples: samples, ..SafeOptions::paper() };
         let r = run(&s, "lip-mpc-safe", &cfg);

@@ -120,7 +120,8 @@ pub struct SafeArgs {
     /// lip-mpc-safe: grid resolution of the guide, m [default: 0.1].
     #[arg(long)]
     pub guide_resolution: Option<f64>,
-    /// lip-mpc-safe: exact L1 penalty of elastic DCBF and in-step rows, 0 = hard rows [default: 1e4].
+    /// lip-mpc-safe: exact L1 penalty of elastic DCBF and in-step rows (1e4 is a good weight),
+    /// 0 = hard rows [default: 0].
     #[arg(long)]
     pub soft_dcbf: Option<f64>,
     /// lip-mpc-safe: in-step CoM rows per obstacle and step, 0 = off [default: 2].

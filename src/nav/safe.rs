@@ -34,15 +34,17 @@ pub struct SafeOptions {
     pub guide: bool,
     /// Guide settings (clearance, look-ahead, grid). Defaults of [`GuideParams`].
     pub guide_params: GuideParams,
-    /// Exact L1 penalty of elastic DCBF and in-step rows; 0 keeps them hard.
-    /// Default [`SafeOptions::SOFT_DCBF`].
+    /// Exact L1 penalty of elastic DCBF and in-step rows; 0 keeps them hard. Default 0: measured
+    /// on both suites beside the guide, the soft rows rescued no run and added violating cycles
+    /// (and, without in-step rows, an entry) (README); [`SafeOptions::SOFT_DCBF`] is the weight
+    /// to turn them on with.
     pub soft_dcbf: f64,
     /// In-step CoM rows per obstacle and step; 0 is off. Default [`SafeOptions::IN_STEP_SAMPLES`].
     pub in_step_samples: usize,
 }
 
 impl SafeOptions {
-    /// Default L1 penalty of the soft obstacle rows: large against a cycle's cost (of order
+    /// L1 penalty for the soft obstacle rows when on: large against a cycle's cost (of order
     /// 1..100), so exact whenever the hard problem is feasible with multipliers below it; the
     /// solver's own elastic weight.
     pub const SOFT_DCBF: f64 = 1e4;
@@ -66,7 +68,7 @@ impl Default for SafeOptions {
             horizon: 3,
             guide: true,
             guide_params: GuideParams::default(),
-            soft_dcbf: SafeOptions::SOFT_DCBF,
+            soft_dcbf: 0.0,
             in_step_samples: SafeOptions::IN_STEP_SAMPLES,
         }
     }
@@ -145,8 +147,8 @@ mod tests {
         assert_eq!(SafeOptions::paper().mpc(&base), base);
         let d = SafeOptions::default();
         let m = d.mpc(&base);
-        assert_eq!((m.horizon, m.soft_dcbf, m.in_step_samples), (d.horizon, SafeOptions::SOFT_DCBF, SafeOptions::IN_STEP_SAMPLES));
-        assert!(d.guide && m.soft_dcbf > 0.0 && m.in_step_samples > 0);
+        assert_eq!((m.horizon, m.soft_dcbf, m.in_step_samples), (d.horizon, 0.0, SafeOptions::IN_STEP_SAMPLES));
+        assert!(d.guide && m.in_step_samples > 0);
         assert!(SafePlanner::new(&RobotParams::default(), &base, SafeOptions { horizon: 0, ..d }).is_err());
         let e = SafePlanner::new(&RobotParams::default(), &base, SafeOptions { soft_dcbf: f64::NAN, ..d }).err().unwrap();
         assert!(e.contains("mpc.soft_dcbf"), "{e}");
