@@ -12,7 +12,10 @@
 //!
 //! Warm: the solver alternates between the problem at `x_0` and at a slightly perturbed
 //! `x_0` (as the next planning cycle would see it), each warm solve starting from the other
-//! one's solution. Iterations and statuses go to stderr once per case. Besides criterion's
+//! one's solution. Shifted (LIP cases): solved at `x_0`, [`Solver::shift`]ed one stage, then
+//! warm on the next step's problem (`x_0` moved by the solution's first step, the other stance
+//! foot), as the receding horizon does at every touchdown; each timed run starts from a copy
+//! of the shifted solver. Iterations and statuses go to stderr once per case. Besides criterion's
 //! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
 //! `target/bench-summary.md`. Run: `cargo bench --bench solve`.
 
@@ -47,6 +50,8 @@ struct Row {
     runs: usize,
     /// stages `N + 1`, for the cost per iteration and stage
     stages: usize,
+    /// warm start of the next step's problem from the shifted solution: µs and iterations
+    ours_shift: Option<(f64, usize)>,
 }
 
 fn ipopt_options() -> IpoptOptions {
@@ -115,6 +120,7 @@ fn run_case<P: StageProblem>(
     case: &str,
     pa: &P,
     pb: &P,
+    next: Option<&P>,
     guess: &[Vec<f64>],
     settings: Settings,
     summary: Option<&mut Vec<Row>>,
@@ -128,6 +134,15 @@ fn run_case<P: StageProblem>(
         s.solve(pa)
     };
     let mut ipopt = IpoptSolver::new(pa, &ipopt_options()).expect("IPOPT problem");
+    // shifted: solved at `pa`, shifted one stage, then warm on the next step's problem
+    let shifted = next.map(|pn| {
+        let mut prepared = ours.clone();
+        cold(&mut prepared);
+        prepared.shift();
+        let info = prepared.clone().solve_warm(pn);
+        eprintln!("{case}: ours shifted warm {} it {}", info.iterations, info.status.as_str());
+        (prepared, pn, info.iterations)
+    });
 
     // once, outside timing: iterations and statuses
     let info_cold = cold(&mut ours);
@@ -165,6 +180,11 @@ fn run_case<P: StageProblem>(
     };
     cold(&mut ours);
     group.bench_function(BenchmarkId::new("ours", "warm"), |b| b.iter(|| warm(&mut ours)));
+    if let Some((prepared, pn, _)) = &shifted {
+        group.bench_function(BenchmarkId::new("ours", "shifted"), |b| {
+            b.iter_batched(|| prepared.clone(), |mut s| s.solve_warm(*pn), criterion::BatchSize::SmallInput)
+        });
+    }
     group.bench_function(BenchmarkId::new("ipopt", "cold"), |b| {
         b.iter(|| ipopt.solve(pa, Some(guess), None).expect("IPOPT solve"))
     });
@@ -177,6 +197,17 @@ fn run_case<P: StageProblem>(
         cold(&mut ours);
         let (warm_us, runs_w) = median_us(|| {
             warm(&mut ours);
+        });
+        let ours_shift = shifted.as_ref().map(|(prepared, pn, it)| {
+            let mut times = Vec::with_capacity(200);
+            for _ in 0..200 {
+                let mut s = prepared.clone();
+                let t = Instant::now();
+                s.solve_warm(*pn);
+                times.push(t.elapsed().as_secs_f64() * 1e6);
+            }
+            times.sort_by(|a, b| a.total_cmp(b));
+            (times[times.len() / 2], *it)
         });
         let (ipopt_us, runs_i) = median_us(|| {
             ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
@@ -191,6 +222,7 @@ fn run_case<P: StageProblem>(
             ipopt_iter: ip.iterations,
             runs: runs_c.min(runs_w).min(runs_i),
             stages: n + 1,
+            ours_shift,
         });
     }
 }
@@ -214,7 +246,16 @@ fn lip_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), n: us
     let mut guess = Vec::new();
     cold_guess(&Lip::new(&robot), &x0, map.goal, &mpc, &mut guess);
     let guess: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
-    run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, &guess, Planner::default_settings(), rows);
+    // the next step's problem: x_0 moved by the solution's first step, the other stance foot
+    let mut first = Solver::new(&pa, Planner::default_settings()).expect("solver fits the problem");
+    for (k, u) in guess.iter().enumerate() {
+        first.set_u(k, u);
+    }
+    first.solve(&pa);
+    let u0: [f64; 3] = first.u(0).try_into().expect("nu = 3");
+    let mut pn = pa.clone();
+    pn.set(&Lip::new(&robot).step(&x0, &u0), stance.other(), map.goal, &obs);
+    run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, Some(&pn), &guess, Planner::default_settings(), rows);
 }
 
 /// DD-MPC case at N = 3 with the map's obstacles; guess: mid speed, no turn.
@@ -229,7 +270,7 @@ fn ddmpc_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), row
     pb.set(xb, map.goal, &map.obstacles);
     let guess = vec![vec![0.5 * (mpc.vx[0] + mpc.vx[1]), 0.0]; mpc.horizon];
     // the DD-MPC planner's own settings: the solver's defaults
-    run_case(c, &format!("ddmpc N={} obs={}", mpc.horizon, map.obstacles.len()), &pa, &pb, &guess, Settings::default(), rows);
+    run_case(c, &format!("ddmpc N={} obs={}", mpc.horizon, map.obstacles.len()), &pa, &pb, None, &guess, Settings::default(), rows);
 }
 
 fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
@@ -238,12 +279,12 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | ours cold µs per iteration and stage | runs (min) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|---:|\n");
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | ours shifted µs (iterations) | ours cold µs per iteration and stage | runs (min) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {:.2} | {} |",
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} | {:.2} | {} |",
             r.case,
             r.ours_cold_us,
             r.ours_warm_us,
@@ -253,6 +294,7 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
             r.ours_cold_iter,
             r.ours_warm_iter,
             r.ipopt_iter,
+            r.ours_shift.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,
             r.runs,
         );
