@@ -228,8 +228,11 @@ impl Solver {
             condense_rows(&mut self.ws.stages, if pc { 0.0 } else { self.mu });
             // inertia correction: IPOPT's delta_w schedule
             let mut delta = 0.0_f64;
+            build_reduced(&mut self.ws.stages, delta);
             loop {
-                build_reduced(&mut self.ws.stages, delta);
+                if delta > 0.0 {
+                    regularise(&mut self.ws.stages, delta);
+                }
                 if riccati::factor(&mut self.ws.stages).is_ok() {
                     break;
                 }
@@ -685,7 +688,7 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
         let ng = st.dims.ng;
-        st.hred.copy_from_slice(&st.hess);
+        st.hbase.copy_from_slice(&st.hess);
         let r = &st.rows;
         if ng > 0 {
             for (wcol, gcol) in st.wg.chunks_exact_mut(ng).zip(st.gjac.chunks_exact(ng)) {
@@ -693,12 +696,23 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
                     *w = sigma * g;
                 }
             }
-            gemm_tn_sym_acc(&st.gjac, &st.wg, ng, nz, &mut st.hred);
+            gemm_tn_sym_acc(&st.gjac, &st.wg, ng, nz, &mut st.hbase);
         }
         for j in ng..r.m {
             let idx = r.bidx[j - ng];
-            st.hred[idx + idx * nz] += r.sigma[j];
+            st.hbase[idx + idx * nz] += r.sigma[j];
         }
+    }
+    regularise(stages, delta);
+    build_rhs(stages);
+}
+
+/// `hred = hbase + delta I` (kept in `hkeep` for the refinement): all an inertia-correction
+/// retry has to redo before factorising again.
+fn regularise(stages: &mut [Stage], delta: f64) {
+    for st in stages.iter_mut() {
+        let nz = st.dims.nz();
+        st.hred.copy_from_slice(&st.hbase);
         if delta > 0.0 {
             for a in 0..nz {
                 st.hred[a + a * nz] += delta;
@@ -706,7 +720,6 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
         }
         st.hkeep.copy_from_slice(&st.hred);
     }
-    build_rhs(stages);
 }
 
 /// `qred = grad + G^T (lam + Sigma c)`: the only part of the reduced system that depends on

@@ -137,6 +137,9 @@ pub struct Stage {
     pub v: Vec<f64>,
     pub defect: Vec<f64>,
     pub tmp: Vec<f64>,
+    /// `H + G^T Sigma G` before the regularisation `delta_w I`: an inertia-correction retry
+    /// only changes `delta_w`, so the rows are folded once per iteration
+    pub hbase: Vec<f64>,
     /// iterative refinement: `hred` before factorisation and saved right-hand sides
     pub hkeep: Vec<f64>,
     pub qsave: Vec<f64>,
@@ -189,6 +192,7 @@ impl Stage {
             v: vec![0.0; nx_next],
             defect: vec![0.0; nx_next],
             tmp: vec![0.0; nz.max(nx_next)],
+            hbase: vec![0.0; nz * nz],
             hkeep: vec![0.0; nz * nz],
             qsave: z(),
             dsave: vec![0.0; nx_next],
