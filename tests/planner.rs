@@ -2,11 +2,12 @@
 //! refusal of bad requests, and robustness near the goal.
 
 use lipmpc::lip::{Lip, Stance};
-use lipmpc::mpc::{evaluate, PlanRequest, Planner};
+use lipmpc::mpc::planner::{cold_guess, PlannerOptions};
+use lipmpc::mpc::{evaluate, MpcProblem, PlanRequest, Planner};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
 use lipmpc::scenario::Scenario;
-use stageipm::Status;
+use stageipm::{Settings, Solver, StageProblem, Status};
 use std::path::Path;
 
 /// The request as a problem file, to reproduce a failure with `lipmpc solve`.
@@ -140,4 +141,113 @@ fn no_numerical_error_near_the_goal() {
         *counts.entry(plan.status_str()).or_insert(0) += 1;
     }
     eprintln!("near-goal statuses: {counts:?}");
+}
+
+/// paper20/env-03, 0.63 m from the goal at full speed: the heading term's infimum lies at the
+/// goal itself, where `atan2` is not differentiable, so there is no regular optimum and the
+/// multipliers grow without bound (every start and barrier rule ran to its limit).
+fn near_goal_degenerate() -> (MpcProblem, [f64; 5], Stance, [f64; 2]) {
+    let m = Scenario::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20/env-03.json"))).unwrap();
+    let state = [9.543511847398486, 0.43380379466012287, 9.568869653418373, 0.7057991063001935, 0.7568375702850125];
+    let mut p = MpcProblem::new(&RobotParams::default(), &MpcParams::default()).unwrap();
+    p.set(&state, Stance::Left, m.goal, &m.obstacles);
+    (p, state, Stance::Left, m.goal)
+}
+
+#[test]
+fn a_solve_without_progress_stops_as_stalled_at_a_feasible_point() {
+    let (p, state, _, goal) = near_goal_degenerate();
+    let mut guess = Vec::new();
+    cold_guess(p.lip(), &state, goal, &MpcParams::default(), &mut guess);
+    let run = |stall_iter: usize| {
+        let settings = Settings { stall_iter, max_iter: 200, ..Planner::default_settings() };
+        let mut s = Solver::new(&p, settings).unwrap();
+        for (k, u) in guess.iter().enumerate() {
+            s.set_u(k, u);
+        }
+        s.solve(&p)
+    };
+    let stalled = run(30);
+    assert_eq!(stalled.status, Status::Stalled, "{stalled:?}");
+    assert!(stalled.iterations < 200, "{stalled:?}");
+    assert!(stalled.primal_infeasibility <= 1e-8, "{stalled:?}");
+    let unlimited = run(0);
+    assert_eq!(unlimited.status, Status::MaxIterations, "{unlimited:?}");
+    assert_eq!(unlimited.iterations, 200);
+}
+
+#[test]
+fn a_realtime_cycle_without_an_optimum_settles_on_a_plan_meeting_every_row() {
+    let (_, state, stance, goal) = near_goal_degenerate();
+    let m = map("env-03.json");
+    let req = PlanRequest { state, stance, goal, obstacles: m.obstacles.clone() };
+    let second_cycle = |options: PlannerOptions| {
+        let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+        planner.set_options(options);
+        planner.plan(&req).unwrap();
+        planner.plan(&req).unwrap()
+    };
+    let realtime = second_cycle(PlannerOptions::realtime());
+    assert_eq!(realtime.status_str(), "max_iterations");
+    assert!(realtime.max_violation <= 1e-6, "{realtime:?}");
+    let retried = second_cycle(PlannerOptions { cold_retry: true, ..PlannerOptions::realtime() });
+    // the warm start alone, against the warm start and every cold start up to the budget
+    assert!(realtime.iterations < 200, "{} iterations", realtime.iterations);
+    assert!(retried.iterations > 2 * realtime.iterations, "{} vs {}", retried.iterations, realtime.iterations);
+}
+
+/// Walking at 0.6 m/s straight at a circle 0.9 m ahead, which the turning rate and `vx_min`
+/// cannot avoid in time: the DCBF rows admit no plan.
+fn blocked() -> (MpcProblem, PlanRequest) {
+    let state = [0.0, 0.6, 0.0, 0.2, 0.0];
+    let req = PlanRequest { state, stance: Stance::Left, goal: [10.0, 0.0], obstacles: vec![Obstacle::Circle { center: [1.2, 0.0], radius: 0.3 }] };
+    let mut p = MpcProblem::new(&RobotParams::default(), &MpcParams::default()).unwrap();
+    p.set(&req.state, req.stance, req.goal, &req.obstacles);
+    (p, req)
+}
+
+#[test]
+fn an_elastic_start_reaches_the_least_violation_point_of_the_fallback() {
+    let (p, req) = blocked();
+    let mut guess = Vec::new();
+    cold_guess(p.lip(), &req.state, req.goal, &MpcParams::default(), &mut guess);
+    let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
+    for (k, u) in guess.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    let fallback = s.solve(&p);
+    assert_eq!(fallback.status, Status::Infeasible, "{fallback:?}");
+    assert!(fallback.elastic && fallback.primal_infeasibility > 1e-3, "{fallback:?}");
+    let point: Vec<f64> = (0..p.horizon()).flat_map(|k| s.u(k).to_vec()).collect();
+    // the same problem again, warm and straight to the elastic problem
+    s.settings_mut().elastic_start = true;
+    let again = s.solve_warm(&p);
+    assert_eq!(again.status, Status::Infeasible, "{again:?}");
+    assert!(again.elastic);
+    assert!(again.iterations < fallback.iterations, "{} vs {}", again.iterations, fallback.iterations);
+    assert!((again.primal_infeasibility - fallback.primal_infeasibility).abs() <= 1e-6, "{again:?} vs {fallback:?}");
+    let point2: Vec<f64> = (0..p.horizon()).flat_map(|k| s.u(k).to_vec()).collect();
+    for (a, b) in point.iter().zip(&point2) {
+        assert!((a - b).abs() <= 1e-4, "{point:?} vs {point2:?}");
+    }
+    // cold, straight to the elastic problem: the same verdict
+    for (k, u) in guess.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    let cold = s.solve(&p);
+    assert_eq!(cold.status, Status::Infeasible, "{cold:?}");
+    assert!((cold.primal_infeasibility - fallback.primal_infeasibility).abs() <= 1e-6, "{cold:?} vs {fallback:?}");
+}
+
+#[test]
+fn a_second_infeasible_cycle_in_a_row_starts_elastic_and_settles() {
+    let (_, req) = blocked();
+    let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    planner.set_options(PlannerOptions::realtime());
+    let first = planner.plan(&req).unwrap();
+    assert_eq!(first.status, Status::Infeasible, "{first:?}");
+    let second = planner.plan(&req).unwrap();
+    assert_eq!(second.status, Status::Infeasible, "{second:?}");
+    assert!((second.max_violation - first.max_violation).abs() <= 1e-6, "{second:?} vs {first:?}");
+    assert!(second.iterations * 4 < first.iterations, "{} vs {}", second.iterations, first.iterations);
 }

@@ -12,6 +12,9 @@ pub enum Status {
     Infeasible,
     /// Iteration limit reached; the iterate is the last accepted one.
     MaxIterations,
+    /// No progress: the KKT error did not halve within `Settings::stall_iter` iterations; the
+    /// iterate is the last accepted one (Clarabel's "insufficient progress").
+    Stalled,
     /// Wall-time limit reached; the iterate is the last accepted one.
     TimeLimit,
     /// NaN/inf in data or evaluations, or a step that could not be computed.
@@ -26,6 +29,7 @@ impl Status {
             Status::Acceptable => "acceptable",
             Status::Infeasible => "infeasible",
             Status::MaxIterations => "max_iterations",
+            Status::Stalled => "stalled",
             Status::TimeLimit => "time_limit",
             Status::NumericalError => "numerical_error",
         }

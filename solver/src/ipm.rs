@@ -66,11 +66,12 @@ impl Solver {
     fn run<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool) -> Info {
         let start = Instant::now();
         let mut info = Info::default();
-        let outcome = self.prepare(p, warm).and_then(|_| {
+        let elastic_start = self.settings.elastic_start && self.settings.elastic_fallback;
+        let outcome = self.prepare(p, warm, elastic_start).and_then(|_| {
             let mu0 = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
             self.mu = mu0;
             self.nu = 1.0;
-            Ok(self.iterate(p, start, &mut info.iterations))
+            Ok(if elastic_start { Outcome::LooksInfeasible } else { self.iterate(p, start, &mut info.iterations) })
         });
         let mut status = match outcome {
             Ok(Outcome::Done(s)) => s,
@@ -79,7 +80,7 @@ impl Solver {
         };
         if outcome == Ok(Outcome::LooksInfeasible) && self.settings.elastic_fallback {
             info.elastic = true;
-            status = self.elastic_resolve(p, start, &mut info.iterations);
+            status = self.elastic_resolve(p, start, &mut info.iterations, elastic_start);
         }
         self.has_iterate = !matches!(outcome, Err(_));
         self.fill_info(p, &mut info, status, start);
@@ -87,9 +88,11 @@ impl Solver {
         info
     }
 
-    /// Loads bounds and row kinds, sets `x_0`, builds the starting point.
-    fn prepare<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool) -> Result<(), Status> {
-        if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, None) {
+    /// Loads bounds and row kinds (every row elastic with `elastic`), sets `x_0`, builds the
+    /// starting point.
+    fn prepare<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool, elastic: bool) -> Result<(), Status> {
+        let rows = elastic.then_some(self.settings.elastic_penalty);
+        if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, rows) {
             return Err(Status::NumericalError);
         }
         for st in self.ws.stages.iter_mut().filter(|st| st.any_fixed) {
@@ -142,6 +145,8 @@ impl Solver {
                     if r.soft[i] {
                         let tmin = (r.g[i] + r.s[i]).max(0.0);
                         r.t[i] = r.t[i].max(floor).max(tmin);
+                        // an elastic row's multiplier stays below its penalty (l1 + l2 t = lam + zeta)
+                        r.lam[i] = r.lam[i].min(r.l1[i] + r.l2[i] * r.t[i]).max(mu / r.s[i]);
                         r.zeta[i] = r.zeta[i].max(mu / r.t[i]);
                     } else {
                         r.t[i] = 0.0;
@@ -170,6 +175,8 @@ impl Solver {
         let mut strategy = set.mu_strategy;
         let mut short_steps = 0usize;
         let mut acceptable = 0usize;
+        // progress test: the KKT error to beat, and the iteration that set it
+        let (mut progress_best, mut progress_at) = (f64::INFINITY, *iters);
         loop {
             let mut err = errors(&self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
@@ -188,6 +195,12 @@ impl Solver {
                 }
             } else {
                 acceptable = 0;
+            }
+            // (only at feasible points: the infeasibility test covers the others)
+            if err.primal > set.tol_primal || err.kkt(false) <= 0.5 * progress_best {
+                (progress_best, progress_at) = (err.kkt(false), *iters);
+            } else if set.stall_iter > 0 && *iters - progress_at >= set.stall_iter {
+                return Outcome::Done(Status::Stalled);
             }
             // barrier update (possibly several in a row, as IPOPT)
             match strategy {
@@ -471,20 +484,24 @@ impl Solver {
 
     /// Re-solves with every row elastic (exact L1 penalty) from the current iterate, then
     /// classifies against the user's own row kinds.
-    fn elastic_resolve<P: StageProblem + ?Sized>(&mut self, p: &P, start: Instant, iters: &mut usize) -> Status {
+    /// With `prepared`, the rows are elastic already and the starting point is built
+    /// ([`Settings::elastic_start`](crate::Settings::elastic_start)).
+    fn elastic_resolve<P: StageProblem + ?Sized>(&mut self, p: &P, start: Instant, iters: &mut usize, prepared: bool) -> Status {
         let w = self.settings.elastic_penalty;
-        if !self.ws.load_rows(p, Some(w)) || !eval_values(p, &mut self.ws.stages, false) {
-            return Status::NumericalError;
-        }
         let push = self.settings.bound_push;
-        self.mu = self.mu.max(1e-2);
-        for st in self.ws.stages.iter_mut() {
-            let r = &mut st.rows;
-            for i in 0..r.m {
-                let lam = r.lam[i];
-                init_row(r, i, push, self.mu);
-                // not `clamp`: it panics when mu / s > w / 2 (small elastic_penalty or bound_push)
-                r.lam[i] = lam.min(0.5 * w).max(self.mu / r.s[i]);
+        if !prepared {
+            if !self.ws.load_rows(p, Some(w)) || !eval_values(p, &mut self.ws.stages, false) {
+                return Status::NumericalError;
+            }
+            self.mu = self.mu.max(1e-2);
+            for st in self.ws.stages.iter_mut() {
+                let r = &mut st.rows;
+                for i in 0..r.m {
+                    let lam = r.lam[i];
+                    init_row(r, i, push, self.mu);
+                    // not `clamp`: it panics when mu / s > w / 2 (small elastic_penalty or bound_push)
+                    r.lam[i] = lam.min(0.5 * w).max(self.mu / r.s[i]);
+                }
             }
         }
         // the all-elastic problem is feasible by construction: slow progress there is not
@@ -1098,7 +1115,7 @@ impl Solver {
     #[doc(hidden)]
     pub fn debug_newton_step<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
         self.settings.mu_init = mu;
-        self.prepare(p, false)?;
+        self.prepare(p, false, false)?;
         self.debug_step(p, mu, delta)
     }
 
@@ -1108,7 +1125,7 @@ impl Solver {
     #[doc(hidden)]
     pub fn debug_newton_step_warm<P: StageProblem + ?Sized>(&mut self, p: &P, mu: f64, delta: f64) -> Result<(), Status> {
         self.settings.mu_init_warm = mu;
-        self.prepare(p, true)?;
+        self.prepare(p, true, false)?;
         self.debug_step(p, mu, delta)
     }
 

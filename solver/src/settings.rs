@@ -82,9 +82,19 @@ pub struct Settings {
     pub elastic_fallback: bool,
     /// L1 penalty used by the elastic fallback. Default 1e4.
     pub elastic_penalty: f64,
+    /// Skip the hard phase: solve the all-elastic problem straight away (then classify as the
+    /// fallback does), for a problem expected to be infeasible, e.g. the next in a sequence
+    /// whose last one was. With a warm start the stored rows' slacks and multipliers carry
+    /// over. Needs `elastic_fallback`. Default false.
+    pub elastic_start: bool,
     /// Iterations without progress in primal infeasibility (with tiny steps) after which the
     /// hard problem is declared locally infeasible. Default 8.
     pub infeasible_stall_iter: usize,
+    /// Stop with [`crate::Status::Stalled`] when, at primal-feasible points (`tol_primal`), the
+    /// KKT error has not halved within this many iterations (0: never). For problems without a regular optimum, e.g. an infimum at a point
+    /// where the cost is not differentiable: the multipliers grow without bound and more
+    /// iterations only cost time. Default 0 (off, as IPOPT).
+    pub stall_iter: usize,
     /// Iterative-refinement steps of each Newton step against the unfactorised reduced
     /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
     pub refinement_steps: usize,
@@ -159,7 +169,9 @@ impl Default for Settings {
             bound_push: 1e-2,
             elastic_fallback: true,
             elastic_penalty: 1e4,
+            elastic_start: false,
             infeasible_stall_iter: 8,
+            stall_iter: 0,
             refinement_steps: 1,
             polish: true,
             verbose: false,

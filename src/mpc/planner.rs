@@ -50,12 +50,12 @@ impl Plan {
         self.controls.iter().map(|u| u[2])
     }
 
-    /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`) and
-    /// `acceptable` (only when the rolled-out plan does not confirm it) are not in the spec's
-    /// list and are reported as `max_iterations`: all mean "stopped early".
+    /// Spec §4's status name. `time_limit` (only with a finite `Settings::time_limit`),
+    /// `stalled` and `acceptable` (only when the rolled-out plan does not confirm it) are not in
+    /// the spec's list and are reported as `max_iterations`: all mean "stopped early".
     pub fn status_str(&self) -> &'static str {
         match self.status {
-            Status::TimeLimit | Status::Acceptable => Status::MaxIterations.as_str(),
+            Status::TimeLimit | Status::Stalled | Status::Acceptable => Status::MaxIterations.as_str(),
             s => s.as_str(),
         }
     }
@@ -87,6 +87,9 @@ pub struct Planner {
     solver: Option<Solver>,
     /// Stance of the warm start in `buf.previous`, if there is one.
     previous: Option<Stance>,
+    /// The previous plan is a least-violation point (status infeasible): this cycle's warm
+    /// start goes straight to the elastic problem ([`stageipm::Settings::elastic_start`]).
+    previous_infeasible: bool,
     guesses: Vec<Vec<[f64; NU]>>,
     options: PlannerOptions,
     /// Steps begun since `buf.kept` was planned (stance changes between cycles), if there is one.
@@ -110,11 +113,19 @@ pub struct PlannerOptions {
     /// it, and each solve gets what is left as its iteration limit. Unlike a time budget it
     /// keeps runs deterministic. Default: none (`usize::MAX`).
     pub iteration_budget: usize,
+    /// When the warm start ends without an optimum, try the cold starts. Default true. When
+    /// false, the cycle ends with the warm start when it stops early with a plan meeting every
+    /// row (the last feasible plan, shifted, when it still holds, else its own point), or when
+    /// it is infeasible for the second cycle in a row (its least-violation point). These are
+    /// the cycles that cost the most time, where more starts rarely help: near the goal the cost
+    /// has no regular minimum, and a run of infeasible cycles is a robot in a tight spot. The
+    /// first infeasible cycle still tries the cold starts: they often find a feasible plan.
+    pub cold_retry: bool,
 }
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { multistart: true, time_budget: f64::INFINITY, iteration_budget: usize::MAX }
+        PlannerOptions { multistart: true, time_budget: f64::INFINITY, iteration_budget: usize::MAX, cold_retry: true }
     }
 }
 
@@ -124,7 +135,7 @@ impl PlannerOptions {
     /// budget shortens the tail of the cycle times but, with the plant disturbed, leaves more
     /// cycles unsolved (150: a fall on paper20 env-02 with `--disturb --seed 1`, 600: none).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600 }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600, cold_retry: false }
     }
 }
 
@@ -149,6 +160,7 @@ impl Planner {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
             mu_strategy: MuStrategy::PredictorCorrector,
+            stall_iter: 30,
             ..Settings::default()
         }
     }
@@ -163,6 +175,7 @@ impl Planner {
             settings,
             solver: None,
             previous: None,
+            previous_infeasible: false,
             guesses: Vec::new(),
             options: PlannerOptions::default(),
             kept_age: None,
@@ -196,6 +209,7 @@ impl Planner {
     /// Forgets the last solution: the next cycle starts cold.
     pub fn reset(&mut self) {
         self.previous = None;
+        self.previous_infeasible = false;
         self.kept_age = None;
         self.last_stance = None;
     }
@@ -265,6 +279,8 @@ impl Planner {
             solver.settings_mut().max_iter = max_iter.min(iter_budget);
         }
 
+        // the last plan was a least-violation point: the warm start goes straight to the elastic problem
+        let elastic_start = self.previous.is_some() && self.previous_infeasible;
         if let Some(stance) = self.previous.take() {
             // Same step: the previous solution as is. Next step: shifted, last control kept.
             let shifted = stance != req.stance;
@@ -276,10 +292,31 @@ impl Planner {
             self.buf.start.clear();
             self.buf.start.extend((0..n).map(|k| prev[if shifted { (k + 1).min(n - 1) } else { k }]));
             set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
+            solver.settings_mut().elastic_start = elastic_start;
             let a = self.attempt(req, true, &mut iterations, &mut solve_time);
             self.keep(&mut best, a);
         }
-        if best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
+        // without full cold retries: an early stop with a plan that meets every row settles the
+        // cycle, and so does a second infeasible cycle in a row
+        let mut fell_back = false;
+        let settled = match best.as_mut() {
+            Some(a) if !self.options.cold_retry => match a.status {
+                Status::Infeasible => elastic_start,
+                Status::MaxIterations | Status::Stalled | Status::TimeLimit => {
+                    let stopped = *a;
+                    fell_back = self.fallback(req, a);
+                    if fell_back && a.max_violation > FEASIBILITY_TOL {
+                        // the padding of the fallback violates a row: undo, try the cold starts
+                        std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
+                        (*a, fell_back) = (stopped, false);
+                    }
+                    a.max_violation <= FEASIBILITY_TOL
+                }
+                _ => false,
+            },
+            _ => false,
+        };
+        if !settled && best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
             // First with the given settings, then with the monotone barrier rule (the most
             // robust; with multistart always, since the two rules reach different local optima
@@ -323,7 +360,7 @@ impl Planner {
             let ev = self.evaluate(req, false);
             best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation };
         }
-        let fallback = self.fallback(req, &mut best);
+        let fallback = fell_back || self.fallback(req, &mut best);
         let buf = &mut self.buf;
         if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
             buf.kept.clear();
@@ -334,6 +371,7 @@ impl Planner {
             buf.previous.clear();
             buf.previous.extend_from_slice(&buf.best);
             self.previous = Some(req.stance);
+            self.previous_infeasible = best.status == Status::Infeasible;
         }
         out.controls.clear();
         out.controls.extend_from_slice(&buf.best);
@@ -366,7 +404,7 @@ impl Planner {
     /// meet every row (see [`Planner::plan`]). Returns whether it did.
     fn fallback(&mut self, req: &PlanRequest, best: &mut Attempt) -> bool {
         let n = self.mpc.horizon;
-        if !matches!(best.status, Status::MaxIterations | Status::TimeLimit) {
+        if !matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit) {
             return false;
         }
         let Some(age) = self.kept_age.filter(|&a| a < n) else { return false };
@@ -396,6 +434,7 @@ impl Planner {
     /// the whole primal-dual iterate), judged on the rolled-out controls.
     fn attempt(&mut self, req: &PlanRequest, warm: bool, iterations: &mut usize, time: &mut f64) -> Attempt {
         let info = self.guarded_solve(warm);
+        self.solver.as_mut().expect("sized").settings_mut().elastic_start = false;
         *iterations += info.iterations;
         *time += info.solve_time;
         let mut a = self.judge(req, &info);
@@ -475,7 +514,7 @@ impl Planner {
             // hard problem has no solution near it; the plan is the least-violating (safest) one
             Status::Optimal | Status::Acceptable if !feasible && self.mpc.soft_dcbf > 0.0 => Status::Infeasible,
             Status::Optimal if !feasible => Status::NumericalError,
-            Status::Acceptable | Status::NumericalError | Status::MaxIterations if acceptable => Status::Optimal,
+            Status::Acceptable | Status::NumericalError | Status::MaxIterations | Status::Stalled if acceptable => Status::Optimal,
             s => s,
         };
         Attempt { status, objective: ev.objective, max_violation: ev.max_violation }
@@ -543,7 +582,7 @@ fn rank(s: Status) -> u8 {
         Status::Optimal => 0,
         Status::Acceptable => 1,
         Status::Infeasible => 1,
-        Status::MaxIterations | Status::TimeLimit => 2,
+        Status::MaxIterations | Status::Stalled | Status::TimeLimit => 2,
         Status::NumericalError => 3,
     }
 }

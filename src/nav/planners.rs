@@ -155,7 +155,7 @@ impl NavPlanner for DdMpcPlanner {
                 Status::Optimal => 0,
                 Status::Acceptable => 1,
                 Status::Infeasible => 1,
-                Status::MaxIterations | Status::TimeLimit => 2,
+                Status::MaxIterations | Status::Stalled | Status::TimeLimit => 2,
                 Status::NumericalError => 3,
             };
             best = Some(match best {
