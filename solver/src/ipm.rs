@@ -14,6 +14,8 @@ use crate::workspace::Stage;
 
 /// `kappa_Sigma` of IPOPT: keeps each row multiplier within a factor of `mu / s`.
 const KAPPA_SIGMA: f64 = 1e10;
+/// Primal residual below which an iterate counts for the progress test (`Settings::stall_iter`).
+const NEARLY_FEASIBLE: f64 = 1e-4;
 /// Scaling threshold of the optimality error (IPOPT's `s_max`).
 const S_MAX: f64 = 100.0;
 /// Filter margins and switching-condition exponents (IPOPT's defaults).
@@ -175,8 +177,9 @@ impl Solver {
         let mut strategy = set.mu_strategy;
         let mut short_steps = 0usize;
         let mut acceptable = 0usize;
-        // progress test: the KKT error to beat, and the iteration that set it
-        let (mut progress_best, mut progress_at) = (f64::INFINITY, *iters);
+        // progress test at nearly feasible points: the KKT error to beat, and the number of such
+        // iterations since it was set
+        let (mut progress_best, mut no_progress) = (f64::INFINITY, 0usize);
         loop {
             let mut err = errors(&self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
@@ -196,11 +199,16 @@ impl Solver {
             } else {
                 acceptable = 0;
             }
-            // (only at feasible points: the infeasibility test covers the others)
-            if err.primal > set.tol_primal || err.kkt(false) <= 0.5 * progress_best {
-                (progress_best, progress_at) = (err.kkt(false), *iters);
-            } else if set.stall_iter > 0 && *iters - progress_at >= set.stall_iter {
-                return Outcome::Done(Status::Stalled);
+            // (the infeasibility test covers the other points)
+            if err.primal <= NEARLY_FEASIBLE {
+                if err.kkt(false) <= 0.5 * progress_best {
+                    (progress_best, no_progress) = (err.kkt(false), 0);
+                } else {
+                    no_progress += 1;
+                    if set.stall_iter > 0 && no_progress >= set.stall_iter {
+                        return Outcome::Done(Status::Stalled);
+                    }
+                }
             }
             // barrier update (possibly several in a row, as IPOPT)
             match strategy {
@@ -803,14 +811,12 @@ fn recover_row_steps(stages: &mut [Stage], mu: f64) {
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
         let ng = st.dims.ng;
+        // G dz by columns (G is column-major)
+        gemv_n(&st.gjac, &st.dz, ng, nz, &mut st.rowy, false);
         let r = &mut st.rows;
         for i in 0..r.m {
             let gdz = if i < ng {
-                let mut v = 0.0;
-                for a in 0..nz {
-                    v += st.gjac[i + a * ng] * st.dz[a];
-                }
-                v
+                st.rowy[i]
             } else {
                 let b = i - ng;
                 r.bsign[b] * st.dz[r.bidx[b]]

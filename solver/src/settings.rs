@@ -90,8 +90,8 @@ pub struct Settings {
     /// Iterations without progress in primal infeasibility (with tiny steps) after which the
     /// hard problem is declared locally infeasible. Default 8.
     pub infeasible_stall_iter: usize,
-    /// Stop with [`crate::Status::Stalled`] when, at primal-feasible points (`tol_primal`), the
-    /// KKT error has not halved within this many iterations (0: never). For problems without a regular optimum, e.g. an infimum at a point
+    /// Stop with [`crate::Status::Stalled`] after this many iterations at nearly feasible points
+    /// (dynamics and rows within 1e-4) that did not halve the KKT error of such points (0: never). For problems without a regular optimum, e.g. an infimum at a point
     /// where the cost is not differentiable: the multipliers grow without bound and more
     /// iterations only cost time. Default 0 (off, as IPOPT).
     pub stall_iter: usize,

@@ -111,7 +111,8 @@ pub struct Stage {
     pub fval: Vec<f64>,
     pub fjac: Vec<f64>,
     pub gjac: Vec<f64>,
-    /// scratch of the row folding: `Sigma G` (ng x nz) and `lam + Sigma c` (ng)
+    /// scratch of the row folding: `Sigma G` (ng x nz) and `lam + Sigma c` (ng); `rowy` is also
+    /// `G dz` when the row steps are recovered
     pub wg: Vec<f64>,
     pub rowy: Vec<f64>,
     // at the trial point

@@ -298,19 +298,11 @@ impl Planner {
         }
         // without full cold retries: an early stop with a plan that meets every row settles the
         // cycle, and so does a second infeasible cycle in a row
-        let mut fell_back = false;
-        let settled = match best.as_mut() {
+        let settled = match best.as_ref() {
             Some(a) if !self.options.cold_retry => match a.status {
                 Status::Infeasible => elastic_start,
                 Status::MaxIterations | Status::Stalled | Status::TimeLimit => {
-                    let stopped = *a;
-                    fell_back = self.fallback(req, a);
-                    if fell_back && a.max_violation > FEASIBILITY_TOL {
-                        // the padding of the fallback violates a row: undo, try the cold starts
-                        std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
-                        (*a, fell_back) = (stopped, false);
-                    }
-                    a.max_violation <= FEASIBILITY_TOL
+                    a.max_violation <= FEASIBILITY_TOL || self.fallback_plan(req).is_some_and(|ev| ev.max_violation <= FEASIBILITY_TOL)
                 }
                 _ => false,
             },
@@ -360,7 +352,7 @@ impl Planner {
             let ev = self.evaluate(req, false);
             best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation };
         }
-        let fallback = fell_back || self.fallback(req, &mut best);
+        let fallback = self.fallback(req, &mut best);
         let buf = &mut self.buf;
         if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
             buf.kept.clear();
@@ -401,13 +393,27 @@ impl Planner {
     }
 
     /// Replaces an early-stopped `best` by the kept plan, shifted, when its stored steps still
-    /// meet every row (see [`Planner::plan`]). Returns whether it did.
+    /// meet every row (see [`Planner::plan`]), unless `best` meets every row and the fallback's
+    /// padding does not. Returns whether it did.
     fn fallback(&mut self, req: &PlanRequest, best: &mut Attempt) -> bool {
-        let n = self.mpc.horizon;
         if !matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit) {
             return false;
         }
-        let Some(age) = self.kept_age.filter(|&a| a < n) else { return false };
+        let Some(ev) = self.fallback_plan(req) else { return false };
+        if best.max_violation <= FEASIBILITY_TOL && !(ev.max_violation <= FEASIBILITY_TOL) {
+            return false;
+        }
+        std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
+        *best = Attempt { status: best.status, objective: ev.objective, max_violation: ev.max_violation };
+        true
+    }
+
+    /// The kept plan shifted by its age and padded with [`pace`] steps, into `buf.cand`, with its
+    /// evaluation over the whole horizon; `None` when there is no kept plan or its stored steps
+    /// no longer meet every row from the new `x_0`.
+    fn fallback_plan(&mut self, req: &PlanRequest) -> Option<crate::mpc::evaluate::Evaluation> {
+        let n = self.mpc.horizon;
+        let age = self.kept_age.filter(|&a| a < n)?;
         let lip = *self.problem.lip();
         let b = &mut self.buf;
         let mut x = req.state;
@@ -422,12 +428,9 @@ impl Planner {
         let (robot, mpc) = (&self.robot, &self.mpc);
         let stored = evaluate_into(robot, mpc, &req.state, req.stance, req.goal, &req.obstacles, &b.cand[..n - age], &mut b.states);
         if stored.max_violation.is_nan() || stored.max_violation > FEASIBILITY_TOL {
-            return false;
+            return None;
         }
-        let ev = self.evaluate(req, true);
-        std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
-        *best = Attempt { status: best.status, objective: ev.objective, max_violation: ev.max_violation };
-        true
+        Some(self.evaluate(req, true))
     }
 
     /// One solve from the solver's stored point (cold: controls kept, states rolled out; warm:
