@@ -7,7 +7,11 @@
 /// `a . b` over the shorter length (callers pass equal lengths).
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut sum = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        sum += x * y;
+    }
+    sum
 }
 
 /// `c = a^T b` where `a` is `p x m`, `b` is `p x n` (both column-major, so every entry is a
@@ -32,17 +36,19 @@ pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64]
 /// `c += a^T b` for `a`, `b` of size `p x n` whose product is known to be symmetric
 /// (`a^T W a` with `b = W a`): only the lower triangle is computed, and added to both.
 pub fn gemm_tn_sym_acc(a: &[f64], b: &[f64], p: usize, n: usize, c: &mut [f64]) {
-    if p == 0 {
+    if p == 0 || n == 0 {
         return;
     }
-    for j in 0..n {
-        let bj = &b[j * p..(j + 1) * p];
-        let sum = dot(&a[j * p..(j + 1) * p], bj);
-        c[j + j * n] += sum;
-        for i in j + 1..n {
-            let sum = dot(&a[i * p..(i + 1) * p], bj);
-            c[i + j * n] += sum;
-            c[j + i * n] += sum;
+    let c = &mut c[..n * n];
+    for (j, bj) in b[..p * n].chunks_exact(p).enumerate() {
+        // from the diagonal entry (j, j) on: (i, j) is at i - j, (j, i) at (i - j) n
+        let from_diag = &mut c[j * n + j..];
+        for (d, ai) in a[j * p..p * n].chunks_exact(p).enumerate() {
+            let sum = dot(ai, bj);
+            from_diag[d] += sum;
+            if d > 0 {
+                from_diag[d * n] += sum;
+            }
         }
     }
 }

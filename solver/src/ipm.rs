@@ -16,6 +16,9 @@ use crate::workspace::Stage;
 const KAPPA_SIGMA: f64 = 1e10;
 /// Primal residual below which an iterate counts for the progress test (`Settings::stall_iter`).
 const NEARLY_FEASIBLE: f64 = 1e-4;
+/// Smallest barrier parameter (IPOPT's `mu_min`): below it the row weights `Sigma` pass
+/// 1e20 and the Newton steps are round-off.
+const MU_MIN: f64 = 1e-11;
 /// Scaling threshold of the optimality error (IPOPT's `s_max`).
 const S_MAX: f64 = 100.0;
 /// Filter margins and switching-condition exponents (IPOPT's defaults).
@@ -49,6 +52,17 @@ impl Errors {
         let c = if mu_term { self.compl_mu } else { self.compl0 };
         (self.dual / self.s_d).max(c / self.s_c).max(self.primal)
     }
+}
+
+/// What a trial point of the line search is measured against.
+struct TrialReference {
+    theta0: f64,
+    phi0: f64,
+    dphi: f64,
+    merit0: f64,
+    dmerit: f64,
+    theta_max: f64,
+    theta_min: f64,
 }
 
 impl Solver {
@@ -175,6 +189,8 @@ impl Solver {
         // the predictor-corrector's safeguard: after a failed line search or repeated short
         // steps it hands over to the monotone rule from the current mu (IPOPT's free/fixed modes)
         let mut strategy = set.mu_strategy;
+        // the barrier's floor: a tenth of the tolerance, never below IPOPT's `mu_min`
+        let mu_floor = (set.tol / 10.0).max(MU_MIN);
         let mut short_steps = 0usize;
         let mut acceptable = 0usize;
         // progress test at nearly feasible points: the KKT error to beat, and the number of such
@@ -213,8 +229,8 @@ impl Solver {
             // barrier update (possibly several in a row, as IPOPT)
             match strategy {
                 MuStrategy::Monotone => {
-                    while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > set.tol / 10.0 {
-                        self.mu = (set.tol / 10.0).max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
+                    while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > mu_floor {
+                        self.mu = mu_floor.max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
                         err = errors(&self.ws.stages, self.mu);
                         self.filter.clear();
                     }
@@ -224,7 +240,7 @@ impl Solver {
                     if avg > 0.0 {
                         let xi = (min / avg).clamp(1e-12, 1.0);
                         let sigma = 0.1 * (0.05 * (1.0 - xi) / xi).min(2.0).powi(3);
-                        let mu_new = (set.tol / 10.0).max(sigma * avg).min(1e5);
+                        let mu_new = mu_floor.max(sigma * avg).min(1e5);
                         if mu_new != self.mu {
                             self.filter.clear();
                         }
@@ -277,7 +293,7 @@ impl Solver {
                 if !step_is_finite(&self.ws.stages) {
                     return Outcome::Done(Status::NumericalError);
                 }
-                let mu_new = mehrotra_mu(&mut self.ws.stages, set.tol / 10.0);
+                let mu_new = mehrotra_mu(&mut self.ws.stages, mu_floor);
                 if mu_new != self.mu {
                     self.filter.clear();
                 }
@@ -323,34 +339,39 @@ impl Solver {
             }
             let merit0 = phi0 + self.nu * theta0;
             let dmerit = dphi - self.nu * theta0;
+            let reference = TrialReference { theta0, phi0, dphi, merit0, dmerit, theta_max, theta_min };
             let mut alpha = alpha_p_max;
+            let mut alpha_d = alpha_d;
+            let mut soc_tried = !set.second_order_correction;
             let accepted = loop {
                 set_trial(&mut self.ws.stages, alpha);
-                if eval_values(p, &mut self.ws.stages, true) {
+                let theta = if eval_values(p, &mut self.ws.stages, true) {
                     let theta = primal_l1(&self.ws.stages, true);
                     let (phi, _) = barrier_objective(&self.ws.stages, mu, true);
-                    match set.line_search {
-                        LineSearch::Merit => {
-                            let merit = phi + self.nu * theta;
-                            if merit.is_finite()
-                                && merit <= merit0 + set.armijo * alpha * dmerit.min(0.0) + 1e-14 * merit0.abs()
-                            {
+                    if self.acceptable_trial(&reference, alpha, theta, phi) {
+                        break true;
+                    }
+                    theta
+                } else {
+                    f64::INFINITY
+                };
+                // The full step was refused without reducing the infeasibility: the rows'
+                // curvature (the Maratos effect). Correct the step for the residuals at the
+                // trial point with the same factorisation, and test the corrected point.
+                if !soc_tried && alpha == alpha_p_max && theta >= theta0 && theta.is_finite() {
+                    soc_tried = true;
+                    if let Some((alpha_soc, alpha_d_soc)) = self.second_order_step(alpha, mu, tau) {
+                        set_trial(&mut self.ws.stages, alpha_soc);
+                        if eval_values(p, &mut self.ws.stages, true) {
+                            let theta = primal_l1(&self.ws.stages, true);
+                            let (phi, _) = barrier_objective(&self.ws.stages, mu, true);
+                            // judged with the original step's length, as IPOPT does
+                            if self.acceptable_trial(&reference, alpha, theta, phi) {
+                                (alpha, alpha_d) = (alpha_soc, alpha_d_soc);
                                 break true;
                             }
                         }
-                        LineSearch::Filter => {
-                            if phi.is_finite() && theta <= theta_max && !self.filter.dominates(theta, phi) {
-                                let switching = dphi < 0.0 && alpha * (-dphi).powf(S_PHI) > theta0.powf(S_THETA);
-                                if theta0 <= theta_min && switching {
-                                    if phi <= phi0 + 1e-4 * alpha * dphi + 10.0 * f64::EPSILON * phi0.abs() {
-                                        break true; // f-type: filter unchanged
-                                    }
-                                } else if theta <= (1.0 - GAMMA_THETA) * theta0 || phi <= phi0 - GAMMA_PHI * theta0 {
-                                    self.filter.add((1.0 - GAMMA_THETA) * theta0, phi0 - GAMMA_PHI * theta0);
-                                    break true;
-                                }
-                            }
-                        }
+                        exchange_step(&mut self.ws.stages);
                     }
                 }
                 alpha *= 0.5;
@@ -372,10 +393,14 @@ impl Solver {
                 short_steps = 0;
             }
             if !accepted {
-                // no acceptable point along the Newton direction: restoration is needed
-                let primal = errors(&self.ws.stages, mu).primal;
-                return if primal > set.tol_primal {
+                // no acceptable point along the Newton direction: restoration is needed; at a
+                // feasible point already at the acceptable level, that level is the answer
+                // (IPOPT's "solved to acceptable level" when restoration fails)
+                let e = errors(&self.ws.stages, mu);
+                return if e.primal > set.tol_primal {
                     Outcome::LooksInfeasible
+                } else if set.acceptable_iter > 0 && e.kkt(false) <= set.acceptable_tol {
+                    Outcome::Done(Status::Acceptable)
                 } else {
                     Outcome::Done(Status::NumericalError)
                 };
@@ -402,6 +427,71 @@ impl Solver {
                 stall = 0;
             }
         }
+    }
+
+    /// The line search's test of a trial point with infeasibility `theta` and barrier
+    /// objective `phi` at step length `alpha` (merit: Armijo on the exact L1 merit; filter:
+    /// IPOPT's switching condition, Armijo on `phi` or sufficient decrease against the filter).
+    fn acceptable_trial(&mut self, r: &TrialReference, alpha: f64, theta: f64, phi: f64) -> bool {
+        let set = &self.settings;
+        match set.line_search {
+            LineSearch::Merit => {
+                let merit = phi + self.nu * theta;
+                merit.is_finite() && merit <= r.merit0 + set.armijo * alpha * r.dmerit.min(0.0) + 1e-14 * r.merit0.abs()
+            }
+            LineSearch::Filter => {
+                if !(phi.is_finite() && theta <= r.theta_max) || self.filter.dominates(theta, phi) {
+                    return false;
+                }
+                let switching = r.dphi < 0.0 && alpha * (-r.dphi).powf(S_PHI) > r.theta0.powf(S_THETA);
+                if r.theta0 <= r.theta_min && switching {
+                    // f-type: filter unchanged
+                    phi <= r.phi0 + 1e-4 * alpha * r.dphi + 10.0 * f64::EPSILON * r.phi0.abs()
+                } else if theta <= (1.0 - GAMMA_THETA) * r.theta0 || phi <= r.phi0 - GAMMA_PHI * r.theta0 {
+                    self.filter.add((1.0 - GAMMA_THETA) * r.theta0, r.phi0 - GAMMA_PHI * r.theta0);
+                    true
+                } else {
+                    false
+                }
+            }
+        }
+    }
+
+    /// Second-order correction (Waechter & Biegler 2006, 2.4): the Newton system again, with
+    /// the equality residuals `alpha c(x) + c(x + alpha d)` (dynamics defects and row residuals
+    /// at the refused trial point), on the same factorisation; the direction is kept aside
+    /// ([`exchange_step`]). Returns the corrected step's primal and dual lengths.
+    fn second_order_step(&mut self, alpha: f64, mu: f64, tau: f64) -> Option<(f64, f64)> {
+        let stages = &mut self.ws.stages;
+        exchange_step(stages);
+        let n = stages.len() - 1;
+        for k in 0..=n {
+            let (head, tail) = stages.split_at_mut(k + 1);
+            let st = &mut head[k];
+            if k < n {
+                let next = &tail[0];
+                for i in 0..st.nx_next {
+                    st.defect[i] = alpha * st.defect_keep[i] + (st.fval_trial[i] - next.z_trial[i]);
+                }
+            }
+            let r = &mut st.rows;
+            for i in 0..r.m {
+                let res = r.g[i] + r.s[i] - r.t[i];
+                let res_trial = r.g_trial[i] + r.s_trial[i] - r.t_trial[i];
+                r.c[i] = r.c_keep[i] + (alpha - 1.0) * res + res_trial;
+            }
+        }
+        build_rhs(stages);
+        riccati::solve(stages);
+        for _ in 0..self.settings.refinement_steps {
+            riccati::refine(stages);
+        }
+        recover_row_steps(stages, mu);
+        if !step_is_finite(stages) {
+            exchange_step(stages);
+            return None;
+        }
+        Some(fraction_to_boundary(stages, tau))
     }
 
     /// At a converged point, one Newton step on the KKT conditions with `mu = 0` (the
@@ -837,6 +927,24 @@ fn recover_row_steps(stages: &mut [Stage], mu: f64) {
                 r.dzeta[i] = 0.0;
             }
         }
+    }
+}
+
+/// Exchanges the Newton direction, the defects and the row terms `c` with their `_keep`
+/// copies: before a correction (which then reads the originals from `_keep`), and to undo a
+/// refused one.
+fn exchange_step(stages: &mut [Stage]) {
+    use std::mem::swap;
+    for st in stages.iter_mut() {
+        swap(&mut st.dz, &mut st.dz_keep);
+        swap(&mut st.pi_new, &mut st.pi_keep);
+        swap(&mut st.defect, &mut st.defect_keep);
+        let r = &mut st.rows;
+        swap(&mut r.ds, &mut r.ds_keep);
+        swap(&mut r.dlam, &mut r.dlam_keep);
+        swap(&mut r.dt, &mut r.dt_keep);
+        swap(&mut r.dzeta, &mut r.dzeta_keep);
+        swap(&mut r.c, &mut r.c_keep);
     }
 }
 

@@ -15,6 +15,10 @@
 use crate::dense::*;
 use crate::workspace::Stage;
 
+/// Relative stationarity residual (against the largest right-hand side entry, at least 1) below
+/// which [`refine`] leaves the step as it is.
+pub const REFINE_REL: f64 = 1e-12;
+
 /// Backward matrix recursion. Overwrites `hred` with `hred + F^T P F`. Returns the stage
 /// whose reduced control Hessian is not positive definite, if any.
 pub fn factor(stages: &mut [Stage]) -> Result<(), usize> {
@@ -134,11 +138,12 @@ pub fn solve(stages: &mut [Stage]) {
 
 /// One step of iterative refinement of the Newton step against the unfactorised reduced
 /// system (`hkeep`): when row weights `Sigma` reach 1e10 and more near convergence, the
-/// recursion loses digits; the residual is solved for with the same factorisation.
-/// Returns the infinity norm of the stationarity residual before the correction.
+/// recursion loses digits; the residual is solved for with the same factorisation. Skipped
+/// when the residual is already below [`REFINE_REL`] of the right-hand side (most steps away
+/// from convergence). Returns the infinity norm of the stationarity residual before the correction.
 pub fn refine(stages: &mut [Stage]) -> f64 {
     let n = stages.len() - 1;
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut scale): (f64, f64) = (0.0, 1.0);
     for k in 0..=n {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
@@ -160,7 +165,14 @@ pub fn refine(stages: &mut [Stage]) -> f64 {
         }
         for i in 0..nz {
             worst = worst.max(st.tmp[i].abs());
+            scale = scale.max(st.qred[i].abs());
         }
+    }
+    if !(worst > REFINE_REL * scale) {
+        return worst;
+    }
+    for st in stages.iter_mut() {
+        let nz = st.dims.nz();
         st.qsave.copy_from_slice(&st.qred);
         st.qred.copy_from_slice(&st.tmp[..nz]);
         st.dsave.copy_from_slice(&st.defect);

@@ -95,6 +95,11 @@ pub struct Settings {
     /// where the cost is not differentiable: the multipliers grow without bound and more
     /// iterations only cost time. Default 0 (off, as IPOPT).
     pub stall_iter: usize,
+    /// When the first trial step is refused without reducing the infeasibility, try one
+    /// second-order correction of it (IPOPT's `max_soc`, here 0 or 1): against the Maratos
+    /// effect, where curved rows turn full Newton steps into tiny ones near the solution.
+    /// Default true.
+    pub second_order_correction: bool,
     /// Iterative-refinement steps of each Newton step against the unfactorised reduced
     /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
     pub refinement_steps: usize,
@@ -172,6 +177,7 @@ impl Default for Settings {
             elastic_start: false,
             infeasible_stall_iter: 8,
             stall_iter: 0,
+            second_order_correction: true,
             refinement_steps: 1,
             polish: true,
             verbose: false,

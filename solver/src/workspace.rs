@@ -53,6 +53,12 @@ pub struct Rows {
     /// row `i` targets `s lam = mu - corr_s[i]`, `t zeta = mu - corr_t[i]`
     pub corr_s: Vec<f64>,
     pub corr_t: Vec<f64>,
+    /// the Newton direction's row part and `c`, set aside while a second-order correction is tried
+    pub ds_keep: Vec<f64>,
+    pub dlam_keep: Vec<f64>,
+    pub dt_keep: Vec<f64>,
+    pub dzeta_keep: Vec<f64>,
+    pub c_keep: Vec<f64>,
 }
 
 impl Rows {
@@ -88,6 +94,11 @@ impl Rows {
             c: v(),
             corr_s: v(),
             corr_t: v(),
+            ds_keep: v(),
+            dlam_keep: v(),
+            dt_keep: v(),
+            dzeta_keep: v(),
+            c_keep: v(),
         }
     }
 }
@@ -150,6 +161,10 @@ pub struct Stage {
     /// copies of `z` and `pi` while a polishing step is tried
     pub z_bak: Vec<f64>,
     pub pi_bak: Vec<f64>,
+    /// the Newton direction and the defects, set aside while a second-order correction is tried
+    pub dz_keep: Vec<f64>,
+    pub pi_keep: Vec<f64>,
+    pub defect_keep: Vec<f64>,
     /// Controls whose bounds pin them (`ub - lb <= FIXED_WIDTH`): held at the midpoint
     /// `fixed_at[i]` and taken out of the Newton step, as IPOPT's `make_parameter`. A pair of
     /// bound rows with no interior would otherwise stall every step at the boundary.
@@ -201,6 +216,9 @@ impl Stage {
             pisave: vec![0.0; dims.nx],
             z_bak: z(),
             pi_bak: vec![0.0; dims.nx],
+            dz_keep: z(),
+            pi_keep: vec![0.0; dims.nx],
+            defect_keep: vec![0.0; nx_next],
             fixed: vec![false; nz],
             fixed_at: z(),
             any_fixed: false,

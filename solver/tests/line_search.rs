@@ -77,3 +77,81 @@ fn default_line_search_does_not_depend_on_the_objective_scale() {
     assert_eq!(info.status, Status::Optimal, "{info:?}");
     assert!(kkt(&p, &s).primal < 1e-7);
 }
+
+/// Nocedal & Wright's Maratos example (15.4) as a stage problem: `min 2 (|x|^2 - 1) - x_1`
+/// outside the unit circle (`1 - |x|^2 <= 0`), reached in one step `x_1 = u_0` from `x_0 = 0`.
+/// The optimum `(1, 0)` lies on the circle; from a start on the circle, full Newton steps leave
+/// it and raise the infeasibility, so the merit function cuts them short.
+struct Maratos;
+
+impl stageipm::StageProblem for Maratos {
+    fn horizon(&self) -> usize {
+        1
+    }
+    fn dims(&self, k: usize) -> stageipm::StageDims {
+        if k == 0 {
+            stageipm::StageDims { nx: 2, nu: 2, ng: 0 }
+        } else {
+            stageipm::StageDims { nx: 2, nu: 0, ng: 1 }
+        }
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        x0.fill(0.0);
+    }
+    fn cost(&self, k: usize, x: &[f64], _u: &[f64]) -> f64 {
+        if k == 0 { 0.0 } else { 2.0 * (x[0] * x[0] + x[1] * x[1] - 1.0) - x[0] }
+    }
+    fn cost_gradient(&self, k: usize, x: &[f64], _u: &[f64], g: &mut [f64]) {
+        g.fill(0.0);
+        if k == 1 {
+            g[0] = 4.0 * x[0] - 1.0;
+            g[1] = 4.0 * x[1];
+        }
+    }
+    fn dynamics(&self, _k: usize, _x: &[f64], u: &[f64], next: &mut [f64]) {
+        next.copy_from_slice(u);
+    }
+    fn dynamics_jacobian(&self, _k: usize, _x: &[f64], _u: &[f64], jac: &mut [f64]) {
+        jac.fill(0.0);
+        jac[2 * 2] = 1.0; // d next_0 / d u_0
+        jac[3 * 2 + 1] = 1.0; // d next_1 / d u_1
+    }
+    fn constraints(&self, k: usize, x: &[f64], _u: &[f64], g: &mut [f64]) {
+        if k == 1 {
+            g[0] = 1.0 - x[0] * x[0] - x[1] * x[1];
+        }
+    }
+    fn constraints_jacobian(&self, k: usize, x: &[f64], _u: &[f64], jac: &mut [f64]) {
+        if k == 1 {
+            jac[0] = -2.0 * x[0];
+            jac[1] = -2.0 * x[1];
+        }
+    }
+    fn lagrangian_hessian(&self, k: usize, _x: &[f64], _u: &[f64], sigma: f64, _pi: &[f64], lam: &[f64], h: &mut [f64]) {
+        h.fill(0.0);
+        if k == 1 {
+            let d = 4.0 * sigma - 2.0 * lam[0];
+            h[0] = d;
+            h[3] = d;
+        }
+    }
+}
+
+/// The second-order correction against the Maratos effect: from a start on the circle, the
+/// solve with it needs fewer iterations than without, and both reach the optimum `(1, 0)`.
+#[test]
+fn second_order_correction_keeps_full_steps_on_a_curved_active_row() {
+    let run = |soc: bool| {
+        let settings = Settings { second_order_correction: soc, line_search: stageipm::LineSearch::Merit, tol: 1e-9, ..Settings::default() };
+        let mut s = Solver::new(&Maratos, settings).unwrap();
+        s.set_u(0, &[0.5f64.cos(), 0.5f64.sin()]);
+        let info = s.solve(&Maratos);
+        assert_eq!(info.status, Status::Optimal, "soc {soc}: {info:?}");
+        let x = s.x(1);
+        assert!((x[0] - 1.0).abs() < 1e-6 && x[1].abs() < 1e-6, "soc {soc}: {x:?}");
+        info.iterations
+    };
+    let (with, without) = (run(true), run(false));
+    eprintln!("iterations: with the correction {with}, without {without}");
+    assert!(with < without, "with {with}, without {without}");
+}
