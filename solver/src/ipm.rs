@@ -191,6 +191,8 @@ impl Solver {
         let mut strategy = set.mu_strategy;
         // the barrier's floor: a tenth of the tolerance, never below IPOPT's `mu_min`
         let mu_floor = (set.tol / 10.0).max(MU_MIN);
+        // the barrier parts at the current point, once it is an accepted trial point
+        let mut current: Option<BarrierParts> = None;
         let mut short_steps = 0usize;
         let mut acceptable = 0usize;
         // progress test at nearly feasible points: the KKT error to beat, and the number of such
@@ -316,7 +318,8 @@ impl Solver {
 
             // line search on theta = |c|_1 and the barrier objective phi
             let theta0 = primal_l1(&self.ws.stages, false);
-            let (phi0, dphi) = barrier_objective(&self.ws.stages, mu, false);
+            let parts0 = current.unwrap_or_else(|| barrier_parts(&self.ws.stages, false));
+            let (phi0, dphi) = (parts0.phi(mu), barrier_slope(&self.ws.stages, mu));
             if !filter_ready {
                 theta_max = 1e4 * theta0.max(1.0);
                 theta_min = 1e-4 * theta0.max(1.0);
@@ -343,12 +346,13 @@ impl Solver {
             let mut alpha = alpha_p_max;
             let mut alpha_d = alpha_d;
             let mut soc_tried = !set.second_order_correction;
+            let mut trial = parts0;
             let accepted = loop {
                 set_trial(&mut self.ws.stages, alpha);
                 let theta = if eval_values(p, &mut self.ws.stages, true) {
                     let theta = primal_l1(&self.ws.stages, true);
-                    let (phi, _) = barrier_objective(&self.ws.stages, mu, true);
-                    if self.acceptable_trial(&reference, alpha, theta, phi) {
+                    trial = barrier_parts(&self.ws.stages, true);
+                    if self.acceptable_trial(&reference, alpha, theta, trial.phi(mu)) {
                         break true;
                     }
                     theta
@@ -364,9 +368,9 @@ impl Solver {
                         set_trial(&mut self.ws.stages, alpha_soc);
                         if eval_values(p, &mut self.ws.stages, true) {
                             let theta = primal_l1(&self.ws.stages, true);
-                            let (phi, _) = barrier_objective(&self.ws.stages, mu, true);
+                            trial = barrier_parts(&self.ws.stages, true);
                             // judged with the original step's length, as IPOPT does
-                            if self.acceptable_trial(&reference, alpha, theta, phi) {
+                            if self.acceptable_trial(&reference, alpha, theta, trial.phi(mu)) {
                                 (alpha, alpha_d) = (alpha_soc, alpha_d_soc);
                                 break true;
                             }
@@ -406,6 +410,7 @@ impl Solver {
                 };
             }
             accept_trial(&mut self.ws.stages, alpha, alpha_d, mu);
+            current = Some(trial);
             if !eval_derivatives(p, &mut self.ws.stages) {
                 return Outcome::Done(Status::NumericalError);
             }
@@ -1055,33 +1060,59 @@ fn primal_l1(stages: &[Stage], trial: bool) -> f64 {
     sum
 }
 
-/// Barrier objective (cost + elastic penalties - mu sum log) and its derivative along the step.
-fn barrier_objective(stages: &[Stage], mu: f64, trial: bool) -> (f64, f64) {
-    let mut phi = 0.0;
-    let mut dphi = 0.0;
+/// The parts of the barrier objective `phi = cost + penalty - mu logs` at one point, which do
+/// not depend on `mu`: those of an accepted trial point serve the next iteration's `phi0`.
+#[derive(Clone, Copy, Debug)]
+struct BarrierParts {
+    /// stage costs
+    cost: f64,
+    /// elastic penalties `l1 t + l2 t^2 / 2`
+    penalty: f64,
+    /// `sum ln s + sum ln t`
+    logs: f64,
+    /// every slack positive (else `phi` is infinite)
+    interior: bool,
+}
+
+impl BarrierParts {
+    fn phi(&self, mu: f64) -> f64 {
+        if self.interior { self.cost + self.penalty - mu * self.logs } else { f64::INFINITY }
+    }
+}
+
+fn barrier_parts(stages: &[Stage], trial: bool) -> BarrierParts {
+    let mut p = BarrierParts { cost: 0.0, penalty: 0.0, logs: 0.0, interior: true };
     for st in stages {
-        phi += if trial { st.cost_trial } else { st.cost };
-        if !trial {
-            for a in 0..st.dz.len() {
-                dphi += st.grad[a] * st.dz[a];
-            }
-        }
+        p.cost += if trial { st.cost_trial } else { st.cost };
         let r = &st.rows;
-        for i in 0..r.m {
-            let s = if trial { r.s_trial[i] } else { r.s[i] };
-            phi -= mu * s.ln();
-            dphi -= mu * r.ds[i] / r.s[i];
+        let s = if trial { &r.s_trial[..r.m] } else { &r.s[..r.m] };
+        for (i, &si) in s.iter().enumerate() {
+            p.logs += si.ln();
+            p.interior &= si > 0.0;
             if r.soft[i] {
                 let t = if trial { r.t_trial[i] } else { r.t[i] };
-                phi += r.l1[i] * t + 0.5 * r.l2[i] * t * t - mu * t.ln();
+                p.penalty += r.l1[i] * t + 0.5 * r.l2[i] * t * t;
+                p.logs += t.ln();
+            }
+        }
+    }
+    p
+}
+
+/// Derivative of the barrier objective along the step at the current point.
+fn barrier_slope(stages: &[Stage], mu: f64) -> f64 {
+    let mut dphi = 0.0;
+    for st in stages {
+        dphi += dot(&st.grad, &st.dz);
+        let r = &st.rows;
+        for i in 0..r.m {
+            dphi -= mu * r.ds[i] / r.s[i];
+            if r.soft[i] {
                 dphi += (r.l1[i] + r.l2[i] * r.t[i] - mu / r.t[i]) * r.dt[i];
             }
         }
     }
-    if stages.iter().any(|st| st.rows.s[..st.rows.m].iter().any(|&s| s <= 0.0)) {
-        phi = f64::INFINITY;
-    }
-    (phi, dphi)
+    dphi
 }
 
 fn complementarity_stats(stages: &[Stage]) -> (f64, f64) {
