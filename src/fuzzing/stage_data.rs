@@ -289,14 +289,21 @@ impl StageProblem for FuzzProblem {
 }
 
 /// Solver settings varied by the bytes: iteration limit (small), line search, barrier rule,
-/// elastic fallback.
+/// elastic fallback, second-order correction, elastic start, progress test.
 fn settings(b: &mut Bytes) -> Settings {
     let flags = b.byte();
     Settings {
         max_iter: 1 + b.upto(59),
         line_search: if flags & 1 == 0 { LineSearch::Filter } else { LineSearch::Merit },
-        mu_strategy: if flags & 2 == 0 { MuStrategy::Monotone } else { MuStrategy::Adaptive },
+        mu_strategy: match (flags & 2 == 0, flags & 64 == 0) {
+            (true, _) => MuStrategy::Monotone,
+            (false, true) => MuStrategy::Adaptive,
+            (false, false) => MuStrategy::PredictorCorrector,
+        },
         elastic_fallback: flags & 4 == 0,
+        second_order_correction: flags & 8 == 0,
+        elastic_start: flags & 16 != 0,
+        stall_iter: if flags & 32 != 0 { 3 } else { 0 },
         ..Settings::default()
     }
 }

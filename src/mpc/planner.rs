@@ -116,7 +116,8 @@ pub struct PlannerOptions {
     /// When the warm start ends without an optimum, try the cold starts. Default true. When
     /// false, the cycle ends with the warm start when it stops early with a plan meeting every
     /// row (the last feasible plan, shifted, when it still holds, else its own point), or when
-    /// it is infeasible for the second cycle in a row (its least-violation point). These are
+    /// it is infeasible for the second cycle in a row or violates no more than `x_0` alone
+    /// forces ([`MpcProblem::x0_violation`]; its least-violation point). These are
     /// the cycles that cost the most time, where more starts rarely help: near the goal the cost
     /// has no regular minimum, and a run of infeasible cycles is a robot in a tight spot. The
     /// first infeasible cycle still tries the cold starts: they often find a feasible plan.
@@ -296,11 +297,13 @@ impl Planner {
             let a = self.attempt(req, true, &mut iterations, &mut solve_time);
             self.keep(&mut best, a);
         }
-        // without full cold retries: an early stop with a plan that meets every row settles the
-        // cycle, and so does a second infeasible cycle in a row
+        // without cold retries: an early stop with a plan that meets every row settles the
+        // cycle, and so does a least-violation plan that cold starts are unlikely to beat
         let settled = match best.as_ref() {
             Some(a) if !self.options.cold_retry => match a.status {
-                Status::Infeasible => elastic_start,
+                // a second infeasible cycle in a row, or a plan whose only violation is what
+                // x_0 forces (no control can do better)
+                Status::Infeasible => elastic_start || a.max_violation <= self.problem.x0_violation() + 1e-8,
                 Status::MaxIterations | Status::Stalled | Status::TimeLimit => {
                     a.max_violation <= FEASIBILITY_TOL || self.fallback_plan(req).is_some_and(|ev| ev.max_violation <= FEASIBILITY_TOL)
                 }
