@@ -2,7 +2,7 @@
 //! refusal of bad requests, and robustness near the goal.
 
 use lipmpc::lip::{Lip, Stance};
-use lipmpc::mpc::planner::{cold_guess, PlannerOptions};
+use lipmpc::mpc::planner::{cold_guess, PlannerOptions, STALL_AFTER_STOP};
 use lipmpc::mpc::{evaluate, MpcProblem, PlanRequest, Planner};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
@@ -191,8 +191,11 @@ fn a_realtime_cycle_without_an_optimum_settles_on_a_plan_meeting_every_row() {
     assert_eq!(realtime.status_str(), "max_iterations");
     assert!(realtime.max_violation <= 1e-6, "{realtime:?}");
     let retried = second_cycle(PlannerOptions { cold_retry: true, ..PlannerOptions::realtime() });
-    // the warm start alone, against the warm start and every cold start up to the budget
-    assert!(realtime.iterations < 200, "{} iterations", realtime.iterations);
+    // the warm start alone, with the short progress test since the first cycle stopped early
+    // too (the planner's own test needs 30 iterations without progress to stop), against the
+    // warm start and every cold start up to the budget
+    let stall_iter = Planner::default_settings().stall_iter;
+    assert!(STALL_AFTER_STOP < stall_iter && realtime.iterations < stall_iter, "{} iterations", realtime.iterations);
     assert!(retried.iterations > 2 * realtime.iterations, "{} vs {}", retried.iterations, realtime.iterations);
 }
 

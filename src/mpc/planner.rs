@@ -90,6 +90,9 @@ pub struct Planner {
     /// The previous plan is a least-violation point (status infeasible): this cycle's warm
     /// start goes straight to the elastic problem ([`stageipm::Settings::elastic_start`]).
     previous_infeasible: bool,
+    /// The previous cycle stopped early (no optimum): without cold retries, this cycle's warm
+    /// start gets the short progress test [`STALL_AFTER_STOP`].
+    previous_stopped: bool,
     guesses: Vec<Vec<[f64; NU]>>,
     options: PlannerOptions,
     /// Steps begun since `buf.kept` was planned (stance changes between cycles), if there is one.
@@ -117,7 +120,8 @@ pub struct PlannerOptions {
     /// false, the cycle ends with the warm start when it stops early with a plan meeting every
     /// row (the last feasible plan, shifted, when it still holds, else its own point), or when
     /// it is infeasible for the second cycle in a row or violates no more than `x_0` alone
-    /// forces ([`MpcProblem::x0_violation`]; its least-violation point). These are
+    /// forces ([`MpcProblem::x0_violation`]; its least-violation point); after a cycle that
+    /// stopped early, the warm start's progress test is [`STALL_AFTER_STOP`]. These are
     /// the cycles that cost the most time, where more starts rarely help: near the goal the cost
     /// has no regular minimum, and a run of infeasible cycles is a robot in a tight spot. The
     /// first infeasible cycle still tries the cold starts: they often find a feasible plan.
@@ -131,8 +135,9 @@ impl Default for PlannerOptions {
 }
 
 impl PlannerOptions {
-    /// Closed-loop use: the first optimal start wins, at most 600 iterations per cycle
-    /// (a few milliseconds at worst; deterministic, whatever the machine's load). A smaller
+    /// Closed-loop use: the first optimal start wins, no cold retries where they rarely pay
+    /// (`cold_retry: false`), at most 600 iterations per cycle (a few milliseconds at worst;
+    /// deterministic, whatever the machine's load). A smaller
     /// budget shortens the tail of the cycle times but, with the plant disturbed, leaves more
     /// cycles unsolved (150: a fall on paper20 env-02 with `--disturb --seed 1`, 600: none).
     pub fn realtime() -> Self {
@@ -177,6 +182,7 @@ impl Planner {
             solver: None,
             previous: None,
             previous_infeasible: false,
+            previous_stopped: false,
             guesses: Vec::new(),
             options: PlannerOptions::default(),
             kept_age: None,
@@ -211,6 +217,7 @@ impl Planner {
     pub fn reset(&mut self) {
         self.previous = None;
         self.previous_infeasible = false;
+        self.previous_stopped = false;
         self.kept_age = None;
         self.last_stance = None;
     }
@@ -282,6 +289,8 @@ impl Planner {
 
         // the last plan was a least-violation point: the warm start goes straight to the elastic problem
         let elastic_start = self.previous.is_some() && self.previous_infeasible;
+        // the last cycle stopped early (near the goal: no regular minimum): a short progress test
+        let short = !self.options.cold_retry && self.previous.is_some() && self.previous_stopped;
         if let Some(stance) = self.previous.take() {
             // Same step: the previous solution as is. Next step: shifted, last control kept.
             let shifted = stance != req.stance;
@@ -294,6 +303,9 @@ impl Planner {
             self.buf.start.extend((0..n).map(|k| prev[if shifted { (k + 1).min(n - 1) } else { k }]));
             set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             solver.settings_mut().elastic_start = elastic_start;
+            if short {
+                solver.settings_mut().stall_iter = STALL_AFTER_STOP;
+            }
             let a = self.attempt(req, true, &mut iterations, &mut solve_time);
             self.keep(&mut best, a);
         }
@@ -367,6 +379,7 @@ impl Planner {
             buf.previous.extend_from_slice(&buf.best);
             self.previous = Some(req.stance);
             self.previous_infeasible = best.status == Status::Infeasible;
+            self.previous_stopped = matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit);
         }
         out.controls.clear();
         out.controls.extend_from_slice(&buf.best);
@@ -440,7 +453,9 @@ impl Planner {
     /// the whole primal-dual iterate), judged on the rolled-out controls.
     fn attempt(&mut self, req: &PlanRequest, warm: bool, iterations: &mut usize, time: &mut f64) -> Attempt {
         let info = self.guarded_solve(warm);
-        self.solver.as_mut().expect("sized").settings_mut().elastic_start = false;
+        let settings = self.solver.as_mut().expect("sized").settings_mut();
+        settings.elastic_start = false;
+        settings.stall_iter = self.settings.stall_iter;
         *iterations += info.iterations;
         *time += info.solve_time;
         let mut a = self.judge(req, &info);
@@ -526,6 +541,11 @@ impl Planner {
         Attempt { status, objective: ev.objective, max_violation: ev.max_violation }
     }
 }
+
+/// `Settings::stall_iter` of a realtime warm start after a cycle that stopped early: that cycle
+/// had no optimum to converge to, the next one rarely has (near the goal, where the heading term
+/// has no regular minimum), and its fallback is ready.
+pub const STALL_AFTER_STOP: usize = 10;
 
 /// Acceptable KKT level (scaled dual infeasibility and complementarity) for a solve that ran
 /// into round-off before reaching the tight target tolerance.
