@@ -142,13 +142,17 @@ impl Solver {
     }
 
     /// Receding horizon: moves the whole primal-dual iterate one stage earlier; the last
-    /// stage keeps its values and the last control is repeated. Stage shapes must be equal.
+    /// stage keeps its values and the last control is repeated. States, controls and dynamics
+    /// multipliers move between stages of the same `nx` (controls of the same `nu`); row
+    /// slacks and multipliers between stages with the same rows (only the user rows when the
+    /// bound rows differ), so a first stage with other rows than the next still gets the next
+    /// stage's state and control.
     pub fn shift(&mut self) {
         let n = self.ws.horizon();
         for k in 0..n {
             let (head, tail) = self.ws.stages.split_at_mut(k + 1);
             let (a, b) = (&mut head[k], &tail[0]);
-            if a.dims != b.dims && !(k + 1 == n && a.dims.nx == b.dims.nx) {
+            if a.dims.nx != b.dims.nx {
                 continue;
             }
             let nx = a.dims.nx;
@@ -158,8 +162,6 @@ impl Solver {
                 a.z[nx..nx + nu].copy_from_slice(&b.z[nx..nx + nu]);
             }
             a.pi.copy_from_slice(&b.pi);
-            // all rows when the stages have the same rows; else only the user rows (the
-            // terminal stage usually has other bound rows than the controls' stages)
             let same_user_rows = a.dims.ng == b.dims.ng;
             let m = if same_user_rows && a.rows.m == b.rows.m {
                 a.rows.m

@@ -121,3 +121,27 @@ fn shift_moves_every_stage_one_earlier() {
     assert_eq!(s.u(5), &before.u[5][..]);
     assert_eq!(s.x(6), &before.x[6][..]);
 }
+
+/// `shift` moves states and controls between stages whose rows differ (as the LIP-MPC's first
+/// stage, which has no velocity rows): before, such a stage kept its old control, and the
+/// shifted N = 50 LIP-MPC start took more iterations than a cold one.
+#[test]
+fn shift_moves_the_control_into_a_first_stage_with_other_rows() {
+    use common::random::{RandomOptions, RandomProblem};
+    let mut checked = 0;
+    for seed in 0..200 {
+        let p = RandomProblem::new(seed, RandomOptions { horizon: 4, max_ng: 3, ..RandomOptions::default() });
+        let (d0, d1, d2) = (p.dims(0), p.dims(1), p.dims(2));
+        if d0.nx != d1.nx || d0.nu != d1.nu || d0.ng == d1.ng || d1.nx != d2.nx {
+            continue;
+        }
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        s.solve(&p);
+        let (u1, x2) = (s.u(1).to_vec(), s.x(2).to_vec());
+        s.shift();
+        assert_eq!(s.u(0), &u1[..], "seed {seed}");
+        assert_eq!(s.x(1), &x2[..], "seed {seed}");
+        checked += 1;
+    }
+    assert!(checked >= 3, "only {checked} problems with a first stage of other rows");
+}
