@@ -311,13 +311,16 @@ impl Planner {
         }
         // without cold retries: an early stop with a plan that meets every row settles the
         // cycle, and so does a least-violation plan that cold starts are unlikely to beat
+        // (the fallback plan, in `buf.cand`, is built once: no cold start follows a settled warm one)
+        let mut settled_fallback = None;
         let settled = match best.as_ref() {
             Some(a) if !self.options.cold_retry => match a.status {
                 // a second infeasible cycle in a row, or a plan whose only violation is what
                 // x_0 forces (no control can do better)
                 Status::Infeasible => elastic_start || a.max_violation <= self.problem.x0_violation() + 1e-8,
                 Status::MaxIterations | Status::Stalled | Status::TimeLimit => {
-                    a.max_violation <= FEASIBILITY_TOL || self.fallback_plan(req).is_some_and(|ev| ev.max_violation <= FEASIBILITY_TOL)
+                    settled_fallback = self.fallback_plan(req);
+                    a.max_violation <= FEASIBILITY_TOL || settled_fallback.is_some_and(|ev| ev.max_violation <= FEASIBILITY_TOL)
                 }
                 _ => false,
             },
@@ -367,7 +370,11 @@ impl Planner {
             let ev = self.evaluate(req, false);
             best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation };
         }
-        let fallback = self.fallback(req, &mut best);
+        let fallback = if settled {
+            self.take_fallback(&mut best, settled_fallback)
+        } else {
+            self.fallback(req, &mut best)
+        };
         let buf = &mut self.buf;
         if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
             buf.kept.clear();
@@ -415,7 +422,17 @@ impl Planner {
         if !matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit) {
             return false;
         }
-        let Some(ev) = self.fallback_plan(req) else { return false };
+        let ev = self.fallback_plan(req);
+        self.take_fallback(best, ev)
+    }
+
+    /// The second half of [`Planner::fallback`]: takes the fallback plan already in `buf.cand`
+    /// (its evaluation `ev`, `None` when it does not hold) for the early-stopped `best`.
+    fn take_fallback(&mut self, best: &mut Attempt, ev: Option<crate::mpc::evaluate::Evaluation>) -> bool {
+        let Some(ev) = ev else { return false };
+        if !matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit) {
+            return false;
+        }
         if best.max_violation <= FEASIBILITY_TOL && !(ev.max_violation <= FEASIBILITY_TOL) {
             return false;
         }
