@@ -12,8 +12,8 @@ pub enum Status {
     Infeasible,
     /// Iteration limit reached; the iterate is the last accepted one.
     MaxIterations,
-    /// No progress: the KKT error did not halve within `Settings::stall_iter` iterations; the
-    /// iterate is the last accepted one (Clarabel's "insufficient progress").
+    /// No progress: over `Settings::stall_iter` nearly feasible iterates the KKT error did not
+    /// halve; the iterate is the last accepted one (Clarabel's "insufficient progress").
     Stalled,
     /// Wall-time limit reached; the iterate is the last accepted one.
     TimeLimit,

@@ -91,9 +91,10 @@ pub struct Settings {
     /// hard problem is declared locally infeasible. Default 8.
     pub infeasible_stall_iter: usize,
     /// Stop with [`crate::Status::Stalled`] after this many iterations at nearly feasible points
-    /// (dynamics and rows within 1e-4) that did not halve the KKT error of such points (0: never). For problems without a regular optimum, e.g. an infimum at a point
-    /// where the cost is not differentiable: the multipliers grow without bound and more
-    /// iterations only cost time. Default 0 (off, as IPOPT).
+    /// (dynamics and rows within 1e-4) that did not halve the KKT error of such points (0:
+    /// never). For problems without a regular optimum, e.g. an infimum at a point where the
+    /// cost is not differentiable: the multipliers grow without bound and more iterations only
+    /// cost time. Default 0 (off, as IPOPT).
     pub stall_iter: usize,
     /// When the first trial step is refused without reducing the infeasibility, try one
     /// second-order correction of it (IPOPT's `max_soc`, here 0 or 1): against the Maratos
