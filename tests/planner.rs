@@ -2,7 +2,7 @@
 //! refusal of bad requests, and robustness near the goal.
 
 use lipmpc::lip::{Lip, Stance};
-use lipmpc::mpc::planner::{cold_guess, PlannerOptions, STALL_AFTER_STOP};
+use lipmpc::mpc::planner::{cold_guess, cold_guesses, PlannerOptions, ITER_AFTER_STOP, RESCUE_ITER};
 use lipmpc::mpc::{evaluate, MpcProblem, PlanRequest, Planner};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
@@ -191,11 +191,9 @@ fn a_realtime_cycle_without_an_optimum_settles_on_a_plan_meeting_every_row() {
     assert_eq!(realtime.status_str(), "max_iterations");
     assert!(realtime.max_violation <= 1e-6, "{realtime:?}");
     let retried = second_cycle(PlannerOptions { cold_retry: true, ..PlannerOptions::realtime() });
-    // the warm start alone, with the short progress test since the first cycle stopped early
-    // too (the planner's own test needs 30 iterations without progress to stop), against the
-    // warm start and every cold start up to the budget
-    let stall_iter = Planner::default_settings().stall_iter;
-    assert!(STALL_AFTER_STOP < stall_iter && realtime.iterations < stall_iter, "{} iterations", realtime.iterations);
+    // the warm start alone, with the short iteration limit since the first cycle stopped early
+    // too, against the warm start and every cold start up to the budget
+    assert!(realtime.iterations <= ITER_AFTER_STOP, "{} iterations", realtime.iterations);
     assert!(retried.iterations > 2 * realtime.iterations, "{} vs {}", retried.iterations, realtime.iterations);
 }
 
@@ -253,4 +251,34 @@ fn a_second_infeasible_cycle_in_a_row_starts_elastic_and_settles() {
     assert_eq!(second.status, Status::Infeasible, "{second:?}");
     assert!((second.max_violation - first.max_violation).abs() <= 1e-6, "{second:?} vs {first:?}");
     assert!(second.iterations * 4 < first.iterations, "{} vs {}", second.iterations, first.iterations);
+}
+
+/// A realtime cycle whose warm start turns infeasible (here: an obstacle appears ahead) tries
+/// each cold start once, hard rows only and [`RESCUE_ITER`] iterations each, and returns the
+/// least-violating plan it has; with cold retries the same cycle runs every start with both
+/// phases and three barrier rules.
+#[test]
+fn a_realtime_rescue_tries_each_cold_start_once_briefly() {
+    let (_, blocked) = blocked();
+    // the same obstacle, out of the way (the same count: the warm start is kept)
+    let clear = PlanRequest { obstacles: vec![Obstacle::Circle { center: [1.2, -6.0], radius: 0.3 }], ..blocked.clone() };
+    let robot = RobotParams::default();
+    let mut guesses = Vec::new();
+    cold_guesses(&Lip::new(&robot), &blocked.state, blocked.goal, &MpcParams::default(), &mut guesses);
+    let second_cycle = |options: PlannerOptions| {
+        let mut planner = Planner::new(robot, MpcParams::default()).unwrap();
+        planner.set_options(options);
+        let first = planner.plan(&clear).unwrap();
+        assert_eq!(first.status, Status::Optimal, "{first:?}");
+        planner.plan(&blocked).unwrap()
+    };
+    let rescue = second_cycle(PlannerOptions::realtime());
+    assert_eq!(rescue.status, Status::Infeasible, "{rescue:?}");
+    let retried = second_cycle(PlannerOptions { cold_retry: true, ..PlannerOptions::realtime() });
+    assert_eq!(retried.status, Status::Infeasible, "{retried:?}");
+    // (measured: 280 against 600, the whole budget; the warm start's two phases take about 30)
+    assert!(rescue.iterations <= guesses.len() * RESCUE_ITER + 60, "{} iterations", rescue.iterations);
+    assert!(retried.iterations > 2 * rescue.iterations, "{} vs {}", retried.iterations, rescue.iterations);
+    // the same least violation: the rescue keeps the warm start's elastic point unless it beats it
+    assert!(rescue.max_violation <= retried.max_violation + 1e-6, "{} vs {}", rescue.max_violation, retried.max_violation);
 }

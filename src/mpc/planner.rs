@@ -91,7 +91,7 @@ pub struct Planner {
     /// start goes straight to the elastic problem ([`stageipm::Settings::elastic_start`]).
     previous_infeasible: bool,
     /// The previous cycle stopped early (no optimum): without cold retries, this cycle's warm
-    /// start gets the short progress test [`STALL_AFTER_STOP`].
+    /// start gets the short iteration limit [`ITER_AFTER_STOP`].
     previous_stopped: bool,
     guesses: Vec<Vec<[f64; NU]>>,
     options: PlannerOptions,
@@ -121,10 +121,12 @@ pub struct PlannerOptions {
     /// row (the last feasible plan, shifted, when it still holds, else its own point), or when
     /// it is infeasible for the second cycle in a row or violates no more than `x_0` alone
     /// forces ([`MpcProblem::x0_violation`]; its least-violation point); after a cycle that
-    /// stopped early, the warm start's progress test is [`STALL_AFTER_STOP`]. These are
+    /// stopped early, the warm start's iteration limit is [`ITER_AFTER_STOP`]. These are
     /// the cycles that cost the most time, where more starts rarely help: near the goal the cost
     /// has no regular minimum, and a run of infeasible cycles is a robot in a tight spot. The
-    /// first infeasible cycle still tries the cold starts: they often find a feasible plan.
+    /// first infeasible cycle still tries each cold start once as a rescue, for a plan that
+    /// meets every row (hard rows only, [`RESCUE_ITER`] iterations each, one barrier rule):
+    /// a few of them find one.
     pub cold_retry: bool,
 }
 
@@ -304,7 +306,8 @@ impl Planner {
             set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             solver.settings_mut().elastic_start = elastic_start;
             if short {
-                solver.settings_mut().stall_iter = STALL_AFTER_STOP;
+                let m = solver.settings().max_iter;
+                solver.settings_mut().max_iter = m.min(ITER_AFTER_STOP);
             }
             let a = self.attempt(req, true, &mut iterations, &mut solve_time);
             self.keep(&mut best, a);
@@ -326,6 +329,10 @@ impl Planner {
             },
             _ => false,
         };
+        // without cold retries, the first infeasible cycle of a run still tries each cold start,
+        // as a rescue: only for a plan meeting every row (hard rows, no elastic phase; the warm
+        // start's least-violation plan is in hand), with few iterations each, once
+        let rescue = !self.options.cold_retry && best.as_ref().is_some_and(|a| a.status == Status::Infeasible);
         if !settled && best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
             // First with the given settings, then with the monotone barrier rule (the most
@@ -335,7 +342,7 @@ impl Planner {
             for (round, strategy) in [None, Some(MuStrategy::Monotone), Some(MuStrategy::Adaptive)].into_iter().enumerate() {
                 let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
                 let optimal = best.as_ref().is_some_and(|a| a.status == Status::Optimal);
-                if (optimal && (round == 2 || !self.options.multistart)) || spent {
+                if (optimal && (round == 2 || !self.options.multistart)) || spent || (rescue && round > 0) {
                     break;
                 }
                 let solver = self.solver.as_mut().expect("sized above");
@@ -353,10 +360,18 @@ impl Planner {
                     let solver = self.solver.as_mut().expect("sized above");
                     solver.settings_mut().time_limit = left(started).max(1e-4).min(self.settings.time_limit);
                     solver.settings_mut().max_iter = max_iter.min(iter_budget.saturating_sub(iterations).max(1));
+                    if rescue {
+                        let m = solver.settings().max_iter;
+                        solver.settings_mut().max_iter = m.min(RESCUE_ITER);
+                        solver.settings_mut().elastic_fallback = false;
+                    }
                     for (k, u) in self.guesses[g].iter().enumerate() {
                         solver.set_u(k, u);
                     }
                     let a = self.attempt(req, false, &mut iterations, &mut solve_time);
+                    if rescue {
+                        self.solver.as_mut().expect("sized").settings_mut().elastic_fallback = self.settings.elastic_fallback;
+                    }
                     self.keep(&mut best, a);
                 }
                 self.solver.as_mut().expect("sized above").settings_mut().mu_strategy = given;
@@ -553,16 +568,29 @@ impl Planner {
             Status::Optimal | Status::Acceptable if !feasible && self.mpc.soft_dcbf > 0.0 => Status::Infeasible,
             Status::Optimal if !feasible => Status::NumericalError,
             Status::Acceptable | Status::NumericalError | Status::MaxIterations | Status::Stalled if acceptable => Status::Optimal,
+            // the line search found no acceptable point from a plan that meets every row (near
+            // the goal, where the heading term has no regular minimum): a stop without progress
+            // at a feasible point, whose plan is as good as any early stop's
+            Status::NumericalError if feasible && ev.objective.is_finite() => Status::Stalled,
             s => s,
         };
         Attempt { status, objective: ev.objective, max_violation: ev.max_violation }
     }
 }
 
-/// `Settings::stall_iter` of a realtime warm start after a cycle that stopped early: that cycle
-/// had no optimum to converge to, the next one rarely has (near the goal, where the heading term
-/// has no regular minimum), and its fallback is ready.
-pub const STALL_AFTER_STOP: usize = 10;
+/// Iteration limit of a realtime warm start after a cycle that stopped early: that cycle had no
+/// optimum to converge to, the next one rarely has (near the goal, where the heading term has no
+/// regular minimum), and its fallback is ready. A problem that does have an optimum gets there
+/// over a few cycles, each going on from the last one's point (real-time iterations). Measured on
+/// paper20 (`lipmpc navigate`): p99 33 -> 24 iterations per cycle, against the progress test
+/// alone (`stall_iter` 10), with the same runs.
+pub const ITER_AFTER_STOP: usize = 10;
+
+/// Iteration limit of each cold start of a realtime rescue (the first infeasible cycle, see
+/// [`PlannerOptions::cold_retry`]). The cold starts that reach an optimum there do so in 14-22
+/// iterations on paper20 and cluttered20; a failing one ran 40-160 (hard phase and elastic
+/// phase), and three barrier rules in turn made such a cycle spend its whole 600-iteration budget.
+pub const RESCUE_ITER: usize = 25;
 
 /// Acceptable KKT level (scaled dual infeasibility and complementarity) for a solve that ran
 /// into round-off before reaching the tight target tolerance.
