@@ -2,7 +2,7 @@
 //! refusal of bad requests, and robustness near the goal.
 
 use lipmpc::lip::{Lip, Stance};
-use lipmpc::mpc::planner::{cold_guess, cold_guesses, PlannerOptions, ITER_AFTER_STOP, RESCUE_ITER};
+use lipmpc::mpc::planner::{cold_guess, PlannerOptions, ITER_AFTER_STOP, RESCUE_BUDGET, RESCUE_ITER};
 use lipmpc::mpc::{evaluate, MpcProblem, PlanRequest, Planner};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
@@ -254,17 +254,15 @@ fn a_second_infeasible_cycle_in_a_row_starts_elastic_and_settles() {
 }
 
 /// A realtime cycle whose warm start turns infeasible (here: an obstacle appears ahead) tries
-/// each cold start once, hard rows only and [`RESCUE_ITER`] iterations each, and returns the
-/// least-violating plan it has; with cold retries the same cycle runs every start with both
-/// phases and three barrier rules.
+/// the cold starts once, hard rows only, [`RESCUE_ITER`] iterations each and [`RESCUE_BUDGET`]
+/// in all, and returns the least-violating plan it has; with cold retries the same cycle runs
+/// every start with both phases and three barrier rules.
 #[test]
 fn a_realtime_rescue_tries_each_cold_start_once_briefly() {
     let (_, blocked) = blocked();
     // the same obstacle, out of the way (the same count: the warm start is kept)
     let clear = PlanRequest { obstacles: vec![Obstacle::Circle { center: [1.2, -6.0], radius: 0.3 }], ..blocked.clone() };
     let robot = RobotParams::default();
-    let mut guesses = Vec::new();
-    cold_guesses(&Lip::new(&robot), &blocked.state, blocked.goal, &MpcParams::default(), &mut guesses);
     let second_cycle = |options: PlannerOptions| {
         let mut planner = Planner::new(robot, MpcParams::default()).unwrap();
         planner.set_options(options);
@@ -276,8 +274,9 @@ fn a_realtime_rescue_tries_each_cold_start_once_briefly() {
     assert_eq!(rescue.status, Status::Infeasible, "{rescue:?}");
     let retried = second_cycle(PlannerOptions { cold_retry: true, ..PlannerOptions::realtime() });
     assert_eq!(retried.status, Status::Infeasible, "{retried:?}");
-    // (measured: 280 against 600, the whole budget; the warm start's two phases take about 30)
-    assert!(rescue.iterations <= guesses.len() * RESCUE_ITER + 60, "{} iterations", rescue.iterations);
+    // (measured: 200 against 600, the whole budget; the warm start's two phases take about 30)
+    assert!(rescue.iterations <= RESCUE_BUDGET, "{} iterations", rescue.iterations);
+    assert!(rescue.iterations > RESCUE_BUDGET - RESCUE_ITER, "{} iterations: every cold start tried?", rescue.iterations);
     assert!(retried.iterations > 2 * rescue.iterations, "{} vs {}", retried.iterations, rescue.iterations);
     // the same least violation: the rescue keeps the warm start's elastic point unless it beats it
     assert!(rescue.max_violation <= retried.max_violation + 1e-6, "{} vs {}", rescue.max_violation, retried.max_violation);

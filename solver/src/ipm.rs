@@ -627,6 +627,8 @@ impl Solver {
         let feasible = violation(&self.ws.stages) <= 10.0 * self.settings.tol_primal;
         match status {
             Status::NumericalError => Status::NumericalError,
+            // stopped before the least violation: not a certificate of anything
+            Status::MaxIterations | Status::TimeLimit | Status::Stalled if !feasible => status,
             _ if !feasible => Status::Infeasible,
             Status::Optimal | Status::Acceptable => status,
             Status::TimeLimit => Status::TimeLimit,

@@ -480,6 +480,24 @@ fn without_elastic_fallback_infeasibility_is_reported_directly() {
     assert_sane(&s, "no fallback");
 }
 
+/// `Infeasible` certifies a least-violation point: an elastic phase cut short by the
+/// iteration limit says `MaxIterations` (its point is no optimum of the elastic problem).
+#[test]
+fn an_elastic_phase_cut_short_is_not_reported_infeasible() {
+    let p = infeasible();
+    let mut s = Solver::new(&p, Settings { elastic_fallback: false, ..Settings::default() }).unwrap();
+    let hard = s.solve(&p).iterations;
+    let mut s = Solver::new(&p, Settings::default()).unwrap();
+    let full = s.solve(&p);
+    assert_eq!(full.status, Status::Infeasible, "{full:?}");
+    assert!(full.iterations > hard + 4, "hard phase {hard}, both {full:?}");
+    let mut s = Solver::new(&p, Settings { max_iter: (hard + full.iterations) / 2, ..Settings::default() }).unwrap();
+    let cut = s.solve(&p);
+    assert!(cut.elastic, "{cut:?}");
+    assert_eq!(cut.status, Status::MaxIterations, "{cut:?}");
+    assert_sane(&s, "cut short");
+}
+
 /// A row on `x_0` alone that `x_0` violates: nothing can be done, least violation is 0.5.
 #[test]
 fn row_violated_by_the_fixed_initial_state_is_infeasible() {

@@ -124,9 +124,9 @@ pub struct PlannerOptions {
     /// stopped early, the warm start's iteration limit is [`ITER_AFTER_STOP`]. These are
     /// the cycles that cost the most time, where more starts rarely help: near the goal the cost
     /// has no regular minimum, and a run of infeasible cycles is a robot in a tight spot. The
-    /// first infeasible cycle still tries each cold start once as a rescue, for a plan that
-    /// meets every row (hard rows only, [`RESCUE_ITER`] iterations each, one barrier rule):
-    /// a few of them find one.
+    /// first infeasible cycle still tries the cold starts once as a rescue, for a plan that
+    /// meets every row (hard rows only, [`RESCUE_ITER`] iterations each, one barrier rule, until
+    /// the cycle has spent [`RESCUE_BUDGET`]): a few of them find one.
     pub cold_retry: bool,
 }
 
@@ -163,12 +163,15 @@ impl Planner {
         // merit line search: on the IPOPT reference set (tests/ipopt_reference.rs) the best of
         // both rules reaches IPOPT's local optimum on every problem, with the filter it misses
         // one; the LIP-MPC's cost is well scaled, where the merit function's scale sensitivity
-        // does not bite.
+        // does not bite. No polishing step: at this tolerance the barrier parameter ends at its
+        // floor (1e-10) and the step changes the objective by about 1e-12 relative, for 8 % of
+        // a cold and 15 % of a warm solve's instructions (N = 3, 8 obstacles).
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
             mu_strategy: MuStrategy::PredictorCorrector,
             stall_iter: 30,
+            polish: false,
             ..Settings::default()
         }
     }
@@ -329,10 +332,23 @@ impl Planner {
             },
             _ => false,
         };
-        // without cold retries, the first infeasible cycle of a run still tries each cold start,
-        // as a rescue: only for a plan meeting every row (hard rows, no elastic phase; the warm
-        // start's least-violation plan is in hand), with few iterations each, once
-        let rescue = !self.options.cold_retry && best.as_ref().is_some_and(|a| a.status == Status::Infeasible);
+        // Without cold retries, once a least-violation plan is in hand (the warm start's, or the
+        // first cold start's in a cycle without one) the remaining cold starts are a rescue: only
+        // for a plan meeting every row (hard rows, no elastic phase), RESCUE_ITER iterations
+        // each, one barrier rule, RESCUE_BUDGET in the cycle. (A warm start that stopped early at
+        // a violating point, without a fallback, still gets the full cold starts: they are what
+        // finds a plan there, on the MuJoCo robot for one.)
+        let cold_retry = self.options.cold_retry;
+        let in_rescue = |best: &Option<Attempt>| !cold_retry && best.as_ref().is_some_and(|a| a.status == Status::Infeasible);
+        // and the first cold start that stops early with a plan meeting every row settles the
+        // cycle, as a warm start's would (near the goal every start stalls; on a robot whose
+        // measured state strays from the plan the warm start's point may not hold)
+        let settles = |best: &Option<Attempt>| {
+            !cold_retry
+                && best.as_ref().is_some_and(|a| {
+                    a.max_violation <= FEASIBILITY_TOL && matches!(a.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit)
+                })
+        };
         if !settled && best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
             // First with the given settings, then with the monotone barrier rule (the most
@@ -342,7 +358,7 @@ impl Planner {
             for (round, strategy) in [None, Some(MuStrategy::Monotone), Some(MuStrategy::Adaptive)].into_iter().enumerate() {
                 let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
                 let optimal = best.as_ref().is_some_and(|a| a.status == Status::Optimal);
-                if (optimal && (round == 2 || !self.options.multistart)) || spent || (rescue && round > 0) {
+                if (optimal && (round == 2 || !self.options.multistart)) || spent || (in_rescue(&best) && round > 0) || settles(&best) {
                     break;
                 }
                 let solver = self.solver.as_mut().expect("sized above");
@@ -352,7 +368,7 @@ impl Planner {
                 }
                 solver.settings_mut().mu_strategy = strategy.unwrap_or(given);
                 for g in 0..self.guesses.len() {
-                    let done = best.as_ref().is_some_and(|a| a.status == Status::Optimal) && !self.options.multistart;
+                    let done = (best.as_ref().is_some_and(|a| a.status == Status::Optimal) && !self.options.multistart) || settles(&best);
                     let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
                     if done || spent {
                         break;
@@ -360,18 +376,19 @@ impl Planner {
                     let solver = self.solver.as_mut().expect("sized above");
                     solver.settings_mut().time_limit = left(started).max(1e-4).min(self.settings.time_limit);
                     solver.settings_mut().max_iter = max_iter.min(iter_budget.saturating_sub(iterations).max(1));
-                    if rescue {
+                    if in_rescue(&best) {
+                        if iterations >= RESCUE_BUDGET {
+                            break;
+                        }
                         let m = solver.settings().max_iter;
-                        solver.settings_mut().max_iter = m.min(RESCUE_ITER);
+                        solver.settings_mut().max_iter = m.min(RESCUE_ITER).min(RESCUE_BUDGET - iterations);
                         solver.settings_mut().elastic_fallback = false;
                     }
                     for (k, u) in self.guesses[g].iter().enumerate() {
                         solver.set_u(k, u);
                     }
                     let a = self.attempt(req, false, &mut iterations, &mut solve_time);
-                    if rescue {
-                        self.solver.as_mut().expect("sized").settings_mut().elastic_fallback = self.settings.elastic_fallback;
-                    }
+                    self.solver.as_mut().expect("sized").settings_mut().elastic_fallback = self.settings.elastic_fallback;
                     self.keep(&mut best, a);
                 }
                 self.solver.as_mut().expect("sized above").settings_mut().mu_strategy = given;
@@ -587,10 +604,17 @@ impl Planner {
 pub const ITER_AFTER_STOP: usize = 10;
 
 /// Iteration limit of each cold start of a realtime rescue (the first infeasible cycle, see
-/// [`PlannerOptions::cold_retry`]). The cold starts that reach an optimum there do so in 14-22
+/// [`PlannerOptions::cold_retry`]; also a cycle without a warm start once a cold start ended
+/// infeasible). The cold starts that reach an optimum there do so in 14-22
 /// iterations on paper20 and cluttered20; a failing one ran 40-160 (hard phase and elastic
 /// phase), and three barrier rules in turn made such a cycle spend its whole 600-iteration budget.
 pub const RESCUE_ITER: usize = 25;
+
+/// Iterations of a realtime rescue cycle, its warm start (or first cold start) included, after which no further cold
+/// start is tried: the rescue finds its plans mostly from the first cold starts (paper20 and
+/// cluttered20 with `--disturb --seed 1`: of 169 found, 143 from the first, 12 from the second,
+/// 12 from the fifth), and this bounds the cycle at about 2 ms.
+pub const RESCUE_BUDGET: usize = 200;
 
 /// Acceptable KKT level (scaled dual infeasibility and complementarity) for a solve that ran
 /// into round-off before reaching the tight target tolerance.
