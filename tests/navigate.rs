@@ -295,6 +295,7 @@ fn cli_refuses_bad_scenarios_and_options_clearly() {
         &["--kick-rate=-1"],
         &["--jobs", "0"],
         &["--planner", "lip-mpc-safe", "--guide", "maybe"],
+        &["--planner", "lip-mpc-safe", "--pace-shift", "yes"],
         &["--planner", "lip-mpc-safe", "--safe-horizon", "0"],
         &["--planner", "lip-mpc-safe", "--soft-dcbf=-1"],
         &["--planner", "lip-mpc-safe", "--in-step", "51"],

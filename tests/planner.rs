@@ -31,48 +31,61 @@ fn map(name: &str) -> Scenario {
 
 /// A 20 Hz loop on the LIP: 8 cycles per step, each predicting the end-of-step state from the
 /// current one and the time left; the foot lands at the last command. Every warm-started plan
-/// must be optimal, feasible, and reported with the independently recomputed figures.
+/// must be optimal, feasible, and reported with the independently recomputed figures. A new
+/// step's warm start padded with a walking-on step (`pace_shift`) costs the modified LIP-MPC
+/// fewer iterations than one repeating the last control.
 #[test]
 fn closed_loop_warm_starts_stay_optimal() {
     let robot = RobotParams::default();
     let lip = Lip::new(&robot);
     let scen = map("env-03.json");
-    for mpc in [MpcParams::default(), MpcParams::original()] {
-        let mut planner = Planner::new(robot, mpc).unwrap();
-        let mut x = [scen.start.position[0], 0.0, scen.start.position[1], 0.0, scen.start.heading];
-        let mut foot = [x[0], x[2]];
-        let mut stance = Stance::Right;
-        let mut cycles = 0;
-        for _step in 0..40 {
-            let mut command = None;
-            for cycle in 0..8 {
-                let left = lip.step_duration * (8 - cycle) as f64 / 8.0;
-                let elapsed = lip.step_duration - left;
-                let now = lip.predict_in_step(&x, foot, elapsed);
-                let x0 = lip.predict_in_step(&now, foot, left);
-                let req = PlanRequest { state: x0, stance: stance.other(), goal: scen.goal, obstacles: scen.obstacles.clone() };
-                let plan = planner.plan(&req).unwrap();
-                cycles += 1;
-                assert_eq!(plan.status, Status::Optimal, "cycle {cycles}: {}", problem_json(&mpc, &req));
-                assert!(plan.max_violation <= 1e-6);
-                let ev = evaluate(&robot, &mpc, &x0, req.stance, req.goal, &req.obstacles, &plan.controls);
-                assert_eq!((ev.objective, ev.max_violation), (plan.objective, plan.max_violation));
-                assert_eq!(plan.states[0], x0);
-                assert_eq!(plan.states.len(), mpc.horizon + 1);
-                assert_eq!(plan.footsteps().next(), Some([plan.controls[0][0], plan.controls[0][1]]));
-                assert_eq!(plan.turn_rates().count(), mpc.horizon);
-                command = Some(plan.controls[0]);
+    for (modified, mpc) in [(true, MpcParams::default()), (false, MpcParams::original())] {
+        let mut shifted_iterations = [0; 2];
+        for pace_shift in [false, true] {
+            let mut planner = Planner::new(robot, mpc).unwrap();
+            planner.set_options(PlannerOptions { pace_shift, ..PlannerOptions::default() });
+            let mut x = [scen.start.position[0], 0.0, scen.start.position[1], 0.0, scen.start.heading];
+            let mut foot = [x[0], x[2]];
+            let mut stance = Stance::Right;
+            let mut cycles = 0;
+            for _step in 0..40 {
+                let mut command = None;
+                for cycle in 0..8 {
+                    let left = lip.step_duration * (8 - cycle) as f64 / 8.0;
+                    let elapsed = lip.step_duration - left;
+                    let now = lip.predict_in_step(&x, foot, elapsed);
+                    let x0 = lip.predict_in_step(&now, foot, left);
+                    let req = PlanRequest { state: x0, stance: stance.other(), goal: scen.goal, obstacles: scen.obstacles.clone() };
+                    let plan = planner.plan(&req).unwrap();
+                    cycles += 1;
+                    if cycle == 0 && cycles > 1 {
+                        shifted_iterations[pace_shift as usize] += plan.iterations;
+                    }
+                    assert_eq!(plan.status, Status::Optimal, "cycle {cycles}: {}", problem_json(&mpc, &req));
+                    assert!(plan.max_violation <= 1e-6);
+                    let ev = evaluate(&robot, &mpc, &x0, req.stance, req.goal, &req.obstacles, &plan.controls);
+                    assert_eq!((ev.objective, ev.max_violation), (plan.objective, plan.max_violation));
+                    assert_eq!(plan.states[0], x0);
+                    assert_eq!(plan.states.len(), mpc.horizon + 1);
+                    assert_eq!(plan.footsteps().next(), Some([plan.controls[0][0], plan.controls[0][1]]));
+                    assert_eq!(plan.turn_rates().count(), mpc.horizon);
+                    command = Some(plan.controls[0]);
+                }
+                // End of step: the CoM follows the pendulum, the swing foot lands at the command.
+                let u = command.unwrap();
+                x = lip.predict_in_step(&x, foot, lip.step_duration);
+                x[4] += u[2];
+                foot = [u[0], u[1]];
+                stance = stance.other();
             }
-            // End of step: the CoM follows the pendulum, the swing foot lands at the command.
-            let u = command.unwrap();
-            x = lip.predict_in_step(&x, foot, lip.step_duration);
-            x[4] += u[2];
-            foot = [u[0], u[1]];
-            stance = stance.other();
+            // The loop made progress towards the goal.
+            let d0 = (scen.goal[0] - scen.start.position[0]).hypot(scen.goal[1] - scen.start.position[1]);
+            assert!((scen.goal[0] - x[0]).hypot(scen.goal[1] - x[2]) < d0 - 3.0);
         }
-        // The loop made progress towards the goal.
-        let d0 = (scen.goal[0] - scen.start.position[0]).hypot(scen.goal[1] - scen.start.position[1]);
-        assert!((scen.goal[0] - x[0]).hypot(scen.goal[1] - x[2]) < d0 - 3.0);
+        // (the original's cycles cost about the same either way, and one paced start needs the
+        // cold starts: 1092 iterations against 20 for the rest)
+        let [repeated, paced] = shifted_iterations;
+        assert!(!modified || paced * 4 < repeated * 3, "iterations of the new steps' cycles: paced {paced}, repeated {repeated}");
     }
 }
 

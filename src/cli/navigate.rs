@@ -127,6 +127,10 @@ pub struct SafeArgs {
     /// lip-mpc-safe: in-step CoM rows per obstacle and step, 0 = off [default: 2].
     #[arg(long)]
     pub in_step: Option<usize>,
+    /// lip-mpc-safe: pad the shifted warm start of a new step with a walking-on step, `on` or
+    /// `off` [default: on].
+    #[arg(long)]
+    pub pace_shift: Option<String>,
 }
 
 impl SafeArgs {
@@ -139,13 +143,18 @@ impl SafeArgs {
             }
             o.horizon = h;
         }
-        if let Some(g) = &self.guide {
-            o.guide = match g.as_str() {
-                "on" => true,
-                "off" => false,
-                other => return Err(format!("--guide: expected on or off, got `{other}`")),
-            };
-        }
+        let on_off = |flag: &str, v: &Option<String>, slot: &mut bool| -> Result<(), String> {
+            if let Some(v) = v {
+                *slot = match v.as_str() {
+                    "on" => true,
+                    "off" => false,
+                    other => return Err(format!("--{flag}: expected on or off, got `{other}`")),
+                };
+            }
+            Ok(())
+        };
+        on_off("guide", &self.guide, &mut o.guide)?;
+        on_off("pace-shift", &self.pace_shift, &mut o.pace_shift)?;
         let metres = |flag: &str, v: Option<f64>, slot: &mut f64, positive: bool| -> Result<(), String> {
             if let Some(v) = v {
                 if !v.is_finite() || v < 0.0 || (positive && v == 0.0) {
@@ -184,6 +193,7 @@ impl SafeArgs {
         add("guide-resolution", self.guide_resolution.map(|v| v.to_string()));
         add("soft-dcbf", self.soft_dcbf.map(|v| v.to_string()));
         add("in-step", self.in_step.map(|v| v.to_string()));
+        add("pace-shift", self.pace_shift.clone());
         parts.join(" ")
     }
 }

@@ -128,11 +128,22 @@ pub struct PlannerOptions {
     /// meets every row (hard rows only, [`RESCUE_ITER`] iterations each, one barrier rule, until
     /// the cycle has spent [`RESCUE_BUDGET`]): a few of them find one.
     pub cold_retry: bool,
+    /// Pad a warm start shifted by one step (the stance changed) with [`pace`], walking on,
+    /// rather than with the last control repeated. Default false. The repeated control keeps
+    /// the lateral sway of the other foot, which the stance-alternating speed rows forbid, so
+    /// that start violates them and costs more iterations (paper20, lip-mpc: 15 per shifted
+    /// cycle against 3 for the others); the paced one is feasible (about half as many, cycle
+    /// p99 24 -> 20 iterations). On the paper's planners in clutter it loses runs, though per
+    /// cycle both starts reach the same optimum in 98 % of the shifted cycles and the rest
+    /// split evenly (cluttered20: 3613 same, 23 better from the repeated start, 19 from the
+    /// paced one): collisions 6 -> 8 (lip-mpc) and 4 -> 6 (original) on the LIP, 3 -> 5 and
+    /// 3 -> 7 on MuJoCo. `lip-mpc-safe` turns it on (its runs are unchanged).
+    pub pace_shift: bool,
 }
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { multistart: true, time_budget: f64::INFINITY, iteration_budget: usize::MAX, cold_retry: true }
+        PlannerOptions { multistart: true, time_budget: f64::INFINITY, iteration_budget: usize::MAX, cold_retry: true, pace_shift: false }
     }
 }
 
@@ -143,7 +154,7 @@ impl PlannerOptions {
     /// budget shortens the tail of the cycle times but, with the plant disturbed, leaves more
     /// cycles unsolved (150: a fall on paper20 env-02 with `--disturb --seed 1`, 600: none).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600, cold_retry: false }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600, cold_retry: false, pace_shift: false }
     }
 }
 
@@ -297,7 +308,8 @@ impl Planner {
         // the last cycle stopped early (near the goal: no regular minimum): a short progress test
         let short = !self.options.cold_retry && self.previous.is_some() && self.previous_stopped;
         if let Some(stance) = self.previous.take() {
-            // Same step: the previous solution as is. Next step: shifted, last control kept.
+            // Same step: the previous solution as is. Next step: shifted, last control kept
+            // (or paced, `pace_shift`).
             let shifted = stance != req.stance;
             let solver = self.solver.as_mut().expect("sized above");
             if shifted {
@@ -306,6 +318,11 @@ impl Planner {
             let prev = &self.buf.previous;
             self.buf.start.clear();
             self.buf.start.extend((0..n).map(|k| prev[if shifted { (k + 1).min(n - 1) } else { k }]));
+            if shifted && self.options.pace_shift {
+                let lip = *self.problem.lip();
+                let x = self.buf.start[..n - 1].iter().fold(req.state, |x, u| lip.step(&x, u));
+                self.buf.start[n - 1] = pace(&lip, &x);
+            }
             set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             solver.settings_mut().elastic_start = elastic_start;
             if short {

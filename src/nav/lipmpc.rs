@@ -22,6 +22,17 @@ impl LipMpcPlanner {
     }
 }
 
+impl LipMpcPlanner {
+    /// Changes the planner's options (from [`PlannerOptions::realtime`]).
+    pub fn set_options(&mut self, options: PlannerOptions) {
+        self.planner.set_options(options);
+    }
+
+    pub fn options(&self) -> &PlannerOptions {
+        self.planner.options()
+    }
+}
+
 impl NavPlanner for LipMpcPlanner {
     fn name(&self) -> &str {
         &self.name

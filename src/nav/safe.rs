@@ -11,15 +11,17 @@
 //!   penalty, so a cycle whose hard problem is infeasible still returns the least-violating
 //!   (safest) plan while every other row stays hard; on a feasible cycle nothing changes;
 //! - in-step CoM rows ([`MpcParams::in_step_samples`]): the barrier is also imposed at instants
-//!   inside each step, where the CoM swings between the constrained step ends.
+//!   inside each step, where the CoM swings between the constrained step ends;
+//! - a feasible shifted warm start ([`SafeOptions::pace_shift`]): fewer iterations per cycle.
 //!
-//! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0` it is the paper's
+//! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0, pace_shift: false` it is the paper's
 //! (modified) `lip-mpc` exactly, so each idea can be measured alone against it.
 
 use super::lipmpc::LipMpcPlanner;
 use super::planner::{NavPlanner, PlanContext, PlanError, StepCommand};
 use super::geometry::Shape;
 use crate::guide::{Guide, GuideParams};
+use crate::mpc::planner::PlannerOptions;
 use crate::params::{MpcParams, RobotParams};
 
 /// Options of the safe planner, each with its default (chosen from the measurements in the
@@ -41,6 +43,11 @@ pub struct SafeOptions {
     pub soft_dcbf: f64,
     /// In-step CoM rows per obstacle and step; 0 is off. Default [`SafeOptions::IN_STEP_SAMPLES`].
     pub in_step_samples: usize,
+    /// Pad the shifted warm start of a new step with a walking-on step
+    /// ([`crate::mpc::planner::PlannerOptions::pace_shift`]). Default true: the same runs on
+    /// both suites, LIP and MuJoCo, with about a third fewer iterations per cycle (p99 30 -> 14
+    /// per cycle on the LIP, 0.52 -> 0.23 ms on paper20; on MuJoCo p99 3.6 -> 1.9 ms).
+    pub pace_shift: bool,
 }
 
 impl SafeOptions {
@@ -53,7 +60,7 @@ impl SafeOptions {
 
     /// The paper's modified LIP-MPC (`lip-mpc`): every idea off.
     pub fn paper() -> SafeOptions {
-        SafeOptions { horizon: 3, guide: false, soft_dcbf: 0.0, in_step_samples: 0, ..SafeOptions::default() }
+        SafeOptions { horizon: 3, guide: false, soft_dcbf: 0.0, in_step_samples: 0, pace_shift: false, ..SafeOptions::default() }
     }
 
     /// The MPC parameters these options give, from the base ones.
@@ -70,6 +77,7 @@ impl Default for SafeOptions {
             guide_params: GuideParams::default(),
             soft_dcbf: 0.0,
             in_step_samples: SafeOptions::IN_STEP_SAMPLES,
+            pace_shift: true,
         }
     }
 }
@@ -92,8 +100,10 @@ impl SafePlanner {
         }
         let m = options.mpc(mpc);
         m.validate().map_err(|e| format!("lip-mpc-safe: {e}"))?;
+        let mut inner = LipMpcPlanner::new("lip-mpc-safe", robot, &m)?;
+        inner.set_options(PlannerOptions { pace_shift: options.pace_shift, ..*inner.options() });
         Ok(SafePlanner {
-            inner: LipMpcPlanner::new("lip-mpc-safe", robot, &m)?,
+            inner,
             options,
             margin: mpc.safety_margin,
             guide: None,
