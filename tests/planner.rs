@@ -294,3 +294,31 @@ fn a_realtime_rescue_tries_each_cold_start_once_briefly() {
     // the same least violation: the rescue keeps the warm start's elastic point unless it beats it
     assert!(rescue.max_violation <= retried.max_violation + 1e-6, "{} vs {}", rescue.max_violation, retried.max_violation);
 }
+
+
+/// Without cold retries the first cold start that stops early at a plan meeting every row
+/// settles the cycle: near the goal every start stalls, so trying the next ones only spends the
+/// budget. Here the first cycle (no warm start) and a later one whose state strayed from the plan
+/// (as on the MuJoCo robot: the capped warm start ends at a violating point, no fallback holds).
+#[test]
+fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
+    let (_, state, stance, goal) = near_goal_degenerate();
+    let m = map("env-03.json");
+    let req = PlanRequest { state, stance, goal, obstacles: m.obstacles.clone() };
+    let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    planner.set_options(PlannerOptions::realtime());
+    let max_iter = Planner::default_settings().max_iter;
+    let first = planner.plan(&req).unwrap();
+    assert_eq!(first.status_str(), "max_iterations");
+    assert!(first.max_violation <= 1e-6 && first.iterations <= max_iter, "{first:?}");
+    let second = planner.plan(&req).unwrap();
+    assert!(second.max_violation <= 1e-6 && second.iterations <= ITER_AFTER_STOP, "{second:?}");
+    // the lateral speed 5 cm/s lower than planned
+    let strayed = PlanRequest { state: [state[0], state[1], state[2], state[3] - 0.05, state[4]], ..req.clone() };
+    let third = planner.plan(&strayed).unwrap();
+    assert_eq!(third.status_str(), "max_iterations");
+    assert!(third.max_violation <= 1e-6, "{third:?}");
+    assert!(third.iterations > ITER_AFTER_STOP && third.iterations <= ITER_AFTER_STOP + max_iter, "{third:?}");
+    // (measured: 119 and 108 iterations; trying every cold start, 600 and 600: the budget)
+}
+
