@@ -16,6 +16,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `c = a^T b` where `a` is `p x m`, `b` is `p x n` (both column-major, so every entry is a
 /// dot product of two contiguous columns). With `acc`, adds to `c` instead of overwriting.
+#[inline(always)]
 pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64], acc: bool) {
     // m == 0: `c` is empty (and `chunks_exact_mut(0)` would panic: found by the
     // `solver_stage_data` fuzz target, a stage without states or controls next to rows)
@@ -35,6 +36,7 @@ pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64]
 
 /// `c += a^T b` for `a`, `b` of size `p x n` whose product is known to be symmetric
 /// (`a^T W a` with `b = W a`): only the lower triangle is computed, and added to both.
+#[inline(always)]
 pub fn gemm_tn_sym_acc(a: &[f64], b: &[f64], p: usize, n: usize, c: &mut [f64]) {
     if p == 0 || n == 0 {
         return;
@@ -55,6 +57,7 @@ pub fn gemm_tn_sym_acc(a: &[f64], b: &[f64], p: usize, n: usize, c: &mut [f64]) 
 
 /// `c = a b` where `a` is `m x p` and `b` is `p x n` (sub-block of columns of a larger
 /// matrix is allowed through `b`'s slice). With `acc`, adds to `c`.
+#[inline(always)]
 pub fn gemm_nn(a: &[f64], b: &[f64], m: usize, p: usize, n: usize, c: &mut [f64], acc: bool) {
     if m == 0 {
         return;
@@ -65,6 +68,7 @@ pub fn gemm_nn(a: &[f64], b: &[f64], m: usize, p: usize, n: usize, c: &mut [f64]
 }
 
 /// `y (+)= a^T x`, `a` is `p x m`, `x` has length `p`, `y` length `m`.
+#[inline(always)]
 pub fn gemv_t(a: &[f64], x: &[f64], p: usize, m: usize, y: &mut [f64], acc: bool) {
     if p == 0 {
         if !acc {
@@ -80,6 +84,7 @@ pub fn gemv_t(a: &[f64], x: &[f64], p: usize, m: usize, y: &mut [f64], acc: bool
 }
 
 /// `y (+)= a x`, `a` is `m x p`.
+#[inline(always)]
 pub fn gemv_n(a: &[f64], x: &[f64], m: usize, p: usize, y: &mut [f64], acc: bool) {
     let y = &mut y[..m];
     if !acc {
@@ -100,6 +105,7 @@ pub fn gemv_n(a: &[f64], x: &[f64], m: usize, p: usize, y: &mut [f64], acc: bool
 /// In-place Cholesky `a = L L^T` of an `n x n` symmetric matrix (lower triangle read and
 /// overwritten by `L`; the strict upper triangle is zeroed). Returns `false` if `a` is not
 /// numerically positive definite (a pivot `<= 0` or not finite).
+#[inline(always)]
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j + j * n];
@@ -127,6 +133,7 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
 }
 
 /// Solves `L L^T x = b` in place for a vector `b` of length `n`.
+#[inline(always)]
 pub fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut v = b[i];
@@ -145,6 +152,7 @@ pub fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
 }
 
 /// Solves `L L^T X = B` in place for `B` with `n` rows and `ncols` columns.
+#[inline(always)]
 pub fn cholesky_solve_mat_in_place(l: &[f64], n: usize, b: &mut [f64], ncols: usize) {
     for j in 0..ncols {
         cholesky_solve_in_place(l, n, &mut b[j * n..j * n + n]);

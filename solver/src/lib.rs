@@ -7,7 +7,8 @@
 //!
 //! Modules: [`problem`] (what the user describes), [`settings`] (tunables with defaults),
 //! [`info`] (status and statistics), `workspace` (the iterate and scratch memory),
-//! `riccati` (the structured KKT solve), `ipm` (the interior-point iteration).
+//! `riccati` (the structured KKT solve), `ipm` (the interior-point iteration), `shape` (stage
+//! dimensions as compile-time constants for the small kernels), `dense` (the kernels).
 
 pub mod info;
 pub mod problem;
@@ -20,6 +21,7 @@ pub use settings::{LineSearch, MuStrategy, Settings};
 mod dense;
 mod ipm;
 mod riccati;
+mod shape;
 mod solver;
 mod workspace;
 

@@ -13,6 +13,7 @@
 //! wrong inertia) and [`solve`] (vectors), so a second right-hand side reuses the factorisation.
 
 use crate::dense::*;
+use crate::shape::{with_shape, Shape};
 use crate::workspace::Stage;
 
 /// Relative stationarity residual (against the largest right-hand side entry, at least 1) below
@@ -32,46 +33,56 @@ pub fn factor(stages: &mut [Stage]) -> Result<(), usize> {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let next = &tail[0];
-        let (nx, nu, nz, nx1) = (st.dims.nx, st.dims.nu, st.dims.nz(), st.nx_next);
-        // pf = P_{k+1} F_k ; hred += F^T pf
-        gemm_nn(&next.pmat, &st.fjac, nx1, nx1, nz, &mut st.pf, false);
-        gemm_tn_sym_acc(&st.fjac, &st.pf, nx1, nz, &mut st.hred);
-        // Ruu = hred[u,u], Sux = hred[u,x]
-        for j in 0..nu {
-            for i in 0..nu {
-                st.ruu[i + j * nu] = st.hred[(nx + i) + (nx + j) * nz];
-            }
-        }
-        for j in 0..nx {
-            for i in 0..nu {
-                st.sux[i + j * nu] = st.hred[(nx + i) + j * nz];
-            }
-        }
-        if !cholesky_in_place(&mut st.ruu, nu) {
+        let ok = with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_stage(shape, st, &next.pmat));
+        if !ok {
             return Err(k);
-        }
-        // K = -Ruu^{-1} Sux
-        st.gain.copy_from_slice(&st.sux);
-        cholesky_solve_mat_in_place(&st.ruu, nu, &mut st.gain, nx);
-        for g in st.gain.iter_mut() {
-            *g = -*g;
-        }
-        // P_k = Mxx + Sux^T K, symmetrised
-        for j in 0..nx {
-            for i in 0..nx {
-                st.pmat[i + j * nx] = st.hred[i + j * nz];
-            }
-        }
-        gemm_tn(&st.sux, &st.gain, nu, nx, nx, &mut st.pmat, true);
-        for j in 0..nx {
-            for i in 0..j {
-                let a = 0.5 * (st.pmat[i + j * nx] + st.pmat[j + i * nx]);
-                st.pmat[i + j * nx] = a;
-                st.pmat[j + i * nx] = a;
-            }
         }
     }
     Ok(())
+}
+
+/// One step of [`factor`]: `false` when `R + B^T P B` is not positive definite.
+#[inline(always)]
+fn factor_stage<S: Shape>(shape: S, st: &mut Stage, pnext: &[f64]) -> bool {
+    let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    // pf = P_{k+1} F_k ; hred += F^T pf
+    gemm_nn(pnext, &st.fjac, nx1, nx1, nz, &mut st.pf, false);
+    gemm_tn_sym_acc(&st.fjac, &st.pf, nx1, nz, &mut st.hred);
+    // Ruu = hred[u,u], Sux = hred[u,x]
+    for j in 0..nu {
+        for i in 0..nu {
+            st.ruu[i + j * nu] = st.hred[(nx + i) + (nx + j) * nz];
+        }
+    }
+    for j in 0..nx {
+        for i in 0..nu {
+            st.sux[i + j * nu] = st.hred[(nx + i) + j * nz];
+        }
+    }
+    if !cholesky_in_place(&mut st.ruu, nu) {
+        return false;
+    }
+    // K = -Ruu^{-1} Sux
+    st.gain.copy_from_slice(&st.sux);
+    cholesky_solve_mat_in_place(&st.ruu, nu, &mut st.gain, nx);
+    for g in st.gain.iter_mut() {
+        *g = -*g;
+    }
+    // P_k = Mxx + Sux^T K, symmetrised
+    for j in 0..nx {
+        for i in 0..nx {
+            st.pmat[i + j * nx] = st.hred[i + j * nz];
+        }
+    }
+    gemm_tn(&st.sux, &st.gain, nu, nx, nx, &mut st.pmat, true);
+    for j in 0..nx {
+        for i in 0..j {
+            let a = 0.5 * (st.pmat[i + j * nx] + st.pmat[j + i * nx]);
+            st.pmat[i + j * nx] = a;
+            st.pmat[j + i * nx] = a;
+        }
+    }
+    true
 }
 
 /// Vector recursion and forward roll-out after [`factor`]: fills `dz` and `pi_new` from
@@ -87,27 +98,7 @@ pub fn solve(stages: &mut [Stage]) {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let next = &tail[0];
-        let (nx, nu, nz, nx1) = (st.dims.nx, st.dims.nu, st.dims.nz(), st.nx_next);
-        // v = P b + p
-        gemv_n(&next.pmat, &st.defect, nx1, nx1, &mut st.v, false);
-        for i in 0..nx1 {
-            st.v[i] += next.pvec[i];
-        }
-        // h = qred + F^T v
-        gemv_t(&st.fjac, &st.v, nx1, nz, &mut st.tmp, false);
-        for i in 0..nz {
-            st.tmp[i] += st.qred[i];
-        }
-        // ff = -Ruu^{-1} hu
-        for i in 0..nu {
-            st.ff[i] = -st.tmp[nx + i];
-        }
-        cholesky_solve_in_place(&st.ruu, nu, &mut st.ff);
-        // p_k = hx + Sux^T ff
-        for i in 0..nx {
-            st.pvec[i] = st.tmp[i];
-        }
-        gemv_t(&st.sux, &st.ff, nu, nx, &mut st.pvec, true);
+        with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| backward_stage(shape, st, next));
     }
     // forward
     stages[0].dz[..stages[0].dims.nx].fill(0.0);
@@ -115,24 +106,69 @@ pub fn solve(stages: &mut [Stage]) {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let next = &mut tail[0];
-        let (nx, nu, nz, nx1) = (st.dims.nx, st.dims.nu, st.dims.nz(), st.nx_next);
-        // du = K dx + ff
-        {
-            let (dx, du) = st.dz.split_at_mut(nx);
-            du[..nu].copy_from_slice(&st.ff);
-            gemv_n(&st.gain, dx, nu, nx, du, true);
-        }
-        // dx_{k+1} = F dz + b
-        let dxn = &mut next.dz[..nx1];
-        gemv_n(&st.fjac, &st.dz, nx1, nz, dxn, false);
-        for i in 0..nx1 {
-            dxn[i] += st.defect[i];
-        }
-        // pi_{k+1} = P dx + p
-        gemv_n(&next.pmat, &next.dz[..nx1], nx1, nx1, &mut next.pi_new, false);
-        for i in 0..nx1 {
-            next.pi_new[i] += next.pvec[i];
-        }
+        with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| forward_stage(shape, st, next));
+    }
+}
+
+/// One step of [`solve`]'s backward pass: `ff_k` and `p_k` from `p_{k+1}`.
+#[inline(always)]
+fn backward_stage<S: Shape>(shape: S, st: &mut Stage, next: &Stage) {
+    let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    // v = P b + p
+    gemv_n(&next.pmat, &st.defect, nx1, nx1, &mut st.v, false);
+    for i in 0..nx1 {
+        st.v[i] += next.pvec[i];
+    }
+    // h = qred + F^T v
+    gemv_t(&st.fjac, &st.v, nx1, nz, &mut st.tmp, false);
+    for i in 0..nz {
+        st.tmp[i] += st.qred[i];
+    }
+    // ff = -Ruu^{-1} hu
+    for i in 0..nu {
+        st.ff[i] = -st.tmp[nx + i];
+    }
+    cholesky_solve_in_place(&st.ruu, nu, &mut st.ff);
+    // p_k = hx + Sux^T ff
+    for i in 0..nx {
+        st.pvec[i] = st.tmp[i];
+    }
+    gemv_t(&st.sux, &st.ff, nu, nx, &mut st.pvec, true);
+}
+
+/// One step of [`solve`]'s forward pass: `du_k`, `dx_{k+1}` and `pi_{k+1}`.
+#[inline(always)]
+fn forward_stage<S: Shape>(shape: S, st: &mut Stage, next: &mut Stage) {
+    let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    // du = K dx + ff
+    {
+        let (dx, du) = st.dz.split_at_mut(nx);
+        du[..nu].copy_from_slice(&st.ff);
+        gemv_n(&st.gain, dx, nu, nx, du, true);
+    }
+    // dx_{k+1} = F dz + b
+    let dxn = &mut next.dz[..nx1];
+    gemv_n(&st.fjac, &st.dz, nx1, nz, dxn, false);
+    for i in 0..nx1 {
+        dxn[i] += st.defect[i];
+    }
+    // pi_{k+1} = P dx + p
+    gemv_n(&next.pmat, &next.dz[..nx1], nx1, nx1, &mut next.pi_new, false);
+    for i in 0..nx1 {
+        next.pi_new[i] += next.pvec[i];
+    }
+}
+
+/// `tmp = hkeep dz + qred + F^T pi_{k+1}` of one stage (`pi_next` empty at the last one).
+#[inline(always)]
+fn stationarity_residual<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
+    let (nz, nx1) = (shape.nz(), shape.nx1());
+    gemv_n(&st.hkeep, &st.dz, nz, nz, &mut st.tmp, false);
+    for i in 0..nz {
+        st.tmp[i] += st.qred[i];
+    }
+    if !pi_next.is_empty() {
+        gemv_t(&st.fjac, pi_next, nx1, nz, &mut st.tmp, true);
     }
 }
 
@@ -147,15 +183,10 @@ pub fn refine(stages: &mut [Stage]) -> f64 {
     for k in 0..=n {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
-        let (nx, nz, nx1) = (st.dims.nx, st.dims.nz(), st.nx_next);
+        let (nx, nz) = (st.dims.nx, st.dims.nz());
         // res = hkeep dz + qred + F^T pi_{k+1} - [pi_k; 0]
-        gemv_n(&st.hkeep, &st.dz, nz, nz, &mut st.tmp, false);
-        for i in 0..nz {
-            st.tmp[i] += st.qred[i];
-        }
-        if k < n {
-            gemv_t(&st.fjac, &tail[0].pi_new, nx1, nz, &mut st.tmp, true);
-        }
+        let pi_next: &[f64] = if k < n { &tail[0].pi_new } else { &[] };
+        with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| stationarity_residual(shape, st, pi_next));
         if k > 0 {
             for i in 0..nx {
                 st.tmp[i] -= st.pi_new[i];

@@ -239,7 +239,31 @@ fn random_options(rng: &mut Rng) -> RandomOptions {
         bounds: 0.4,
         nonlinearity: 0.4,
         pull: 2.0,
+        equal_dims: false,
     }
+}
+
+/// Stages of equal size, as a robot model's: the Riccati recursion's fixed-size kernels (for
+/// 2..=6 states and 1..=3 controls) and its run-time-size ones (here 7 states or 4 controls)
+/// both give the dense KKT solution.
+#[test]
+fn structured_step_matches_dense_kkt_with_fixed_size_stages() {
+    let mut compared = 0;
+    for (case, (nx, nu)) in [(2, 1), (3, 2), (5, 3), (6, 3), (7, 2), (4, 4)].into_iter().enumerate() {
+        for seed in 0..3u64 {
+            let o = RandomOptions { horizon: 4, max_nx: nx, max_nu: nu, max_ng: 3, equal_dims: true, ..RandomOptions::default() };
+            let p = RandomProblem::new(7000 + 10 * case as u64 + seed, o);
+            let mut s = Solver::new(&p, Settings::default()).unwrap();
+            for delta in [0.0, 1e-3, 1.0, 100.0] {
+                if s.debug_newton_step(&p, 1e-2, delta).is_ok() {
+                    compare_with_dense(&p, &s, 1e-2, delta);
+                    compared += 1;
+                    break;
+                }
+            }
+        }
+    }
+    assert_eq!(compared, 18, "every case factorised");
 }
 
 /// Cold starting point (rolled-out states, pi = 0, lam = mu / s).

@@ -36,7 +36,7 @@ proptest! {
         filter in any::<bool>(),
         predictor_corrector in any::<bool>(),
     ) {
-        let o = RandomOptions { horizon, max_nx, max_nu, max_ng, soft, bounds, nonlinearity, pull: 3.0 };
+        let o = RandomOptions { horizon, max_nx, max_nu, max_ng, soft, bounds, nonlinearity, pull: 3.0, equal_dims: false };
         let p = RandomProblem::new(seed, o);
         let line_search = if filter { LineSearch::Filter } else { LineSearch::Merit };
         let mu_strategy = if predictor_corrector { MuStrategy::PredictorCorrector } else { MuStrategy::Monotone };
@@ -158,7 +158,7 @@ fn infeasible_case(
     max_distance: f64,
     cost_rel: f64,
 ) -> Result<(), TestCaseError> {
-    let o = RandomOptions { horizon, max_nx, max_nu: 2, max_ng, soft: 0.0, bounds: 0.0, nonlinearity, pull: 1.0 };
+    let o = RandomOptions { horizon, max_nx, max_nu: 2, max_ng, soft: 0.0, bounds: 0.0, nonlinearity, pull: 1.0, equal_dims: false };
     let mut p = RandomProblem::new(seed, o);
     let k = stage_pick % (horizon + 1);
     p.make_infeasible(k, seed ^ 0xabcdef);

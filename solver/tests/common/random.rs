@@ -78,11 +78,14 @@ pub struct RandomOptions {
     pub nonlinearity: f64,
     /// size of the linear cost term (pulls the optimum away from the feasible reference)
     pub pull: f64,
+    /// every stage exactly `max_nx` states and `max_nu` controls (the terminal none), as a robot
+    /// model's stages: the solver's fixed-size kernels then take them
+    pub equal_dims: bool,
 }
 
 impl Default for RandomOptions {
     fn default() -> Self {
-        RandomOptions { horizon: 5, max_nx: 3, max_nu: 2, max_ng: 2, soft: 0.3, bounds: 0.3, nonlinearity: 0.3, pull: 3.0 }
+        RandomOptions { horizon: 5, max_nx: 3, max_nu: 2, max_ng: 2, soft: 0.3, bounds: 0.3, nonlinearity: 0.3, pull: 3.0, equal_dims: false }
     }
 }
 
@@ -100,8 +103,8 @@ impl RandomProblem {
         let n = o.horizon;
         let dims: Vec<StageDims> = (0..=n)
             .map(|k| StageDims {
-                nx: rng.int(1, o.max_nx),
-                nu: if k < n { rng.int(1, o.max_nu) } else { 0 },
+                nx: if o.equal_dims { o.max_nx } else { rng.int(1, o.max_nx) },
+                nu: if k == n { 0 } else if o.equal_dims { o.max_nu } else { rng.int(1, o.max_nu) },
                 ng: rng.int(0, o.max_ng),
             })
             .collect();

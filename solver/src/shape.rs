@@ -1,0 +1,100 @@
+//! Stage dimensions as the small dense kernels see them: known at run time ([`Dyn`]) or as
+//! compile-time constants ([`Fixed`]), for which the kernels' loops unroll. The
+//! per-stage steps are written once, generic over the shape, and instantiated for the small
+//! shapes of robot models (the acados/HPIPM way of fixed-size stage blocks, without giving up
+//! arbitrary sizes).
+
+/// A stage's dimensions, as the kernels see them: [`Dyn`] at run time, or [`Fixed`] compile-time
+/// constants, for which the small dense loops below unroll (no loop or bounds-check overhead
+/// left on blocks of a few rows). One generic body per stage step, two kinds of instances.
+pub(crate) trait Shape: Copy {
+    fn nx(self) -> usize;
+    fn nu(self) -> usize;
+    /// state dimension of the next stage
+    fn nx1(self) -> usize;
+    #[inline(always)]
+    fn nz(self) -> usize {
+        self.nx() + self.nu()
+    }
+}
+
+#[derive(Clone, Copy)]
+pub(crate) struct Dyn {
+    pub nx: usize,
+    pub nu: usize,
+    pub nx1: usize,
+}
+
+impl Shape for Dyn {
+    #[inline(always)]
+    fn nx(self) -> usize {
+        self.nx
+    }
+    #[inline(always)]
+    fn nu(self) -> usize {
+        self.nu
+    }
+    #[inline(always)]
+    fn nx1(self) -> usize {
+        self.nx1
+    }
+}
+
+#[derive(Clone, Copy)]
+pub(crate) struct Fixed<const NX: usize, const NU: usize>;
+
+impl<const NX: usize, const NU: usize> Shape for Fixed<NX, NU> {
+    #[inline(always)]
+    fn nx(self) -> usize {
+        NX
+    }
+    #[inline(always)]
+    fn nu(self) -> usize {
+        NU
+    }
+    #[inline(always)]
+    fn nx1(self) -> usize {
+        NX
+    }
+}
+
+/// Calls `$body` with `$shape` bound to the stage's [`Fixed`] shape when it is one of the small
+/// ones with `nx_next == nx` (states 2..=6, controls 1..=3: the robots' stages), else to [`Dyn`].
+macro_rules! with_shape {
+    ($nx:expr, $nu:expr, $nx1:expr, |$shape:ident| $body:expr) => {{
+        let (nx, nu, nx1) = ($nx, $nu, $nx1);
+        macro_rules! arm {
+            ($a:literal, $b:literal) => {{
+                let $shape = $crate::shape::Fixed::<$a, $b>;
+                $body
+            }};
+        }
+        match (nx, nu) {
+            _ if nx1 != nx => {
+                let $shape = $crate::shape::Dyn { nx, nu, nx1 };
+                $body
+            }
+            (2, 1) => arm!(2, 1),
+            (2, 2) => arm!(2, 2),
+            (3, 1) => arm!(3, 1),
+            (3, 2) => arm!(3, 2),
+            (3, 3) => arm!(3, 3),
+            (4, 1) => arm!(4, 1),
+            (4, 2) => arm!(4, 2),
+            (4, 3) => arm!(4, 3),
+            (5, 1) => arm!(5, 1),
+            (5, 2) => arm!(5, 2),
+            (5, 3) => arm!(5, 3),
+            (6, 1) => arm!(6, 1),
+            (6, 2) => arm!(6, 2),
+            (6, 3) => arm!(6, 3),
+            _ => {
+                let $shape = $crate::shape::Dyn { nx, nu, nx1 };
+                $body
+            }
+        }
+    }};
+}
+
+
+pub(crate) use with_shape;
