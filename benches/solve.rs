@@ -15,13 +15,15 @@
 //! one's solution. Shifted (LIP cases): solved at `x_0`, [`Solver::shift`]ed one stage, then
 //! warm on the next step's problem (`x_0` moved by the solution's first step, the other stance
 //! foot), as the receding horizon does at every touchdown; each timed run starts from a copy
-//! of the shifted solver. Iterations and statuses go to stderr once per case. Besides criterion's
+//! of the shifted solver. Shifted, paced: the same with the new last step [`pace`]'s
+//! walking-on step instead of the last control repeated (the LIP-MPC planner's `pace_shift`),
+//! the last state its successor. Iterations and statuses go to stderr once per case. Besides criterion's
 //! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
 //! `target/bench-summary.md`. Run: `cargo bench --bench solve`.
 
 use criterion::{BenchmarkId, Criterion};
 use lipmpc::lip::{Lip, Stance, NX};
-use lipmpc::mpc::planner::cold_guess;
+use lipmpc::mpc::planner::{cold_guess, pace};
 use lipmpc::mpc::{MpcProblem, PlanRequest, Planner};
 use lipmpc::nav::ddmpc::DdMpcProblem;
 use lipmpc::obstacle::Obstacle;
@@ -52,6 +54,9 @@ struct Row {
     stages: usize,
     /// warm start of the next step's problem from the shifted solution: µs and iterations
     ours_shift: Option<(f64, usize)>,
+    /// the same with the new last step a walking-on step (`pace`, as the planner's `pace_shift`)
+    /// rather than the last control repeated
+    ours_shift_paced: Option<(f64, usize)>,
 }
 
 fn ipopt_options() -> IpoptOptions {
@@ -120,7 +125,7 @@ fn run_case<P: StageProblem>(
     case: &str,
     pa: &P,
     pb: &P,
-    next: Option<&P>,
+    next: Option<(&P, &dyn Fn(&mut Solver))>,
     guess: &[Vec<f64>],
     settings: Settings,
     summary: Option<&mut Vec<Row>>,
@@ -135,12 +140,21 @@ fn run_case<P: StageProblem>(
     };
     let mut ipopt = IpoptSolver::new(pa, &ipopt_options()).expect("IPOPT problem");
     // shifted: solved at `pa`, shifted one stage, then warm on the next step's problem
-    let shifted = next.map(|pn| {
+    let shifted = next.map(|(pn, _)| {
         let mut prepared = ours.clone();
         cold(&mut prepared);
         prepared.shift();
         let info = prepared.clone().solve_warm(pn);
         eprintln!("{case}: ours shifted warm {} it {}", info.iterations, info.status.as_str());
+        (prepared, pn, info.iterations)
+    });
+    let paced = next.map(|(pn, pad)| {
+        let mut prepared = ours.clone();
+        cold(&mut prepared);
+        prepared.shift();
+        pad(&mut prepared);
+        let info = prepared.clone().solve_warm(pn);
+        eprintln!("{case}: ours shifted, paced warm {} it {}", info.iterations, info.status.as_str());
         (prepared, pn, info.iterations)
     });
 
@@ -198,7 +212,7 @@ fn run_case<P: StageProblem>(
         let (warm_us, runs_w) = median_us(|| {
             warm(&mut ours);
         });
-        let ours_shift = shifted.as_ref().map(|(prepared, pn, it)| {
+        let time_shifted = |(prepared, pn, it): &(Solver, &P, usize)| {
             let mut times = Vec::with_capacity(200);
             for _ in 0..200 {
                 let mut s = prepared.clone();
@@ -208,7 +222,9 @@ fn run_case<P: StageProblem>(
             }
             times.sort_by(|a, b| a.total_cmp(b));
             (times[times.len() / 2], *it)
-        });
+        };
+        let ours_shift = shifted.as_ref().map(time_shifted);
+        let ours_shift_paced = paced.as_ref().map(time_shifted);
         let (ipopt_us, runs_i) = median_us(|| {
             ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
         });
@@ -223,6 +239,7 @@ fn run_case<P: StageProblem>(
             runs: runs_c.min(runs_w).min(runs_i),
             stages: n + 1,
             ours_shift,
+            ours_shift_paced,
         });
     }
 }
@@ -253,9 +270,20 @@ fn lip_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), n: us
     }
     first.solve(&pa);
     let u0: [f64; 3] = first.u(0).try_into().expect("nu = 3");
+    let lip = Lip::new(&robot);
+    let x1 = lip.step(&x0, &u0);
     let mut pn = pa.clone();
-    pn.set(&Lip::new(&robot).step(&x0, &u0), stance.other(), map.goal, &obs);
-    run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, Some(&pn), &guess, Planner::default_settings(), rows);
+    pn.set(&x1, stance.other(), map.goal, &obs);
+    // the shifted iterate with the new last step a walking-on step (`pace`, as the planner's
+    // `pace_shift`) and the last state its successor; the other states stay the shifted ones
+    // (a roll-out through the unstable pendulum would amplify rounding by ~3.5 per step)
+    let pad = move |s: &mut Solver| {
+        let xl: [f64; NX] = s.x(n - 1).try_into().expect("nx = 5");
+        let u = pace(&lip, &xl);
+        s.set_u(n - 1, &u);
+        s.set_x(n, &lip.step(&xl, &u));
+    };
+    run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, Some((&pn, &pad)), &guess, Planner::default_settings(), rows);
 }
 
 /// DD-MPC case at N = 3 with the map's obstacles; guess: mid speed, no turn.
@@ -279,12 +307,12 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | ours shifted µs (iterations) | ours cold µs per iteration and stage | runs (min) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|---:|---:|\n");
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | runs (min) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} | {:.2} | {} |",
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} | {} | {:.2} | {} |",
             r.case,
             r.ours_cold_us,
             r.ours_warm_us,
@@ -295,6 +323,7 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
             r.ours_warm_iter,
             r.ipopt_iter,
             r.ours_shift.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
+            r.ours_shift_paced.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,
             r.runs,
         );

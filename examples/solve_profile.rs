@@ -63,6 +63,26 @@ fn main() {
     }
     settings.verbose = std::env::var("VERBOSE").is_ok();
     let mut s = Solver::new(&p, settings).expect("solver");
+    if std::env::var("PACED").is_ok() {
+        // the planner's `pace_shift` start of the next step's problem, once, verbose
+        for (k, u) in guess.iter().enumerate() {
+            s.set_u(k, u);
+        }
+        s.solve(&p);
+        let u0: [f64; 3] = s.u(0).try_into().expect("nu = 3");
+        let x1 = lip.step(&x, &u0);
+        let mut pn = p.clone();
+        pn.set(&x1, stance.other(), map.goal, &map.obstacles);
+        s.shift();
+        let xl: [f64; NX] = s.x(n - 1).try_into().expect("nx = 5");
+        let u = lipmpc::mpc::planner::pace(&lip, &xl);
+        s.set_u(n - 1, &u);
+        s.set_x(n, &lip.step(&xl, &u));
+        s.settings_mut().verbose = true;
+        let i = s.solve_warm(&pn);
+        println!("paced shifted: {} iterations, {}", i.iterations, i.status.as_str());
+        return;
+    }
     let start = std::time::Instant::now();
     let mut iters = 0;
     if warm {
