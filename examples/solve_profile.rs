@@ -4,7 +4,8 @@
 //! `cargo build --release --example solve_profile && valgrind --tool=callgrind
 //! target/release/examples/solve_profile [N] [repeats] [cold|warm]`; the solver uses the
 //! planner's settings (`MONOTONE=1`: the monotone barrier rule, `MU_WARM=..`: `mu_init_warm`,
-//! `VERBOSE=1`: one line per iteration).
+//! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
+//! step's problem from the shifted solution with a walking-on last step).
 
 use lipmpc::lip::{Lip, Stance, NX};
 use lipmpc::mpc::planner::cold_guess;
