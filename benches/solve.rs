@@ -15,7 +15,7 @@
 //! one's solution. Shifted (LIP cases): solved at `x_0`, [`Solver::shift`]ed one stage, then
 //! warm on the next step's problem (`x_0` moved by the solution's first step, the other stance
 //! foot), as the receding horizon does at every touchdown; each timed run starts from a copy
-//! of the shifted solver. Shifted, paced: the same with the new last step [`pace`]'s
+//! of the shifted solver. Shifted, paced: the same with the new last step `pace`'s
 //! walking-on step instead of the last control repeated (the LIP-MPC planner's `pace_shift`),
 //! the last state its successor. Iterations and statuses go to stderr once per case. Besides criterion's
 //! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
@@ -23,7 +23,7 @@
 
 use criterion::{BenchmarkId, Criterion};
 use lipmpc::lip::{Lip, Stance, NX};
-use lipmpc::mpc::planner::{cold_guess, pace};
+use lipmpc::mpc::planner::{cold_guess, pace_shifted};
 use lipmpc::mpc::{MpcProblem, PlanRequest, Planner};
 use lipmpc::nav::ddmpc::DdMpcProblem;
 use lipmpc::obstacle::Obstacle;
@@ -277,12 +277,7 @@ fn lip_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), n: us
     // the shifted iterate with the new last step a walking-on step (`pace`, as the planner's
     // `pace_shift`) and the last state its successor; the other states stay the shifted ones
     // (a roll-out through the unstable pendulum would amplify rounding by ~3.5 per step)
-    let pad = move |s: &mut Solver| {
-        let xl: [f64; NX] = s.x(n - 1).try_into().expect("nx = 5");
-        let u = pace(&lip, &xl);
-        s.set_u(n - 1, &u);
-        s.set_x(n, &lip.step(&xl, &u));
-    };
+    let pad = move |s: &mut Solver| pace_shifted(s, &lip);
     run_case(c, &format!("lip N={n} obs={m}"), &pa, &pb, Some((&pn, &pad)), &guess, Planner::default_settings(), rows);
 }
 

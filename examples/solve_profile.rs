@@ -75,10 +75,7 @@ fn main() {
         let mut pn = p.clone();
         pn.set(&x1, stance.other(), map.goal, &map.obstacles);
         s.shift();
-        let xl: [f64; NX] = s.x(n - 1).try_into().expect("nx = 5");
-        let u = lipmpc::mpc::planner::pace(&lip, &xl);
-        s.set_u(n - 1, &u);
-        s.set_x(n, &lip.step(&xl, &u));
+        lipmpc::mpc::planner::pace_shifted(&mut s, &lip);
         s.settings_mut().verbose = true;
         let i = s.solve_warm(&pn);
         println!("paced shifted: {} iterations, {}", i.iterations, i.status.as_str());

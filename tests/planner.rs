@@ -322,3 +322,40 @@ fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
     // (measured: 119 and 108 iterations; trying every cold start, 600 and 600: the budget)
 }
 
+
+/// The benchmark's shifted start at N = 10 (env-01 walked 4 steps): with the new last step a
+/// walking-on step (`pace_shifted`) the next step's problem takes fewer iterations than with the
+/// last control repeated (measured 11 against 25), and both reach an optimum.
+#[test]
+fn a_paced_shifted_start_needs_fewer_iterations() {
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let m = map("env-01.json");
+    let mut planner = Planner::new(robot, MpcParams::default()).unwrap();
+    let mut x = [m.start.position[0], 0.0, m.start.position[1], 0.0, m.start.heading];
+    let mut stance = Stance::Right;
+    for _ in 0..4 {
+        let plan = planner.plan(&PlanRequest { state: x, stance, goal: m.goal, obstacles: m.obstacles.clone() }).unwrap();
+        x = lip.step(&x, &plan.controls[0]);
+        stance = stance.other();
+    }
+    let mpc = MpcParams { horizon: 10, ..MpcParams::default() };
+    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
+    p.set(&x, stance, m.goal, &m.obstacles);
+    let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
+    let mut guess = Vec::new();
+    cold_guess(&lip, &x, m.goal, &mpc, &mut guess);
+    for (k, u) in guess.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    assert_eq!(s.solve(&p).status, Status::Optimal);
+    let u0: [f64; 3] = s.u(0).try_into().unwrap();
+    let mut next = p.clone();
+    next.set(&lip.step(&x, &u0), stance.other(), m.goal, &m.obstacles);
+    s.shift();
+    let repeated = s.clone().solve_warm(&next);
+    lipmpc::mpc::planner::pace_shifted(&mut s, &lip);
+    let paced = s.solve_warm(&next);
+    assert_eq!((repeated.status, paced.status), (Status::Optimal, Status::Optimal));
+    assert!(paced.iterations < repeated.iterations, "paced {paced:?}, repeated {repeated:?}");
+}

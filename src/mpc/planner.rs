@@ -363,7 +363,7 @@ impl Planner {
         let settles = |best: &Option<Attempt>| {
             !cold_retry
                 && best.as_ref().is_some_and(|a| {
-                    a.max_violation <= FEASIBILITY_TOL && matches!(a.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit)
+                    a.max_violation <= FEASIBILITY_TOL && stopped_early(a.status)
                 })
         };
         if !settled && best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
@@ -435,7 +435,7 @@ impl Planner {
             buf.previous.extend_from_slice(&buf.best);
             self.previous = Some(req.stance);
             self.previous_infeasible = best.status == Status::Infeasible;
-            self.previous_stopped = matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit);
+            self.previous_stopped = stopped_early(best.status);
         }
         out.controls.clear();
         out.controls.extend_from_slice(&buf.best);
@@ -468,7 +468,7 @@ impl Planner {
     /// meet every row (see [`Planner::plan`]), unless `best` meets every row and the fallback's
     /// padding does not. Returns whether it did.
     fn fallback(&mut self, req: &PlanRequest, best: &mut Attempt) -> bool {
-        if !matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit) {
+        if !stopped_early(best.status) {
             return false;
         }
         let ev = self.fallback_plan(req);
@@ -479,7 +479,7 @@ impl Planner {
     /// (its evaluation `ev`, `None` when it does not hold) for the early-stopped `best`.
     fn take_fallback(&mut self, best: &mut Attempt, ev: Option<crate::mpc::evaluate::Evaluation>) -> bool {
         let Some(ev) = ev else { return false };
-        if !matches!(best.status, Status::MaxIterations | Status::Stalled | Status::TimeLimit) {
+        if !stopped_early(best.status) {
             return false;
         }
         if best.max_violation <= FEASIBILITY_TOL && !(ev.max_violation <= FEASIBILITY_TOL) {
@@ -684,6 +684,24 @@ pub fn pace(lip: &Lip, x: &[f64; NX]) -> [f64; NU] {
     let (keep, flip) = ((lip.c - 1.0) / (lip.beta * lip.s), (lip.c + 1.0) / (lip.beta * lip.s));
     let (d0, d1) = (keep * lon, flip * lat);
     [x[0] + cos * d0 - sin * d1, x[2] + sin * d0 + cos * d1, 0.0]
+}
+
+/// The solve stopped before an answer (iteration or time limit, no progress): its point is the
+/// last accepted iterate, and the fallback plan may stand in for it.
+fn stopped_early(s: Status) -> bool {
+    matches!(s, Status::MaxIterations | Status::Stalled | Status::TimeLimit)
+}
+
+/// After [`Solver::shift`] of a LIP-MPC iterate: the repeated last control replaced by
+/// [`pace`]'s walking-on step from `x_{N-1}`, and `x_N` by its successor; the other shifted
+/// states stay (no roll-out through the unstable pendulum). What [`PlannerOptions::pace_shift`]
+/// asks of the planner, for a caller holding the solver itself (the benchmark).
+pub fn pace_shifted(solver: &mut Solver, lip: &Lip) {
+    let n = solver.horizon();
+    let xl: [f64; NX] = solver.x(n - 1).try_into().expect("LIP-MPC state");
+    let u = pace(lip, &xl);
+    solver.set_u(n - 1, &u);
+    solver.set_x(n, &lip.step(&xl, &u));
 }
 
 /// Preference between attempts: optimal, then acceptable (converged to the looser level, which
