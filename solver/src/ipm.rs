@@ -291,11 +291,11 @@ impl Solver {
             }
             riccati::solve(&mut self.ws.stages);
             if pc {
-                recover_row_steps(&mut self.ws.stages, 0.0);
-                if !step_is_finite(&self.ws.stages) {
+                // the affine step's longest lengths (`tau = 1`) set the centring
+                let Some(affine) = recover_row_steps(&mut self.ws.stages, 0.0, 1.0) else {
                     return Outcome::Done(Status::NumericalError);
-                }
-                let mu_new = mehrotra_mu(&mut self.ws.stages, mu_floor);
+                };
+                let mu_new = mehrotra_mu(&mut self.ws.stages, affine, mu_floor);
                 if mu_new != self.mu {
                     self.filter.clear();
                 }
@@ -309,12 +309,10 @@ impl Solver {
             for _ in 0..set.refinement_steps {
                 riccati::refine(&mut self.ws.stages);
             }
-            recover_row_steps(&mut self.ws.stages, mu);
-            if !step_is_finite(&self.ws.stages) {
-                return Outcome::Done(Status::NumericalError);
-            }
             let tau = set.tau_min.max(1.0 - mu);
-            let (alpha_p_max, alpha_d) = fraction_to_boundary(&self.ws.stages, tau);
+            let Some((alpha_p_max, alpha_d)) = recover_row_steps(&mut self.ws.stages, mu, tau) else {
+                return Outcome::Done(Status::NumericalError);
+            };
 
             // line search on theta = |c|_1 and the barrier objective phi
             let theta0 = primal_l1(&self.ws.stages, false);
@@ -491,12 +489,11 @@ impl Solver {
         for _ in 0..self.settings.refinement_steps {
             riccati::refine(stages);
         }
-        recover_row_steps(stages, mu);
-        if !step_is_finite(stages) {
+        let lengths = recover_row_steps(stages, mu, tau);
+        if lengths.is_none() {
             exchange_step(stages);
-            return None;
         }
-        Some(fraction_to_boundary(stages, tau))
+        lengths
     }
 
     /// At a converged point, one Newton step on the KKT conditions with `mu = 0` (the
@@ -533,8 +530,7 @@ impl Solver {
                 for _ in 0..self.settings.refinement_steps {
                     riccati::refine(stages);
                 }
-                recover_row_steps(stages, 0.0);
-                ok = step_is_finite(stages);
+                ok = recover_row_steps(stages, 0.0, 1.0).is_some();
             }
             if !ok {
                 break;
@@ -786,20 +782,25 @@ fn eval_hessian<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
 fn condense_rows(stages: &mut [Stage], mu: f64) {
     for st in stages.iter_mut() {
         let r = &mut st.rows;
-        for i in 0..r.m {
-            let (s, lam) = (r.s[i], r.lam[i]);
-            let res = r.g[i] + s - r.t[i];
-            let (mu_s, mu_t) = (mu - r.corr_s[i], mu - r.corr_t[i]);
-            let (inv_dt, e) = if r.soft[i] {
-                let (t, zeta) = (r.t[i], r.zeta[i]);
-                let rt = r.l1[i] + r.l2[i] * t - lam - zeta;
-                let inv_dt = 1.0 / (r.l2[i] + zeta / t);
+        let m = r.m;
+        // every row array cut to `m` once: no bounds checks in the loop
+        let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
+        let (corr_s, corr_t, soft, l1, l2) = (&r.corr_s[..m], &r.corr_t[..m], &r.soft[..m], &r.l1[..m], &r.l2[..m]);
+        let (sigma, c) = (&mut r.sigma[..m], &mut r.c[..m]);
+        for i in 0..m {
+            let (s, lam) = (s[i], lam[i]);
+            let res = g[i] + s - t[i];
+            let (mu_s, mu_t) = (mu - corr_s[i], mu - corr_t[i]);
+            let (inv_dt, e) = if soft[i] {
+                let (t, zeta) = (t[i], zeta[i]);
+                let rt = l1[i] + l2[i] * t - lam - zeta;
+                let inv_dt = 1.0 / (l2[i] + zeta / t);
                 (inv_dt, (mu_t / t - zeta - rt) * inv_dt)
             } else {
                 (0.0, 0.0)
             };
-            r.sigma[i] = 1.0 / (s / lam + inv_dt);
-            r.c[i] = res + mu_s / lam - s - e;
+            sigma[i] = 1.0 / (s / lam + inv_dt);
+            c[i] = res + mu_s / lam - s - e;
         }
     }
 }
@@ -853,7 +854,7 @@ fn build_rhs(stages: &mut [Stage]) {
         st.qred.copy_from_slice(&st.grad);
         let r = &st.rows;
         if ng > 0 {
-            for (y, ((lam, sigma), c)) in st.rowy.iter_mut().zip(r.lam.iter().zip(&r.sigma).zip(&r.c)) {
+            for (y, ((lam, sigma), c)) in st.rowy[..ng].iter_mut().zip(r.lam.iter().zip(&r.sigma).zip(&r.c)) {
                 *y = lam + sigma * c;
             }
             gemv_t(&st.gjac, &st.rowy, ng, nz, &mut st.qred, true);
@@ -866,23 +867,26 @@ fn build_rhs(stages: &mut [Stage]) {
 }
 
 /// Mehrotra's centring from the affine step in `ds, dlam, dt, dzeta`: the average
-/// complementarity `mu_aff` after the longest step to the boundary, and
+/// complementarity `mu_aff` after the longest steps to the boundary `(ap, ad)`, and
 /// `mu = (mu_aff / mu_avg)^3 mu_avg` (at least `mu_min`). Stores the second-order
 /// corrections of the corrector step.
-fn mehrotra_mu(stages: &mut [Stage], mu_min: f64) -> f64 {
-    let (ap, ad) = fraction_to_boundary(stages, 1.0);
+fn mehrotra_mu(stages: &mut [Stage], (ap, ad): (f64, f64), mu_min: f64) -> f64 {
     let (mut sum, mut sum_aff, mut cnt) = (0.0, 0.0, 0usize);
     for st in stages.iter_mut() {
         let r = &mut st.rows;
-        for i in 0..r.m {
-            sum += r.s[i] * r.lam[i];
-            sum_aff += (r.s[i] + ap * r.ds[i]) * (r.lam[i] + ad * r.dlam[i]);
-            r.corr_s[i] = r.ds[i] * r.dlam[i];
+        let m = r.m;
+        let (s, lam, ds, dlam) = (&r.s[..m], &r.lam[..m], &r.ds[..m], &r.dlam[..m]);
+        let (t, zeta, dt, dzeta, soft) = (&r.t[..m], &r.zeta[..m], &r.dt[..m], &r.dzeta[..m], &r.soft[..m]);
+        let (corr_s, corr_t) = (&mut r.corr_s[..m], &mut r.corr_t[..m]);
+        for i in 0..m {
+            sum += s[i] * lam[i];
+            sum_aff += (s[i] + ap * ds[i]) * (lam[i] + ad * dlam[i]);
+            corr_s[i] = ds[i] * dlam[i];
             cnt += 1;
-            if r.soft[i] {
-                sum += r.t[i] * r.zeta[i];
-                sum_aff += (r.t[i] + ap * r.dt[i]) * (r.zeta[i] + ad * r.dzeta[i]);
-                r.corr_t[i] = r.dt[i] * r.dzeta[i];
+            if soft[i] {
+                sum += t[i] * zeta[i];
+                sum_aff += (t[i] + ap * dt[i]) * (zeta[i] + ad * dzeta[i]);
+                corr_t[i] = dt[i] * dzeta[i];
                 cnt += 1;
             }
         }
@@ -903,38 +907,58 @@ fn clear_corrections(stages: &mut [Stage]) {
     }
 }
 
-/// Row steps from `dz`.
-fn recover_row_steps(stages: &mut [Stage], mu: f64) {
+/// Row steps from `dz`, with what every caller needs of them next, in the same pass: the
+/// longest primal and dual steps keeping `s, t` and `lam, zeta >= (1 - tau)` times their value
+/// (fraction to the boundary), or `None` when any part of the step (`dz`, `pi_new`, the row
+/// steps) is not finite.
+fn recover_row_steps(stages: &mut [Stage], mu: f64, tau: f64) -> Option<(f64, f64)> {
+    let (mut ap, mut ad): (f64, f64) = (1.0, 1.0);
+    let lim = |v: f64, d: f64, a: &mut f64| {
+        if d < 0.0 {
+            *a = a.min(-tau * v / d);
+        }
+    };
+    let mut finite = true;
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
         let ng = st.dims.ng;
+        finite &= all_finite(&st.dz) && all_finite(&st.pi_new);
         // G dz by columns (G is column-major)
         gemv_n(&st.gjac, &st.dz, ng, nz, &mut st.rowy, false);
         let r = &mut st.rows;
-        for i in 0..r.m {
-            let gdz = if i < ng {
-                st.rowy[i]
+        let m = r.m;
+        for (b, gdz) in st.rowy[ng..m].iter_mut().enumerate() {
+            *gdz = r.bsign[b] * st.dz[r.bidx[b]];
+        }
+        let (gdz, s, lam, sigma, c) = (&st.rowy[..m], &r.s[..m], &r.lam[..m], &r.sigma[..m], &r.c[..m]);
+        let (t, zeta, soft, l1, l2) = (&r.t[..m], &r.zeta[..m], &r.soft[..m], &r.l1[..m], &r.l2[..m]);
+        let (corr_s, corr_t) = (&r.corr_s[..m], &r.corr_t[..m]);
+        let (ds, dlam, dt, dzeta) = (&mut r.ds[..m], &mut r.dlam[..m], &mut r.dt[..m], &mut r.dzeta[..m]);
+        for i in 0..m {
+            let (s, lam) = (s[i], lam[i]);
+            let (mu_s, mu_t) = (mu - corr_s[i], mu - corr_t[i]);
+            let dl = sigma[i] * (gdz[i] + c[i]);
+            let dsi = mu_s / lam - s - (s / lam) * dl;
+            (dlam[i], ds[i]) = (dl, dsi);
+            finite &= dl.is_finite() && dsi.is_finite();
+            lim(s, dsi, &mut ap);
+            lim(lam, dl, &mut ad);
+            if soft[i] {
+                let (t, zeta) = (t[i], zeta[i]);
+                let rt = l1[i] + l2[i] * t - lam - zeta;
+                let d = (dl + mu_t / t - zeta - rt) / (l2[i] + zeta / t);
+                let dz = mu_t / t - zeta - (zeta / t) * d;
+                (dt[i], dzeta[i]) = (d, dz);
+                finite &= d.is_finite() && dz.is_finite();
+                lim(t, d, &mut ap);
+                lim(zeta, dz, &mut ad);
             } else {
-                let b = i - ng;
-                r.bsign[b] * st.dz[r.bidx[b]]
-            };
-            let (s, lam) = (r.s[i], r.lam[i]);
-            let (mu_s, mu_t) = (mu - r.corr_s[i], mu - r.corr_t[i]);
-            let dlam = r.sigma[i] * (gdz + r.c[i]);
-            r.dlam[i] = dlam;
-            r.ds[i] = mu_s / lam - s - (s / lam) * dlam;
-            if r.soft[i] {
-                let (t, zeta) = (r.t[i], r.zeta[i]);
-                let rt = r.l1[i] + r.l2[i] * t - lam - zeta;
-                let dt = (dlam + mu_t / t - zeta - rt) / (r.l2[i] + zeta / t);
-                r.dt[i] = dt;
-                r.dzeta[i] = mu_t / t - zeta - (zeta / t) * dt;
-            } else {
-                r.dt[i] = 0.0;
-                r.dzeta[i] = 0.0;
+                dt[i] = 0.0;
+                dzeta[i] = 0.0;
             }
         }
     }
+    finite.then_some((ap, ad))
 }
 
 /// Exchanges the Newton direction, the defects and the row terms `c` with their `_keep`
@@ -955,79 +979,46 @@ fn exchange_step(stages: &mut [Stage]) {
     }
 }
 
-fn step_is_finite(stages: &[Stage]) -> bool {
-    stages.iter().all(|st| {
-        let m = st.rows.m;
-        all_finite(&st.dz)
-            && all_finite(&st.pi_new)
-            && all_finite(&st.rows.ds[..m])
-            && all_finite(&st.rows.dlam[..m])
-            && all_finite(&st.rows.dt[..m])
-            && all_finite(&st.rows.dzeta[..m])
-    })
-}
-
-/// Largest primal and dual steps keeping `s, t, lam, zeta >= (1 - tau) * current`.
-fn fraction_to_boundary(stages: &[Stage], tau: f64) -> (f64, f64) {
-    let mut ap: f64 = 1.0;
-    let mut ad: f64 = 1.0;
-    let lim = |v: f64, d: f64, a: &mut f64| {
-        if d < 0.0 {
-            *a = a.min(-tau * v / d);
-        }
-    };
-    for st in stages {
-        let r = &st.rows;
-        for i in 0..r.m {
-            lim(r.s[i], r.ds[i], &mut ap);
-            lim(r.lam[i], r.dlam[i], &mut ad);
-            if r.soft[i] {
-                lim(r.t[i], r.dt[i], &mut ap);
-                lim(r.zeta[i], r.dzeta[i], &mut ad);
-            }
-        }
-    }
-    (ap, ad)
-}
-
 fn set_trial(stages: &mut [Stage], alpha: f64) {
     for st in stages.iter_mut() {
-        for i in 0..st.z.len() {
-            st.z_trial[i] = st.z[i] + alpha * st.dz[i];
+        for (zt, (z, dz)) in st.z_trial.iter_mut().zip(st.z.iter().zip(&st.dz)) {
+            *zt = z + alpha * dz;
         }
         // x_0 is fixed
         let r = &mut st.rows;
-        for i in 0..r.m {
-            r.s_trial[i] = r.s[i] + alpha * r.ds[i];
-            r.t_trial[i] = if r.soft[i] { r.t[i] + alpha * r.dt[i] } else { 0.0 };
+        let m = r.m;
+        let (s, ds, t, dt, soft) = (&r.s[..m], &r.ds[..m], &r.t[..m], &r.dt[..m], &r.soft[..m]);
+        let (s_trial, t_trial) = (&mut r.s_trial[..m], &mut r.t_trial[..m]);
+        for i in 0..m {
+            s_trial[i] = s[i] + alpha * ds[i];
+            t_trial[i] = if soft[i] { t[i] + alpha * dt[i] } else { 0.0 };
         }
     }
 }
 
 fn accept_trial(stages: &mut [Stage], alpha: f64, alpha_d: f64, mu: f64) {
-    let n = stages.len() - 1;
     for (k, st) in stages.iter_mut().enumerate() {
         std::mem::swap(&mut st.z, &mut st.z_trial);
         std::mem::swap(&mut st.fval, &mut st.fval_trial);
         st.cost = st.cost_trial;
         if k > 0 {
-            for i in 0..st.pi.len() {
-                st.pi[i] += alpha * (st.pi_new[i] - st.pi[i]);
+            for (pi, pi_new) in st.pi.iter_mut().zip(&st.pi_new) {
+                *pi += alpha * (pi_new - *pi);
             }
         }
-        let _ = n;
         let r = &mut st.rows;
         std::mem::swap(&mut r.g, &mut r.g_trial);
         std::mem::swap(&mut r.s, &mut r.s_trial);
         std::mem::swap(&mut r.t, &mut r.t_trial);
-        for i in 0..r.m {
-            let s = r.s[i];
-            let lam = r.lam[i] + alpha_d * r.dlam[i];
-            r.lam[i] = lam.clamp(mu / (KAPPA_SIGMA * s), KAPPA_SIGMA * mu / s);
-            if r.soft[i] {
-                let t = r.t[i];
-                let zeta = r.zeta[i] + alpha_d * r.dzeta[i];
-                r.zeta[i] = zeta.clamp(mu / (KAPPA_SIGMA * t), KAPPA_SIGMA * mu / t);
+        let m = r.m;
+        let (s, t, dlam, dzeta, soft) = (&r.s[..m], &r.t[..m], &r.dlam[..m], &r.dzeta[..m], &r.soft[..m]);
+        let (lam, zeta) = (&mut r.lam[..m], &mut r.zeta[..m]);
+        for i in 0..m {
+            let l = lam[i] + alpha_d * dlam[i];
+            lam[i] = l.clamp(mu / (KAPPA_SIGMA * s[i]), KAPPA_SIGMA * mu / s[i]);
+            if soft[i] {
+                let z = zeta[i] + alpha_d * dzeta[i];
+                zeta[i] = z.clamp(mu / (KAPPA_SIGMA * t[i]), KAPPA_SIGMA * mu / t[i]);
             }
         }
     }
@@ -1041,22 +1032,22 @@ fn primal_l1(stages: &[Stage], trial: bool) -> f64 {
     for k in 0..=n {
         let st = &stages[k];
         if k < n {
-            let next = &stages[k + 1];
-            for i in 0..st.nx_next {
-                sum += if trial {
-                    (st.fval_trial[i] - next.z_trial[i]).abs()
-                } else {
-                    st.defect[i].abs()
-                };
+            let nx1 = st.nx_next;
+            if trial {
+                for (f, x) in st.fval_trial[..nx1].iter().zip(&stages[k + 1].z_trial[..nx1]) {
+                    sum += (f - x).abs();
+                }
+            } else {
+                for d in &st.defect[..nx1] {
+                    sum += d.abs();
+                }
             }
         }
         let r = &st.rows;
-        for i in 0..r.m {
-            sum += if trial {
-                (r.g_trial[i] + r.s_trial[i] - r.t_trial[i]).abs()
-            } else {
-                (r.g[i] + r.s[i] - r.t[i]).abs()
-            };
+        let m = r.m;
+        let (g, s, t) = if trial { (&r.g_trial[..m], &r.s_trial[..m], &r.t_trial[..m]) } else { (&r.g[..m], &r.s[..m], &r.t[..m]) };
+        for i in 0..m {
+            sum += (g[i] + s[i] - t[i]).abs();
         }
     }
     sum
@@ -1087,13 +1078,15 @@ fn barrier_parts(stages: &[Stage], trial: bool) -> BarrierParts {
     for st in stages {
         p.cost += if trial { st.cost_trial } else { st.cost };
         let r = &st.rows;
-        let s = if trial { &r.s_trial[..r.m] } else { &r.s[..r.m] };
-        for (i, &si) in s.iter().enumerate() {
-            p.logs += si.ln();
-            p.interior &= si > 0.0;
-            if r.soft[i] {
-                let t = if trial { r.t_trial[i] } else { r.t[i] };
-                p.penalty += r.l1[i] * t + 0.5 * r.l2[i] * t * t;
+        let m = r.m;
+        let (s, t) = if trial { (&r.s_trial[..m], &r.t_trial[..m]) } else { (&r.s[..m], &r.t[..m]) };
+        let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
+        for i in 0..m {
+            p.logs += s[i].ln();
+            p.interior &= s[i] > 0.0;
+            if soft[i] {
+                let t = t[i];
+                p.penalty += l1[i] * t + 0.5 * l2[i] * t * t;
                 p.logs += t.ln();
             }
         }
@@ -1107,10 +1100,13 @@ fn barrier_slope(stages: &[Stage], mu: f64) -> f64 {
     for st in stages {
         dphi += dot(&st.grad, &st.dz);
         let r = &st.rows;
-        for i in 0..r.m {
-            dphi -= mu * r.ds[i] / r.s[i];
-            if r.soft[i] {
-                dphi += (r.l1[i] + r.l2[i] * r.t[i] - mu / r.t[i]) * r.dt[i];
+        let m = r.m;
+        let (s, ds, t, dt) = (&r.s[..m], &r.ds[..m], &r.t[..m], &r.dt[..m]);
+        let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
+        for i in 0..m {
+            dphi -= mu * ds[i] / s[i];
+            if soft[i] {
+                dphi += (l1[i] + l2[i] * t[i] - mu / t[i]) * dt[i];
             }
         }
     }
@@ -1184,22 +1180,25 @@ fn errors(stages: &[Stage], mu: f64) -> Errors {
                 mult_cnt += 1;
             }
         }
-        for i in 0..r.m {
-            e.primal = e.primal.max((r.g[i] + r.s[i] - r.t[i]).abs());
-            let c = r.s[i] * r.lam[i];
+        let m = r.m;
+        let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
+        let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
+        mult_cnt += m;
+        ineq_cnt += m;
+        for i in 0..m {
+            e.primal = e.primal.max((g[i] + s[i] - t[i]).abs());
+            let c = s[i] * lam[i];
             e.compl0 = e.compl0.max(c);
             e.compl_mu = e.compl_mu.max((c - mu).abs());
-            mult_sum += r.lam[i].abs();
-            mult_cnt += 1;
-            ineq_sum += r.lam[i].abs();
-            ineq_cnt += 1;
-            if r.soft[i] {
-                let rt = r.l1[i] + r.l2[i] * r.t[i] - r.lam[i] - r.zeta[i];
+            mult_sum += lam[i].abs();
+            ineq_sum += lam[i].abs();
+            if soft[i] {
+                let rt = l1[i] + l2[i] * t[i] - lam[i] - zeta[i];
                 e.dual = e.dual.max(rt.abs());
-                let c = r.t[i] * r.zeta[i];
+                let c = t[i] * zeta[i];
                 e.compl0 = e.compl0.max(c);
                 e.compl_mu = e.compl_mu.max((c - mu).abs());
-                ineq_sum += r.zeta[i].abs();
+                ineq_sum += zeta[i].abs();
                 ineq_cnt += 1;
             }
         }
@@ -1285,7 +1284,7 @@ impl Solver {
         build_reduced(&mut self.ws.stages, delta);
         riccati::factor(&mut self.ws.stages).map_err(|_| Status::NumericalError)?;
         riccati::solve(&mut self.ws.stages);
-        recover_row_steps(&mut self.ws.stages, mu);
+        recover_row_steps(&mut self.ws.stages, mu, 1.0);
         Ok(())
     }
 

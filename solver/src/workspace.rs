@@ -123,7 +123,7 @@ pub struct Stage {
     pub fjac: Vec<f64>,
     pub gjac: Vec<f64>,
     /// scratch of the row folding: `Sigma G` (ng x nz) and `lam + Sigma c` (ng); `rowy` is also
-    /// `G dz` when the row steps are recovered
+    /// `G dz` of every row (bound rows included) when the row steps are recovered
     pub wg: Vec<f64>,
     pub rowy: Vec<f64>,
     // at the trial point
@@ -192,7 +192,7 @@ impl Stage {
             fjac: vec![0.0; nx_next * nz],
             gjac: vec![0.0; dims.ng * nz],
             wg: vec![0.0; dims.ng * nz],
-            rowy: vec![0.0; dims.ng],
+            rowy: vec![0.0; dims.ng + 2 * nz],
             cost_trial: 0.0,
             fval_trial: vec![0.0; nx_next],
             dz: z(),

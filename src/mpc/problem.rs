@@ -124,7 +124,13 @@ pub struct MpcProblem {
     in_step_maps: Vec<[f64; 3]>,
 }
 
-/// `atan2(gy - py, gx - px)` with gradient and Hessian in `(px, py)`; all zero at the goal.
+/// `atan2(gy - py, gx - px)`, zero at the goal.
+pub fn bearing_angle(goal: [f64; 2], px: f64, py: f64) -> f64 {
+    let (dx, dy) = (goal[0] - px, goal[1] - py);
+    if dx * dx + dy * dy == 0.0 { 0.0 } else { dy.atan2(dx) }
+}
+
+/// [`bearing_angle`] with gradient and Hessian in `(px, py)`; all zero at the goal.
 pub fn bearing(goal: [f64; 2], px: f64, py: f64) -> (f64, [f64; 2], [[f64; 2]; 2]) {
     let (dx, dy) = (goal[0] - px, goal[1] - py);
     let r2 = dx * dx + dy * dy;
@@ -135,7 +141,7 @@ pub fn bearing(goal: [f64; 2], px: f64, py: f64) -> (f64, [f64; 2], [[f64; 2]; 2
     let g = [dy / r2, -dx / r2];
     let hxx = 2.0 * dx * dy / r4;
     let hxy = (dy * dy - dx * dx) / r4;
-    (dy.atan2(dx), g, [[hxx, hxy], [hxy, -hxx]])
+    (bearing_angle(goal, px, py), g, [[hxx, hxy], [hxy, -hxx]])
 }
 
 /// The fixed winding `m` of spec §2: `round((theta_0 - atan2(gy - py_0, gx - px_0)) / 2 pi)`.
@@ -312,11 +318,17 @@ impl MpcProblem {
         }
     }
 
-    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N).
-    fn stage_point(&self, x: &[f64], u: &[f64]) -> StagePoint {
+    /// `z = [x; u]`, `u` zero-padded at stage N.
+    fn stage_z(x: &[f64], u: &[f64]) -> [f64; NZ] {
         let mut z = [0.0; NZ];
         z[..NX].copy_from_slice(&x[..NX]);
         z[NX..NX + u.len()].copy_from_slice(u);
+        z
+    }
+
+    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N).
+    fn stage_point(&self, x: &[f64], u: &[f64]) -> StagePoint {
+        let z = Self::stage_z(x, u);
         let (sn, cs) = z[TH].sin_cos();
         let [a, b, c] = self.map1;
         StagePoint {
@@ -420,6 +432,22 @@ impl MpcProblem {
         }
     }
 
+    /// Stage cost alone, for the line search's trial points: no derivatives, no trigonometry
+    /// beyond the bearing (the same operations as [`MpcProblem::eval_cost`]'s value).
+    fn cost_value(&self, k: usize, z: &[f64; NZ]) -> f64 {
+        if k == 0 {
+            return 0.0;
+        }
+        let (dx, dy) = (z[PX] - self.goal[0], z[PY] - self.goal[1]);
+        let mut value = self.mpc.q * (dx * dx + dy * dy);
+        let r = self.mpc.heading_weight();
+        if r != 0.0 {
+            let err = z[TH] - bearing_angle(self.goal, z[PX], z[PY]) - self.wrap;
+            value += r * err * err;
+        }
+        value
+    }
+
     /// Stage cost with gradient and Hessian over `z` (zero at stage 0).
     fn eval_cost(&self, k: usize, z: &[f64; NZ]) -> CostEval {
         let mut e = CostEval { value: 0.0, grad: [0.0; NZ], hess: [[0.0; NZ]; NZ] };
@@ -472,11 +500,11 @@ impl StageProblem for MpcProblem {
     }
 
     fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
-        self.eval_cost(k, &self.stage_point(x, u).z).value
+        self.cost_value(k, &Self::stage_z(x, u))
     }
 
     fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
-        let e = self.eval_cost(k, &self.stage_point(x, u).z);
+        let e = self.eval_cost(k, &Self::stage_z(x, u));
         let nz = grad.len();
         grad.copy_from_slice(&e.grad[..nz]);
     }
