@@ -902,8 +902,9 @@ fn mehrotra_mu(stages: &mut [Stage], (ap, ad): (f64, f64), mu_min: f64) -> f64 {
 /// No second-order terms: the plain Newton step.
 fn clear_corrections(stages: &mut [Stage]) {
     for st in stages.iter_mut() {
-        st.rows.corr_s.fill(0.0);
-        st.rows.corr_t.fill(0.0);
+        let m = st.rows.m;
+        st.rows.corr_s[..m].fill(0.0);
+        st.rows.corr_t[..m].fill(0.0);
     }
 }
 
