@@ -5,7 +5,8 @@
 //! target/release/examples/solve_profile [N] [repeats] [cold|warm]`; the solver uses the
 //! planner's settings (`MONOTONE=1`: the monotone barrier rule, `MU_WARM=..`: `mu_init_warm`,
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
-//! step's problem from the shifted solution with a walking-on last step).
+//! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
+//! `f` times its distance further away, on the same line).
 
 use lipmpc::lip::{Lip, Stance, NX};
 use lipmpc::mpc::planner::cold_guess;
@@ -34,6 +35,11 @@ fn main() {
         stance = stance.other();
     }
     let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+    // FAR=f: the goal moved on along the line from the state, f times its distance further
+    let map = match std::env::var("FAR").ok().and_then(|v| v.parse::<f64>().ok()) {
+        Some(f) => Scenario { goal: [map.goal[0] + f * (map.goal[0] - x[0]), map.goal[1] + f * (map.goal[1] - x[2])], ..map },
+        None => map,
+    };
     let mut p = MpcProblem::new(&robot, &mpc).expect("problem");
     p.set(&x, stance, map.goal, &map.obstacles);
     // warm: alternate with the problem at a perturbed start, as the benchmark does
