@@ -947,12 +947,12 @@ fn recover_row_steps(stages: &mut [Stage], mu: f64, tau: f64) -> Option<(f64, f6
             if soft[i] {
                 let (t, zeta) = (t[i], zeta[i]);
                 let rt = l1[i] + l2[i] * t - lam - zeta;
-                let d = (dl + mu_t / t - zeta - rt) / (l2[i] + zeta / t);
-                let dz = mu_t / t - zeta - (zeta / t) * d;
-                (dt[i], dzeta[i]) = (d, dz);
-                finite &= d.is_finite() && dz.is_finite();
-                lim(t, d, &mut ap);
-                lim(zeta, dz, &mut ad);
+                let dti = (dl + mu_t / t - zeta - rt) / (l2[i] + zeta / t);
+                let dzetai = mu_t / t - zeta - (zeta / t) * dti;
+                (dt[i], dzeta[i]) = (dti, dzetai);
+                finite &= dti.is_finite() && dzetai.is_finite();
+                lim(t, dti, &mut ap);
+                lim(zeta, dzetai, &mut ad);
             } else {
                 dt[i] = 0.0;
                 dzeta[i] = 0.0;
