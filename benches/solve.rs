@@ -6,9 +6,9 @@
 //! the DD-MPC problem.
 //!
 //! The state: env-01's start, walked 4 closed-loop steps with the default planner, so it has
-//! a nonzero velocity and is the same on every run. Cases: horizon N in {3, 5, 10, 20, 50}
-//! with the map's 8 obstacles; 0, 16 and 32 obstacles at N = 3 (extra obstacles are copies of
-//! the map's, shifted by fixed offsets); DD-MPC at N = 3 with 8 obstacles.
+//! a nonzero velocity and is the same on every run. Cases: every horizon N in {3, 5, 10, 20,
+//! 50} with every obstacle count in {0, 8, 16, 32} (the map's 8; more are copies of them,
+//! shifted by fixed offsets; 0: no obstacle rows); DD-MPC at N = 3 with 8 obstacles.
 //!
 //! Warm: the solver alternates between the problem at `x_0` and at a slightly perturbed
 //! `x_0` (as the next planning cycle would see it), each warm solve starting from the other
@@ -19,7 +19,7 @@
 //! walking-on step instead of the last control repeated (the LIP-MPC planner's `pace_shift`),
 //! the last state its successor. Iterations and statuses go to stderr once per case. Besides criterion's
 //! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
-//! `target/bench-summary.md`. Run: `cargo bench --bench solve`.
+//! `target/bench-summary.md`. Run: `cargo bench --bench solve` (about 6 min for the 21 cases).
 
 use criterion::{BenchmarkId, Criterion};
 use lipmpc::lip::{Lip, Stance, NX};
@@ -107,12 +107,18 @@ fn obstacles(map: &Scenario, count: usize) -> Vec<Obstacle> {
 
 /// Median wall time of `f` in microseconds over up to 200 runs or about 1.5 s.
 fn median_us(mut f: impl FnMut()) -> (f64, usize) {
+    median_us_with(|| (), |()| f())
+}
+
+/// As [`median_us`], timing `run` on a fresh `setup()` each time (the setup is not timed).
+fn median_us_with<S>(mut setup: impl FnMut() -> S, mut run: impl FnMut(S)) -> (f64, usize) {
     let budget = Duration::from_millis(1500);
     let start = Instant::now();
     let mut times = Vec::with_capacity(200);
     while times.len() < 200 && (times.len() < 5 || start.elapsed() < budget) {
+        let s = setup();
         let t = Instant::now();
-        f();
+        run(s);
         times.push(t.elapsed().as_secs_f64() * 1e6);
     }
     times.sort_by(|a, b| a.total_cmp(b));
@@ -213,15 +219,10 @@ fn run_case<P: StageProblem>(
             warm(&mut ours);
         });
         let time_shifted = |(prepared, pn, it): &(Solver, &P, usize)| {
-            let mut times = Vec::with_capacity(200);
-            for _ in 0..200 {
-                let mut s = prepared.clone();
-                let t = Instant::now();
+            let (us, _) = median_us_with(|| prepared.clone(), |mut s| {
                 s.solve_warm(*pn);
-                times.push(t.elapsed().as_secs_f64() * 1e6);
-            }
-            times.sort_by(|a, b| a.total_cmp(b));
-            (times[times.len() / 2], *it)
+            });
+            (us, *it)
         };
         let ours_shift = shifted.as_ref().map(time_shifted);
         let ours_shift_paced = paced.as_ref().map(time_shifted);
@@ -332,8 +333,9 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    // `cargo test --benches` runs this with `--test`: criterion runs each once; skip the table
-    let summarise = !args.iter().any(|a| a == "--test" || a == "--list");
+    // `cargo bench` passes `--bench`; `cargo test --benches` does not (criterion then runs each
+    // benchmark once, as a test): the table only for the former
+    let summarise = args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--list");
     let mut c = Criterion::default().configure_from_args();
     let map = Scenario::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20/env-01.json")))
         .expect("env-01 scenario");
@@ -341,10 +343,9 @@ fn main() {
     eprintln!("state x0 = {:?}, stance {:?}", state.0, state.1);
     let mut rows = Vec::new();
     for n in [3, 5, 10, 20, 50] {
-        lip_case(&mut c, &map, state, n, 8, summarise.then_some(&mut rows));
-    }
-    for m in [0, 16, 32] {
-        lip_case(&mut c, &map, state, 3, m, summarise.then_some(&mut rows));
+        for m in [0, 8, 16, 32] {
+            lip_case(&mut c, &map, state, n, m, summarise.then_some(&mut rows));
+        }
     }
     ddmpc_case(&mut c, &map, state, summarise.then_some(&mut rows));
     c.final_summary();
