@@ -6,7 +6,7 @@
 //! planner's settings (`MONOTONE=1`: the monotone barrier rule, `MU_WARM=..`: `mu_init_warm`,
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
 //! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
-//! `f` times its distance further away, on the same line).
+//! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles).
 
 use lipmpc::lip::{Lip, Stance, NX};
 use lipmpc::mpc::planner::cold_guess;
@@ -40,6 +40,8 @@ fn main() {
         Some(f) => Scenario { goal: [map.goal[0] + f * (map.goal[0] - x[0]), map.goal[1] + f * (map.goal[1] - x[2])], ..map },
         None => map,
     };
+    // NO_OBS=1: the same state and goal without the map's obstacles
+    let map = if std::env::var("NO_OBS").is_ok() { Scenario { obstacles: Vec::new(), ..map } } else { map };
     let mut p = MpcProblem::new(&robot, &mpc).expect("problem");
     p.set(&x, stance, map.goal, &map.obstacles);
     // warm: alternate with the problem at a perturbed start, as the benchmark does
