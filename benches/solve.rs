@@ -145,24 +145,26 @@ fn run_case<P: StageProblem>(
         s.solve(pa)
     };
     let mut ipopt = IpoptSolver::new(pa, &ipopt_options()).expect("IPOPT problem");
-    // shifted: solved at `pa`, shifted one stage, then warm on the next step's problem
-    let shifted = next.map(|(pn, _)| {
-        let mut prepared = ours.clone();
-        cold(&mut prepared);
-        prepared.shift();
-        let info = prepared.clone().solve_warm(pn);
-        eprintln!("{case}: ours shifted warm {} it {}", info.iterations, info.status.as_str());
-        (prepared, pn, info.iterations)
+    // shifted: solved at `pa`, shifted one stage, then warm on the next step's problem; paced:
+    // the same shifted solver with its last step padded
+    let shifted_solver = next.map(|_| {
+        let mut s = ours.clone();
+        cold(&mut s);
+        s.shift();
+        s
     });
-    let paced = next.map(|(pn, pad)| {
-        let mut prepared = ours.clone();
-        cold(&mut prepared);
-        prepared.shift();
-        pad(&mut prepared);
+    let prepare = |what: &str, pad: Option<&dyn Fn(&mut Solver)>| {
+        let ((pn, _), base) = (next?, shifted_solver.as_ref()?);
+        let mut prepared = base.clone();
+        if let Some(pad) = pad {
+            pad(&mut prepared);
+        }
         let info = prepared.clone().solve_warm(pn);
-        eprintln!("{case}: ours shifted, paced warm {} it {}", info.iterations, info.status.as_str());
-        (prepared, pn, info.iterations)
-    });
+        eprintln!("{case}: ours {what} warm {} it {}", info.iterations, info.status.as_str());
+        Some((prepared, pn, info.iterations))
+    };
+    let shifted = prepare("shifted", None);
+    let paced = prepare("shifted, paced", next.map(|(_, pad)| pad));
 
     // once, outside timing: iterations and statuses
     let info_cold = cold(&mut ours);

@@ -20,14 +20,13 @@ impl LipMpcPlanner {
         planner.set_options(PlannerOptions::realtime());
         Ok(LipMpcPlanner { name: name.to_string(), planner, starve: None })
     }
-}
 
-impl LipMpcPlanner {
     /// Changes the planner's options (from [`PlannerOptions::realtime`]).
     pub fn set_options(&mut self, options: PlannerOptions) {
         self.planner.set_options(options);
     }
 
+    /// The planner's options ([`PlannerOptions::realtime`] unless changed).
     pub fn options(&self) -> &PlannerOptions {
         self.planner.options()
     }
