@@ -6,7 +6,8 @@
 //! planner's settings (`MONOTONE=1`: the monotone barrier rule, `MU_WARM=..`: `mu_init_warm`,
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
 //! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
-//! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles).
+//! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles;
+//! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
 use lipmpc::mpc::planner::cold_guess;
@@ -71,6 +72,15 @@ fn main() {
         settings.mu_strategy = stageipm::MuStrategy::Monotone;
     }
     settings.verbose = std::env::var("VERBOSE").is_ok();
+    if std::env::var("IPOPT").is_ok() {
+        // IPOPT's own iteration log on the same problem from the same start (the bench's options)
+        let opts = stageipm_ipopt::IpoptOptions { tol: settings.tol, print_level: 5, ..Default::default() };
+        let mut ip = stageipm_ipopt::IpoptSolver::new(&p, &opts).expect("IPOPT problem");
+        let start: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
+        let r = ip.solve(&p, Some(&start), None).expect("IPOPT solve");
+        println!("IPOPT: {} iterations, {:?}", r.iterations, r.status);
+        return;
+    }
     let mut s = Solver::new(&p, settings).expect("solver");
     if std::env::var("PACED").is_ok() {
         // the planner's `pace_shift` start of the next step's problem, once, verbose
