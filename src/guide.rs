@@ -21,11 +21,18 @@ pub struct GuideParams {
     pub lookahead: f64,
     /// Free space around the start, goal and obstacles that the grid covers. Default 3 m.
     pub padding: f64,
+    /// Where the path runs out within `lookahead`, carry the intermediate goal on past the goal,
+    /// along the line from the robot through it, to the full `lookahead`. Default true. The
+    /// MPC's goal then stays ahead of every step it plans: at its goal the heading term's bearing
+    /// has no limit and the cost no regular minimum, so the last cycles of a run would stop
+    /// early at the iteration limit (paper20 and cluttered20, lip-mpc-safe: the longest cycle 91
+    /// -> 32 iterations, the same runs). The robot walks through the goal, where a run ends.
+    pub past_goal: bool,
 }
 
 impl Default for GuideParams {
     fn default() -> Self {
-        GuideParams { resolution: 0.1, clearance: 0.25, lookahead: 1.5, padding: 3.0 }
+        GuideParams { resolution: 0.1, clearance: 0.25, lookahead: 1.5, padding: 3.0, past_goal: true }
     }
 }
 
@@ -42,6 +49,7 @@ pub struct Guide {
     /// Whether a collision-free path was found at all (otherwise the straight line).
     pub found: bool,
     lookahead: f64,
+    past_goal: bool,
     /// index of the segment the robot last projected onto (progress never goes backwards)
     progress: usize,
 }
@@ -138,6 +146,7 @@ impl Guide {
             clearance: 0.0,
             found: false,
             lookahead: params.lookahead,
+            past_goal: params.past_goal,
             progress: 0,
         };
         let (mut lo, mut hi) = ([start[0].min(goal[0]), start[1].min(goal[1])], [start[0].max(goal[0]), start[1].max(goal[1])]);
@@ -188,13 +197,14 @@ impl Guide {
                 path.push(pts[j]);
                 i = j;
             }
-            return Guide { path, clearance, found: true, lookahead: params.lookahead, progress: 0 };
+            return Guide { path, clearance, found: true, lookahead: params.lookahead, past_goal: params.past_goal, progress: 0 };
         }
         straight
     }
 
     /// Intermediate goal for a robot at `p`: `lookahead` metres along the path beyond the
-    /// robot's projection onto it (the goal itself when closer).
+    /// robot's projection onto it; when the goal is closer, the goal itself, or with
+    /// [`GuideParams::past_goal`] the point the rest of `lookahead` beyond it.
     pub fn subgoal(&mut self, p: [f64; 2]) -> [f64; 2] {
         let n = self.path.len();
         if n < 2 {
@@ -226,11 +236,28 @@ impl Guide {
             }
             left -= rest;
             if i + 2 >= n {
-                return self.path[n - 1];
+                return if self.past_goal { self.past_goal(p, left) } else { self.path[n - 1] };
             }
             i += 1;
             t = 0.0;
         }
+    }
+
+    /// The goal carried on by `extra` metres along the line from `p` through it (along the
+    /// last segment when `p` is on the goal).
+    fn past_goal(&self, p: [f64; 2], extra: f64) -> [f64; 2] {
+        let n = self.path.len();
+        let goal = self.path[n - 1];
+        let mut d = [goal[0] - p[0], goal[1] - p[1]];
+        if !(d[0].hypot(d[1]) > 1e-6) {
+            let a = self.path[n - 2];
+            d = [goal[0] - a[0], goal[1] - a[1]];
+        }
+        let len = d[0].hypot(d[1]);
+        if !(len > 0.0) {
+            return goal;
+        }
+        [goal[0] + extra * d[0] / len, goal[1] + extra * d[1] / len]
     }
 
     /// Length of the path in metres.
@@ -270,13 +297,35 @@ mod tests {
     }
 
     #[test]
-    fn subgoal_moves_forward_along_the_path_and_ends_at_the_goal() {
+    fn subgoal_moves_forward_along_the_path_and_past_the_goal() {
         let obs = [Obstacle::Circle { center: [2.5, 2.5], radius: 0.8 }];
         let mut g = Guide::plan([0.0, 0.0], [5.0, 5.0], &obs, 0.4, &GuideParams::default());
         let a = g.subgoal([0.0, 0.0]);
         let d = (a[0].powi(2) + a[1].powi(2)).sqrt();
         assert!((d - 1.5).abs() < 0.2, "{a:?}");
-        assert_eq!(g.subgoal([4.8, 4.9]), [5.0, 5.0]);
+        // near the goal: carried on past it, on the line from the robot through it
+        let p = [4.8, 4.9];
+        let b = g.subgoal(p);
+        let (u, v) = ([5.0 - p[0], 5.0 - p[1]], [b[0] - 5.0, b[1] - 5.0]);
+        assert!((u[0] * v[1] - u[1] * v[0]).abs() < 1e-12 && u[0] * v[0] + u[1] * v[1] > 0.0, "{b:?} on the ray from {p:?} through the goal");
+        // without `past_goal`: the goal itself
+        let params = GuideParams { past_goal: false, ..GuideParams::default() };
+        let mut g = Guide::plan([0.0, 0.0], [5.0, 5.0], &obs, 0.4, &params);
+        g.subgoal([0.0, 0.0]);
+        assert_eq!(g.subgoal(p), [5.0, 5.0]);
+    }
+
+    /// On a straight path the intermediate goal stays the full look-ahead ahead of the robot,
+    /// past the goal too; at the goal itself, where the line from the robot has no direction,
+    /// along the last segment.
+    #[test]
+    fn past_goal_keeps_the_lookahead_and_at_the_goal_follows_the_last_segment() {
+        let mut g = Guide::plan([0.0, 0.0], [3.0, 4.0], &[], 0.4, &GuideParams::default());
+        let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9;
+        for (p, want) in [([1.2, 1.6], [2.1, 2.8]), ([2.4, 3.2], [3.3, 4.4]), ([3.0, 4.0], [3.9, 5.2])] {
+            let b = g.subgoal(p);
+            assert!(close(b, want), "at {p:?}: {b:?}, want {want:?}");
+        }
     }
 
     /// Found by the `scenario_cycle` fuzz target: the cell count overflowed.

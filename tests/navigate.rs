@@ -296,6 +296,7 @@ fn cli_refuses_bad_scenarios_and_options_clearly() {
         &["--jobs", "0"],
         &["--planner", "lip-mpc-safe", "--guide", "maybe"],
         &["--planner", "lip-mpc-safe", "--pace-shift", "yes"],
+        &["--planner", "lip-mpc-safe", "--guide-past-goal", "yes"],
         &["--planner", "lip-mpc-safe", "--safe-horizon", "0"],
         &["--planner", "lip-mpc-safe", "--soft-dcbf=-1"],
         &["--planner", "lip-mpc-safe", "--in-step", "51"],
@@ -331,4 +332,27 @@ fn cli_in_step_flag_keeps_the_com_out() {
     let notes = std::fs::read_to_string(dir.join("o").join("report.html")).unwrap();
     assert!(notes.contains("--in-step 2"), "the report names the options used");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Near the goal the guide's intermediate goal runs on past it (`GuideParams::past_goal`): the
+/// MPC's goal stays ahead of every step it plans and the last cycles converge like the others.
+/// Without it the goal comes within the horizon, where the heading term's bearing has no limit
+/// and the cost no regular minimum: on this map the cycles of the last 0.85 s stop at the
+/// iteration limit (measured), and the run finishes at the same cycle either way.
+#[test]
+fn guide_past_goal_keeps_the_last_cycles_converging() {
+    let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
+    let run_with = |past_goal: bool| {
+        let mut cfg = exact();
+        cfg.safe.guide_params.past_goal = past_goal;
+        let r = run(&s, "lip-mpc-safe", &cfg);
+        assert_eq!(r.metrics.outcome, Outcome::Finished, "past_goal {past_goal}: {:?}", r.metrics.reason);
+        check_steps(&r, &cfg.mpc);
+        r
+    };
+    let stopped = |r: &RunResult| r.trace.cycles.iter().filter(|c| c.status != "optimal").count();
+    let (on, off) = (run_with(true), run_with(false));
+    assert_eq!(stopped(&on), 0, "every cycle converges with the goal carried on");
+    assert!(stopped(&off) >= 5, "without it the last cycles stop early: {}", stopped(&off));
+    assert_eq!(on.trace.cycles.len(), off.trace.cycles.len());
 }

@@ -120,6 +120,10 @@ pub struct SafeArgs {
     /// lip-mpc-safe: grid resolution of the guide, m [default: 0.1].
     #[arg(long)]
     pub guide_resolution: Option<f64>,
+    /// lip-mpc-safe: near the goal, carry the intermediate goal on past it to the full
+    /// look-ahead, `on` or `off` [default: on].
+    #[arg(long)]
+    pub guide_past_goal: Option<String>,
     /// lip-mpc-safe: exact L1 penalty of elastic DCBF and in-step rows (1e4 is a good weight),
     /// 0 = hard rows [default: 0].
     #[arg(long)]
@@ -155,6 +159,7 @@ impl SafeArgs {
         };
         on_off("guide", &self.guide, &mut o.guide)?;
         on_off("pace-shift", &self.pace_shift, &mut o.pace_shift)?;
+        on_off("guide-past-goal", &self.guide_past_goal, &mut o.guide_params.past_goal)?;
         let metres = |flag: &str, v: Option<f64>, slot: &mut f64, positive: bool| -> Result<(), String> {
             if let Some(v) = v {
                 if !v.is_finite() || v < 0.0 || (positive && v == 0.0) {
@@ -191,6 +196,7 @@ impl SafeArgs {
         add("guide-clearance", self.guide_clearance.map(|v| v.to_string()));
         add("guide-lookahead", self.guide_lookahead.map(|v| v.to_string()));
         add("guide-resolution", self.guide_resolution.map(|v| v.to_string()));
+        add("guide-past-goal", self.guide_past_goal.clone());
         add("soft-dcbf", self.soft_dcbf.map(|v| v.to_string()));
         add("in-step", self.in_step.map(|v| v.to_string()));
         add("pace-shift", self.pace_shift.clone());

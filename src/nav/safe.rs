@@ -6,7 +6,9 @@
 //!   measured, it makes more cycles infeasible, so the default stays the paper's 3);
 //! - a global guide ([`crate::guide`]): the MPC's goal is an intermediate goal on the
 //!   shortest path around the inflated obstacles, so the local planner does not walk into
-//!   dead ends and its heading term points along the path rather than through walls;
+//!   dead ends and its heading term points along the path rather than through walls; near the
+//!   goal that goal runs on past it ([`GuideParams::past_goal`]), so it never comes within the
+//!   horizon, where the heading term has no regular minimum;
 //! - soft DCBF rows ([`MpcParams::soft_dcbf`]): the obstacle rows are elastic with an exact L1
 //!   penalty, so a cycle whose hard problem is infeasible still returns the least-violating
 //!   (safest) plan while every other row stays hard; on a feasible cycle nothing changes;
