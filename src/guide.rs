@@ -26,7 +26,8 @@ pub struct GuideParams {
     /// MPC's goal then stays ahead of every step it plans: at its goal the heading term's bearing
     /// has no limit and the cost no regular minimum, so the last cycles of a run would stop
     /// early at the iteration limit (paper20 and cluttered20, lip-mpc-safe: the longest cycle 91
-    /// -> 32 iterations, the same runs). The robot walks through the goal, where a run ends.
+    /// -> 32 iterations, the same runs). The robot walks through the goal, where a run ends (the
+    /// LIP-MPC's speed rows keep it walking forward at `vx_min` or more: it cannot stop there).
     pub past_goal: bool,
 }
 
