@@ -1,9 +1,9 @@
 //! Solve times: our `stageipm::Solver` (with the settings each planner ships:
 //! `Planner::default_settings()` for the LIP-MPC — predictor-corrector, merit line search,
 //! `tol = 1e-9` — and the solver's defaults for the DD-MPC; cold `solve` from a fixed guess
-//! and warm `solve_warm`) against IPOPT (`stageipm-ipopt`, exact Hessian, `tol = 1e-8`,
-//! `bound_relax_factor = 0`, same start) on LIP-MPC problems from one `paper20` state and on
-//! the DD-MPC problem.
+//! and warm `solve_warm`) against IPOPT (`stageipm-ipopt`, exact Hessian, the same `tol` as
+//! ours in each case, `bound_relax_factor = 0`, same start) on LIP-MPC problems from one
+//! `paper20` state and on the DD-MPC problem.
 //!
 //! The state: env-01's start, walked 4 closed-loop steps with the default planner, so it has
 //! a nonzero velocity and is the same on every run. Cases: every horizon N in {3, 5, 10, 20,
@@ -59,9 +59,10 @@ struct Row {
     ours_shift_paced: Option<(f64, usize)>,
 }
 
-fn ipopt_options() -> IpoptOptions {
+/// IPOPT at our solver's `tol` (both measure the scaled KKT error IPOPT defines).
+fn ipopt_options(tol: f64) -> IpoptOptions {
     IpoptOptions {
-        tol: 1e-8,
+        tol,
         extra: vec![("bound_relax_factor".into(), 0.0.into())],
         ..IpoptOptions::default()
     }
@@ -137,6 +138,7 @@ fn run_case<P: StageProblem>(
     summary: Option<&mut Vec<Row>>,
 ) {
     let n = guess.len();
+    let tol = settings.tol;
     let mut ours = Solver::new(pa, settings).expect("solver fits the problem");
     let cold = |s: &mut Solver| {
         for (k, u) in guess.iter().enumerate() {
@@ -144,7 +146,7 @@ fn run_case<P: StageProblem>(
         }
         s.solve(pa)
     };
-    let mut ipopt = IpoptSolver::new(pa, &ipopt_options()).expect("IPOPT problem");
+    let mut ipopt = IpoptSolver::new(pa, &ipopt_options(tol)).expect("IPOPT problem");
     // shifted: solved at `pa`, shifted one stage, then warm on the next step's problem; paced:
     // the same shifted solver with its last step padded
     let shifted_solver = next.map(|_| {
