@@ -174,14 +174,39 @@ pub fn norm_inf(v: &[f64]) -> f64 {
     m
 }
 
-/// Every entry finite? (No early exit: the branch-free fold is faster on stage-sized blocks.)
+/// Every entry finite? `x * 0` is zero for a finite `x` and NaN otherwise; four independent lanes
+/// of those sums vectorise (no early exit, no reassociation needed).
 pub fn all_finite(v: &[f64]) -> bool {
-    v.iter().fold(true, |ok, x| ok & x.is_finite())
+    let mut lanes = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (l, x) in lanes.iter_mut().zip(c) {
+            *l += x * 0.0;
+        }
+    }
+    let tail = rest.iter().fold(0.0, |a, x| a + x * 0.0);
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail == 0.0
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_finite_finds_any_non_finite_entry_in_lanes_and_tail() {
+        assert!(all_finite(&[]));
+        assert!(all_finite(&[-0.0, 1e308, -1e308, 5e-324, 1.0, -2.0, 3.0]));
+        for n in 1..=9 {
+            for i in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut v = vec![1.5; n];
+                    v[i] = bad;
+                    assert!(!all_finite(&v), "n {n}, entry {i}: {bad}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn cholesky_solves_spd_system_and_rejects_indefinite() {

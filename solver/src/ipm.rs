@@ -191,8 +191,9 @@ impl Solver {
         let mut strategy = set.mu_strategy;
         // the barrier's floor: a tenth of the tolerance, never below IPOPT's `mu_min`
         let mu_floor = (set.tol / 10.0).max(MU_MIN);
-        // the barrier parts at the current point, once it is an accepted trial point
-        let mut current: Option<BarrierParts> = None;
+        // the barrier parts and the infeasibility at the current point, once it is an accepted
+        // trial point (the same numbers, computed once)
+        let mut current: Option<(BarrierParts, f64)> = None;
         let mut short_steps = 0usize;
         let mut acceptable = 0usize;
         // progress test at nearly feasible points: the KKT error to beat, and the number of such
@@ -315,8 +316,7 @@ impl Solver {
             };
 
             // line search on theta = |c|_1 and the barrier objective phi
-            let theta0 = primal_l1(&self.ws.stages, false);
-            let parts0 = current.unwrap_or_else(|| barrier_parts(&self.ws.stages, false));
+            let (parts0, theta0) = current.unwrap_or_else(|| (barrier_parts(&self.ws.stages, false), primal_l1(&self.ws.stages, false)));
             let (phi0, dphi) = (parts0.phi(mu), barrier_slope(&self.ws.stages, mu));
             if !filter_ready {
                 theta_max = 1e4 * theta0.max(1.0);
@@ -344,13 +344,13 @@ impl Solver {
             let mut alpha = alpha_p_max;
             let mut alpha_d = alpha_d;
             let mut soc_tried = !set.second_order_correction;
-            let mut trial = parts0;
+            let mut trial = (parts0, theta0);
             let accepted = loop {
                 set_trial(&mut self.ws.stages, alpha);
                 let theta = if eval_values(p, &mut self.ws.stages, true) {
                     let theta = primal_l1(&self.ws.stages, true);
-                    trial = barrier_parts(&self.ws.stages, true);
-                    if self.acceptable_trial(&reference, alpha, theta, trial.phi(mu)) {
+                    trial = (barrier_parts(&self.ws.stages, true), theta);
+                    if self.acceptable_trial(&reference, alpha, theta, trial.0.phi(mu)) {
                         break true;
                     }
                     theta
@@ -366,9 +366,9 @@ impl Solver {
                         set_trial(&mut self.ws.stages, alpha_soc);
                         if eval_values(p, &mut self.ws.stages, true) {
                             let theta = primal_l1(&self.ws.stages, true);
-                            trial = barrier_parts(&self.ws.stages, true);
+                            trial = (barrier_parts(&self.ws.stages, true), theta);
                             // judged with the original step's length, as IPOPT does
-                            if self.acceptable_trial(&reference, alpha, theta, trial.phi(mu)) {
+                            if self.acceptable_trial(&reference, alpha, theta, trial.0.phi(mu)) {
                                 (alpha, alpha_d) = (alpha_soc, alpha_d_soc);
                                 break true;
                             }
@@ -412,7 +412,7 @@ impl Solver {
             if !eval_derivatives(p, &mut self.ws.stages) {
                 return Outcome::Done(Status::NumericalError);
             }
-            let theta1 = primal_l1(&self.ws.stages, false);
+            let theta1 = trial.1;
             if set.verbose {
                 eprintln!(
                     "iter {:3} mu {:.2e} theta {:.3e} dual {:.3e} alpha {:.2e}/{:.2e} delta {:.1e}",
