@@ -73,8 +73,14 @@ fn main() {
     }
     settings.verbose = std::env::var("VERBOSE").is_ok();
     if std::env::var("IPOPT").is_ok() {
-        // IPOPT's own iteration log on the same problem from the same start (the bench's options)
-        let opts = stageipm_ipopt::IpoptOptions { tol: settings.tol, print_level: 5, ..Default::default() };
+        // IPOPT's own iteration log on the same problem from the same start, with the bench's
+        // options (our tol, no bound relaxation)
+        let opts = stageipm_ipopt::IpoptOptions {
+            tol: settings.tol,
+            print_level: 5,
+            extra: vec![("bound_relax_factor".into(), 0.0.into())],
+            ..Default::default()
+        };
         let mut ip = stageipm_ipopt::IpoptSolver::new(&p, &opts).expect("IPOPT problem");
         let start: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
         let r = ip.solve(&p, Some(&start), None).expect("IPOPT solve");

@@ -237,7 +237,7 @@ impl Guide {
             }
             left -= rest;
             if i + 2 >= n {
-                return if self.past_goal { self.past_goal(p, left) } else { self.path[n - 1] };
+                return if self.past_goal { self.beyond_goal(p, left) } else { self.path[n - 1] };
             }
             i += 1;
             t = 0.0;
@@ -246,7 +246,7 @@ impl Guide {
 
     /// The goal carried on by `extra` metres along the line from `p` through it (along the
     /// last segment when `p` is on the goal).
-    fn past_goal(&self, p: [f64; 2], extra: f64) -> [f64; 2] {
+    fn beyond_goal(&self, p: [f64; 2], extra: f64) -> [f64; 2] {
         let n = self.path.len();
         let goal = self.path[n - 1];
         let mut d = [goal[0] - p[0], goal[1] - p[1]];
