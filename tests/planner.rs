@@ -322,7 +322,6 @@ fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
     // (measured: 119 and 108 iterations; trying every cold start, 600 and 600: the budget)
 }
 
-
 /// The benchmark's shifted start at N = 10 (env-01 walked 4 steps): with the new last step a
 /// walking-on step (`pace_shifted`) the next step's problem takes fewer iterations than with the
 /// last control repeated (measured 11 against 25), and both reach an optimum.
