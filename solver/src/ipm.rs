@@ -146,7 +146,7 @@ impl Solver {
                 next.pi.fill(0.0);
             }
         }
-        if !eval_values(p, &mut self.ws.stages, false) {
+        if !eval_values(p, &mut self.ws.stages) {
             return Err(Status::NumericalError);
         }
         let push = self.settings.bound_push;
@@ -316,7 +316,7 @@ impl Solver {
             };
 
             // line search on theta = |c|_1 and the barrier objective phi
-            let (parts0, theta0) = current.unwrap_or_else(|| (barrier_parts(&self.ws.stages, false), primal_l1(&self.ws.stages, false)));
+            let (parts0, theta0) = current.unwrap_or_else(|| (barrier_parts(&self.ws.stages), primal_l1(&self.ws.stages)));
             let (phi0, dphi) = (parts0.phi(mu), barrier_slope(&self.ws.stages, mu));
             if !filter_ready {
                 theta_max = 1e4 * theta0.max(1.0);
@@ -346,14 +346,12 @@ impl Solver {
             let mut soc_tried = !set.second_order_correction;
             let mut trial = (parts0, theta0);
             let accepted = loop {
-                set_trial(&mut self.ws.stages, alpha);
-                let theta = if eval_values(p, &mut self.ws.stages, true) {
-                    let theta = primal_l1(&self.ws.stages, true);
-                    trial = (barrier_parts(&self.ws.stages, true), theta);
-                    if self.acceptable_trial(&reference, alpha, theta, trial.0.phi(mu)) {
+                let theta = if let Some(point) = trial_point(p, &mut self.ws.stages, alpha) {
+                    trial = point;
+                    if self.acceptable_trial(&reference, alpha, trial.1, trial.0.phi(mu)) {
                         break true;
                     }
-                    theta
+                    trial.1
                 } else {
                     f64::INFINITY
                 };
@@ -363,12 +361,10 @@ impl Solver {
                 if !soc_tried && alpha == alpha_p_max && theta >= theta0 && theta.is_finite() {
                     soc_tried = true;
                     if let Some((alpha_soc, alpha_d_soc)) = self.second_order_step(alpha, mu, tau) {
-                        set_trial(&mut self.ws.stages, alpha_soc);
-                        if eval_values(p, &mut self.ws.stages, true) {
-                            let theta = primal_l1(&self.ws.stages, true);
-                            trial = (barrier_parts(&self.ws.stages, true), theta);
+                        if let Some(point) = trial_point(p, &mut self.ws.stages, alpha_soc) {
+                            trial = point;
                             // judged with the original step's length, as IPOPT does
-                            if self.acceptable_trial(&reference, alpha, theta, trial.0.phi(mu)) {
+                            if self.acceptable_trial(&reference, alpha, trial.1, trial.0.phi(mu)) {
                                 (alpha, alpha_d) = (alpha_soc, alpha_d_soc);
                                 break true;
                             }
@@ -553,7 +549,7 @@ impl Solver {
                     }
                 }
             }
-            ok = eval_values(p, stages, false) && eval_derivatives(p, stages);
+            ok = eval_values(p, stages) && eval_derivatives(p, stages);
             if !ok {
                 break;
             }
@@ -577,7 +573,7 @@ impl Solver {
                 r.t.copy_from_slice(&r.t_bak);
                 r.zeta.copy_from_slice(&r.zeta_bak);
             }
-            let _ = eval_values(p, stages, false) && eval_derivatives(p, stages);
+            let _ = eval_values(p, stages) && eval_derivatives(p, stages);
         }
     }
 
@@ -589,7 +585,7 @@ impl Solver {
         let w = self.settings.elastic_penalty;
         let push = self.settings.bound_push;
         if !prepared {
-            if !self.ws.load_rows(p, Some(w)) || !eval_values(p, &mut self.ws.stages, false) {
+            if !self.ws.load_rows(p, Some(w)) || !eval_values(p, &mut self.ws.stages) {
                 return Status::NumericalError;
             }
             self.mu = self.mu.max(1e-2);
@@ -617,7 +613,7 @@ impl Solver {
             Outcome::LooksInfeasible => Status::Infeasible,
         };
         // back to the user's row kinds for honest classification
-        if !self.ws.load_rows(p, None) || !eval_values(p, &mut self.ws.stages, false) {
+        if !self.ws.load_rows(p, None) || !eval_values(p, &mut self.ws.stages) {
             return Status::NumericalError;
         }
         let feasible = violation(&self.ws.stages) <= 10.0 * self.settings.tol_primal;
@@ -650,7 +646,7 @@ impl Solver {
 
     fn fill_info<P: StageProblem + ?Sized>(&mut self, p: &P, info: &mut Info, status: Status, start: Instant) {
         let stages = &mut self.ws.stages;
-        let ok = eval_values(p, stages, false);
+        let ok = eval_values(p, stages);
         info.status = if ok { status } else { Status::NumericalError };
         info.objective = stages.iter().map(|s| s.cost).sum();
         info.primal_infeasibility = violation(stages);
@@ -680,40 +676,73 @@ fn init_row(r: &mut crate::workspace::Rows, i: usize, push: f64, mu: f64) {
     r.lam[i] = mu / r.s[i];
 }
 
-/// Cost, dynamics and rows at the current (`trial = false`) or trial point. `false` on NaN/inf.
-fn eval_values<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], trial: bool) -> bool {
+/// Cost, dynamics and rows at the current point; `false` when any is not finite.
+fn eval_values<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
     let n = stages.len() - 1;
     let mut ok = true;
-    for k in 0..=n {
-        let st = &mut stages[k];
-        let nx = st.dims.nx;
-        let ng = st.dims.ng;
-        let z = if trial { &st.z_trial } else { &st.z };
-        let (x, u) = z.split_at(nx);
-        let c = p.cost(k, x, u);
-        if k < n {
-            let f = if trial { &mut st.fval_trial } else { &mut st.fval };
-            p.dynamics(k, x, u, f);
-            ok &= all_finite(f);
-        }
-        let r = &mut st.rows;
-        let g = if trial { &mut r.g_trial } else { &mut r.g };
-        p.constraints(k, x, u, &mut g[..ng]);
-        for j in ng..r.m {
-            let b = j - ng;
-            g[j] = r.bsign[b] * (z[r.bidx[b]] - r.bval[b]);
-        }
-        ok &= c.is_finite() && all_finite(&g[..r.m]);
-        if trial {
-            st.cost_trial = c;
-        } else {
-            st.cost = c;
-        }
+    for (k, st) in stages.iter_mut().enumerate() {
+        ok &= eval_stage_values(p, k, n, st, false);
     }
-    if !trial {
-        update_defects(stages);
+    update_defects(stages);
+    ok
+}
+
+/// Cost, dynamics and rows of stage `k` at the current or the trial point.
+#[inline]
+fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &mut Stage, trial: bool) -> bool {
+    let mut ok = true;
+    let nx = st.dims.nx;
+    let ng = st.dims.ng;
+    let z = if trial { &st.z_trial } else { &st.z };
+    let (x, u) = z.split_at(nx);
+    let c = p.cost(k, x, u);
+    if k < n {
+        let f = if trial { &mut st.fval_trial } else { &mut st.fval };
+        p.dynamics(k, x, u, f);
+        ok &= all_finite(f);
+    }
+    let r = &mut st.rows;
+    let g = if trial { &mut r.g_trial } else { &mut r.g };
+    p.constraints(k, x, u, &mut g[..ng]);
+    for j in ng..r.m {
+        let b = j - ng;
+        g[j] = r.bsign[b] * (z[r.bidx[b]] - r.bval[b]);
+    }
+    ok &= c.is_finite() && all_finite(&g[..r.m]);
+    if trial {
+        st.cost_trial = c;
+    } else {
+        st.cost = c;
     }
     ok
+}
+
+/// The trial point `z + alpha dz` (with its slacks) evaluated, and its barrier parts and
+/// infeasibility `theta`; `None` when an evaluation is not finite. One pass over the stages:
+/// each stage is stepped, evaluated and measured while its data is in cache (a long horizon's
+/// workspace does not fit in L1, and the line search visits two or three points per iteration).
+fn trial_point<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], alpha: f64) -> Option<(BarrierParts, f64)> {
+    let n = stages.len() - 1;
+    let (mut ok, mut theta) = (true, 0.0);
+    let mut parts = BarrierParts::default();
+    let mut logs = LogSum::default();
+    for k in 0..=n {
+        let (done, rest) = stages.split_at_mut(k);
+        let st = &mut rest[0];
+        set_stage_trial(st, alpha);
+        ok &= eval_stage_values(p, k, n, st, true);
+        // the sum in `primal_l1`'s order: stage k - 1's defect needs x_k, then its rows
+        if let Some(prev) = done.last() {
+            for (f, x) in prev.fval_trial[..prev.nx_next].iter().zip(&st.z_trial) {
+                theta += (f - x).abs();
+            }
+            theta = add_rows_l1(theta, &prev.rows, true);
+        }
+        add_stage_barrier(&mut parts, &mut logs, st, true);
+    }
+    theta = add_rows_l1(theta, &stages[n].rows, true);
+    parts.logs = logs.total();
+    ok.then_some((parts, theta))
 }
 
 /// `b_k = f_k(z_k) - x_{k+1}` at the current point.
@@ -980,20 +1009,19 @@ fn exchange_step(stages: &mut [Stage]) {
     }
 }
 
-fn set_trial(stages: &mut [Stage], alpha: f64) {
-    for st in stages.iter_mut() {
-        for (zt, (z, dz)) in st.z_trial.iter_mut().zip(st.z.iter().zip(&st.dz)) {
-            *zt = z + alpha * dz;
-        }
-        // x_0 is fixed
-        let r = &mut st.rows;
-        let m = r.m;
-        let (s, ds, t, dt, soft) = (&r.s[..m], &r.ds[..m], &r.t[..m], &r.dt[..m], &r.soft[..m]);
-        let (s_trial, t_trial) = (&mut r.s_trial[..m], &mut r.t_trial[..m]);
-        for i in 0..m {
-            s_trial[i] = s[i] + alpha * ds[i];
-            t_trial[i] = if soft[i] { t[i] + alpha * dt[i] } else { 0.0 };
-        }
+/// `z + alpha dz` and the slacks' trial values of one stage (`dx_0 = 0`: `x_0` stays fixed).
+#[inline]
+fn set_stage_trial(st: &mut Stage, alpha: f64) {
+    for (zt, (z, dz)) in st.z_trial.iter_mut().zip(st.z.iter().zip(&st.dz)) {
+        *zt = z + alpha * dz;
+    }
+    let r = &mut st.rows;
+    let m = r.m;
+    let (s, ds, t, dt, soft) = (&r.s[..m], &r.ds[..m], &r.t[..m], &r.dt[..m], &r.soft[..m]);
+    let (s_trial, t_trial) = (&mut r.s_trial[..m], &mut r.t_trial[..m]);
+    for i in 0..m {
+        s_trial[i] = s[i] + alpha * ds[i];
+        t_trial[i] = if soft[i] { t[i] + alpha * dt[i] } else { 0.0 };
     }
 }
 
@@ -1027,29 +1055,25 @@ fn accept_trial(stages: &mut [Stage], alpha: f64, alpha_d: f64, mu: f64) {
 }
 
 /// L1 norm of the equality residuals (dynamics defects and `g + s - t`).
-fn primal_l1(stages: &[Stage], trial: bool) -> f64 {
-    let n = stages.len() - 1;
+/// `theta = |c|_1` at the current point: the defects and the rows' residuals `g + s - t`.
+fn primal_l1(stages: &[Stage]) -> f64 {
     let mut sum = 0.0;
-    for k in 0..=n {
-        let st = &stages[k];
-        if k < n {
-            let nx1 = st.nx_next;
-            if trial {
-                for (f, x) in st.fval_trial[..nx1].iter().zip(&stages[k + 1].z_trial[..nx1]) {
-                    sum += (f - x).abs();
-                }
-            } else {
-                for d in &st.defect[..nx1] {
-                    sum += d.abs();
-                }
-            }
+    for st in stages {
+        for d in &st.defect[..st.nx_next] {
+            sum += d.abs();
         }
-        let r = &st.rows;
-        let m = r.m;
-        let (g, s, t) = if trial { (&r.g_trial[..m], &r.s_trial[..m], &r.t_trial[..m]) } else { (&r.g[..m], &r.s[..m], &r.t[..m]) };
-        for i in 0..m {
-            sum += (g[i] + s[i] - t[i]).abs();
-        }
+        sum = add_rows_l1(sum, &st.rows, false);
+    }
+    sum
+}
+
+/// `sum + sum_i |g_i + s_i - t_i|` over one stage's rows, in row order.
+#[inline]
+fn add_rows_l1(mut sum: f64, r: &crate::workspace::Rows, trial: bool) -> f64 {
+    let m = r.m;
+    let (g, s, t) = if trial { (&r.g_trial[..m], &r.s_trial[..m], &r.t_trial[..m]) } else { (&r.g[..m], &r.s[..m], &r.t[..m]) };
+    for i in 0..m {
+        sum += (g[i] + s[i] - t[i]).abs();
     }
     sum
 }
@@ -1068,31 +1092,80 @@ struct BarrierParts {
     interior: bool,
 }
 
+impl Default for BarrierParts {
+    fn default() -> Self {
+        BarrierParts { cost: 0.0, penalty: 0.0, logs: 0.0, interior: true }
+    }
+}
+
 impl BarrierParts {
     fn phi(&self, mu: f64) -> f64 {
         if self.interior { self.cost + self.penalty - mu * self.logs } else { f64::INFINITY }
     }
 }
 
-fn barrier_parts(stages: &[Stage], trial: bool) -> BarrierParts {
-    let mut p = BarrierParts { cost: 0.0, penalty: 0.0, logs: 0.0, interior: true };
+/// The barrier parts at the current point.
+fn barrier_parts(stages: &[Stage]) -> BarrierParts {
+    let mut p = BarrierParts::default();
+    let mut logs = LogSum::default();
     for st in stages {
-        p.cost += if trial { st.cost_trial } else { st.cost };
-        let r = &st.rows;
-        let m = r.m;
-        let (s, t) = if trial { (&r.s_trial[..m], &r.t_trial[..m]) } else { (&r.s[..m], &r.t[..m]) };
-        let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
-        for i in 0..m {
-            p.logs += s[i].ln();
-            p.interior &= s[i] > 0.0;
-            if soft[i] {
-                let t = t[i];
-                p.penalty += l1[i] * t + 0.5 * l2[i] * t * t;
-                p.logs += t.ln();
-            }
+        add_stage_barrier(&mut p, &mut logs, st, false);
+    }
+    p.logs = logs.total();
+    p
+}
+
+/// Adds one stage's cost, elastic penalties and slacks (into `logs`) to `p`.
+#[inline]
+fn add_stage_barrier(p: &mut BarrierParts, logs: &mut LogSum, st: &Stage, trial: bool) {
+    p.cost += if trial { st.cost_trial } else { st.cost };
+    let r = &st.rows;
+    let m = r.m;
+    let (s, t) = if trial { (&r.s_trial[..m], &r.t_trial[..m]) } else { (&r.s[..m], &r.t[..m]) };
+    let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
+    for i in 0..m {
+        logs.add(s[i]);
+        p.interior &= s[i] > 0.0;
+        if soft[i] {
+            let t = t[i];
+            p.penalty += l1[i] * t + 0.5 * l2[i] * t * t;
+            logs.add(t);
         }
     }
-    p
+}
+
+/// `sum ln v` as the logarithm of running products: one `ln` per few factors instead of one per
+/// row (the logarithms were a tenth of a long-horizon solve, two per row and trial point). Each
+/// product stays within `1e+-200` (a factor outside `1e+-100` takes its own `ln`), so it neither
+/// overflows nor loses digits; a factor `<= 0` or NaN gives NaN or `-inf`, as its own `ln`
+/// would (the caller's `interior` flag decides).
+#[derive(Default)]
+struct LogSum {
+    sum: f64,
+    prod: f64,
+    factors: u32,
+}
+
+impl LogSum {
+    const WIDE: f64 = 1e100;
+
+    #[inline]
+    fn add(&mut self, v: f64) {
+        if !(v > 1.0 / Self::WIDE && v < Self::WIDE) {
+            self.sum += v.ln();
+            return;
+        }
+        self.prod = if self.factors == 0 { v } else { self.prod * v };
+        self.factors += 1;
+        if !(self.prod > 1.0 / Self::WIDE && self.prod < Self::WIDE) {
+            self.sum += self.prod.ln();
+            self.factors = 0;
+        }
+    }
+
+    fn total(&self) -> f64 {
+        if self.factors == 0 { self.sum } else { self.sum + self.prod.ln() }
+    }
 }
 
 /// Derivative of the barrier objective along the step at the current point.
@@ -1315,5 +1388,45 @@ impl Solver {
             dt: &r.dt[..m],
             dzeta: &r.dzeta[..m],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LogSum;
+
+    fn log_sum(values: &[f64]) -> f64 {
+        let mut l = LogSum::default();
+        for &v in values {
+            l.add(v);
+        }
+        l.total()
+    }
+
+    #[test]
+    fn log_sum_equals_the_sum_of_logarithms_over_the_whole_positive_range() {
+        assert_eq!(log_sum(&[]), 0.0);
+        let mut values = Vec::new();
+        // slacks from 1e-300 to 1e300, in an order that drives the product both ways
+        for e in (-300..=300).step_by(7) {
+            values.push(10f64.powi(e));
+            values.push(10f64.powi(-e / 2) * 3.7);
+        }
+        values.extend([f64::MIN_POSITIVE, 5e-324, f64::MAX, 1.0, 0.5, 2.0]);
+        let exact: f64 = values.iter().map(|v| v.ln()).sum();
+        let got = log_sum(&values);
+        assert!((got - exact).abs() <= 1e-12 * exact.abs().max(1.0), "{got} vs {exact}");
+        // many factors near 1e-3 (a converging solve's slacks): the product is flushed in time
+        let small = vec![1.3e-3f64; 1000];
+        let exact: f64 = small.iter().map(|v| v.ln()).sum();
+        assert!((log_sum(&small) - exact).abs() <= 1e-10 * exact.abs());
+    }
+
+    #[test]
+    fn log_sum_of_a_non_positive_or_nan_factor_is_not_finite() {
+        assert_eq!(log_sum(&[1.0, 0.0, 2.0]), f64::NEG_INFINITY);
+        assert!(log_sum(&[0.5, -1.0, 3.0]).is_nan());
+        assert!(log_sum(&[0.5, f64::NAN]).is_nan());
+        assert_eq!(log_sum(&[0.5, f64::INFINITY]), f64::INFINITY);
     }
 }
