@@ -8,6 +8,7 @@
 
 use crate::obstacle::{Barrier, Obstacle};
 use pathfinding::prelude::astar;
+use std::cell::Cell;
 
 /// Settings of the guide, with their defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,6 +41,10 @@ impl Default for GuideParams {
 /// Most grid cells along either axis.
 const MAX_CELLS: i64 = 4000;
 
+/// Grids up to this many cells remember which cells are free (one byte each); larger ones
+/// (maps far wider than a robot's) test every visit.
+const MEMO_CELLS: usize = 1 << 22;
+
 /// A polyline from start to goal that keeps out of the inflated obstacles.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Guide {
@@ -61,9 +66,31 @@ struct Grid<'a> {
     nx: i32,
     ny: i32,
     barriers: &'a [Barrier],
+    /// squared radius beyond which barrier `i` is positive (its inflated region's circumcircle)
+    reach2: Vec<f64>,
+    /// per cell: 0 not tested yet, 1 free, 2 blocked (empty above `MEMO_CELLS`). The search
+    /// reaches each cell from up to eight neighbours; this tests it once.
+    memo: Vec<Cell<u8>>,
 }
 
-impl Grid<'_> {
+impl<'a> Grid<'a> {
+    fn new(origin: [f64; 2], res: f64, nx: i32, ny: i32, barriers: &'a [Barrier]) -> Self {
+        let cells = nx as usize * ny as usize;
+        let memo = if cells <= MEMO_CELLS { vec![Cell::new(0); cells] } else { Vec::new() };
+        Grid { origin, res, nx, ny, barriers, reach2: barriers.iter().map(reach2).collect(), memo }
+    }
+
+    /// Is the centre of cell `c` (inside the grid) free?
+    fn free_cell(&self, c: (i32, i32)) -> bool {
+        let Some(m) = self.memo.get(c.0 as usize + c.1 as usize * self.nx as usize) else {
+            return self.free(self.point(c));
+        };
+        if m.get() == 0 {
+            m.set(if self.free(self.point(c)) { 1 } else { 2 });
+        }
+        m.get() == 1
+    }
+
     fn point(&self, c: (i32, i32)) -> [f64; 2] {
         [self.origin[0] + c.0 as f64 * self.res, self.origin[1] + c.1 as f64 * self.res]
     }
@@ -79,12 +106,18 @@ impl Grid<'_> {
         self.barriers.iter().all(|b| b.value(p) >= 0.0)
     }
 
+    /// Every sample of the segment free (every quarter cell)? Only the barriers whose
+    /// circumcircle the segment meets are tested: the others are positive all along it, so the
+    /// answer is that of testing all of them (the line-of-sight shortening tests many long
+    /// segments, most far from most obstacles).
     fn segment_free(&self, a: [f64; 2], b: [f64; 2]) -> bool {
         let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
         let n = (len / (0.25 * self.res)).ceil().max(1.0) as usize;
-        (0..=n).all(|i| {
-            let t = i as f64 / n as f64;
-            self.free([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+        self.barriers.iter().zip(&self.reach2).filter(|&(bar, &r2)| segment_dist2(a, b, bar.center) <= r2).all(|(bar, _)| {
+            (0..=n).all(|i| {
+                let t = i as f64 / n as f64;
+                bar.value([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]) >= 0.0
+            })
         })
     }
 
@@ -99,7 +132,7 @@ impl Grid<'_> {
                         continue;
                     }
                     let n = (c.0 + dx, c.1 + dy);
-                    if n.0 < 0 || n.1 < 0 || n.0 >= self.nx || n.1 >= self.ny || !self.free(self.point(n)) {
+                    if n.0 < 0 || n.1 < 0 || n.0 >= self.nx || n.1 >= self.ny || !self.free_cell(n) {
                         continue;
                     }
                     let d = dx * dx + dy * dy;
@@ -129,14 +162,30 @@ impl Grid<'_> {
                     .iter()
                     .map(move |&(dx, dy, w)| ((c.0 + dx, c.1 + dy), w))
                     .filter(|&(n, _)| n.0 >= 0 && n.1 >= 0 && n.0 < self.nx && n.1 < self.ny)
-                    .filter(|&(n, _)| self.free(self.point(n)))
-                    .collect::<Vec<_>>()
+                    .filter(|&(n, _)| self.free_cell(n))
             },
             h,
             |&c| c == g,
         )
         .map(|(p, _)| p)
     }
+}
+
+/// Squared radius about the centre beyond which `h > 0`, with a relative margin for rounding:
+/// `h = d^T M d / 2 - k >= lambda_min(M) |d|^2 / 2 - k`.
+fn reach2(b: &Barrier) -> f64 {
+    let [[m00, m01], [_, m11]] = b.m;
+    let lmin = 0.5 * (m00 + m11) - (0.25 * (m00 - m11).powi(2) + m01 * m01).sqrt();
+    if lmin > 0.0 { 2.0 * b.k / lmin * (1.0 + 1e-6) + 1e-12 } else { f64::INFINITY }
+}
+
+/// Squared distance from `c` to the segment `a b`.
+fn segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = ux * ux + uy * uy;
+    let t = if l2 > 0.0 { (((c[0] - a[0]) * ux + (c[1] - a[1]) * uy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let (dx, dy) = (a[0] + t * ux - c[0], a[1] + t * uy - c[1]);
+    dx * dx + dy * dy
 }
 
 impl Guide {
@@ -176,7 +225,7 @@ impl Guide {
         }
         for clearance in [params.clearance, 0.5 * params.clearance, 0.0] {
             let barriers: Vec<Barrier> = obstacles.iter().map(|o| o.barrier(margin + clearance)).collect();
-            let grid = Grid { origin, res, nx, ny, barriers: &barriers };
+            let grid = Grid::new(origin, res, nx, ny, &barriers);
             let (Some(s), Some(g)) = (grid.nearest_free(grid.cell(start)), grid.nearest_free(grid.cell(goal))) else {
                 continue;
             };
@@ -270,6 +319,64 @@ impl Guide {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Obstacles of every kind and size, some overlapping, around `[0, 4] x [0, 4]`.
+    fn mixed_barriers() -> Vec<Barrier> {
+        let obstacles = [
+            Obstacle::Circle { center: [1.0, 1.0], radius: 0.3 },
+            Obstacle::Ellipse { center: [2.5, 1.5], semi_axes: [0.9, 0.15], angle: 0.7 },
+            Obstacle::Ellipse { center: [1.5, 3.0], semi_axes: [0.2, 0.8], angle: -2.0 },
+            Obstacle::Circle { center: [3.2, 3.1], radius: 0.05 },
+        ];
+        obstacles.iter().map(|o| o.barrier(0.2)).collect()
+    }
+
+    #[test]
+    fn segment_test_with_circumcircles_equals_testing_every_barrier() {
+        let barriers = mixed_barriers();
+        let grid = Grid::new([0.0, 0.0], 0.1, 41, 41, &barriers);
+        let brute = |a: [f64; 2], b: [f64; 2]| {
+            let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            let n = (len / (0.25 * grid.res)).ceil().max(1.0) as usize;
+            (0..=n).all(|i| {
+                let t = i as f64 / n as f64;
+                grid.free([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+            })
+        };
+        // every pair of points of a 9 x 9 lattice over the map: free, blocked and grazing segments
+        let pts: Vec<[f64; 2]> = (0..81).map(|i| [(i % 9) as f64 * 0.5, (i / 9) as f64 * 0.5]).collect();
+        let (mut free, mut blocked) = (0, 0);
+        for &a in &pts {
+            for &b in &pts {
+                let expected = brute(a, b);
+                assert_eq!(grid.segment_free(a, b), expected, "{a:?} -> {b:?}");
+                if expected { free += 1 } else { blocked += 1 }
+            }
+        }
+        assert!(free > 1000 && blocked > 1000, "{free} free, {blocked} blocked");
+        // the circumcircle bounds the inflated region: no point outside it is inside
+        for (b, &r2) in barriers.iter().zip(&grid.reach2) {
+            for i in 0..360 {
+                let t = (i as f64).to_radians();
+                let p = [b.center[0] + r2.sqrt() * t.cos(), b.center[1] + r2.sqrt() * t.sin()];
+                assert!(b.value(p) >= 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn remembered_cells_agree_with_testing_each_visit() {
+        let barriers = mixed_barriers();
+        let grid = Grid::new([0.0, 0.0], 0.1, 41, 41, &barriers);
+        assert_eq!(grid.memo.len(), 41 * 41);
+        for _ in 0..2 {
+            for i in 0..41 {
+                for j in 0..41 {
+                    assert_eq!(grid.free_cell((i, j)), grid.free(grid.point((i, j))), "cell {i} {j}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn empty_map_gives_the_straight_segment() {

@@ -235,11 +235,11 @@ fn cli_suite_writes_results_pictures_and_report_and_shards_merge() {
     let lines: Vec<serde_json::Value> = stdout.lines().filter(|l| l.starts_with('{')).map(|l| serde_json::from_str(l).unwrap()).collect();
     assert_eq!(lines.len(), 4, "one JSON line per run");
     for l in &lines {
-        for key in ["finish", "violate", "enter", "collide", "path_length", "time_to_goal", "min_clearance", "solve_time_p99"] {
+        for key in ["finish", "violate", "enter", "collide", "path_length", "time_to_goal", "min_clearance", "solve_time_p99", "cycle_cpu_p99", "cycle_cpu_max"] {
             assert!(l.get(key).is_some(), "{key} missing in {l}");
         }
     }
-    assert!(stdout.contains("Table I: maps-in") && stdout.contains("Finish"), "{stdout}");
+    assert!(stdout.contains("Table I: maps-in") && stdout.contains("Finish") && stdout.contains("cpu99/ms"), "{stdout}");
     for f in ["report.html", "results.jsonl", "table.txt", "table.json"] {
         assert!(out.join(f).is_file(), "{f}");
     }
@@ -355,4 +355,19 @@ fn guide_past_goal_keeps_the_last_cycles_converging() {
     assert_eq!(stopped(&on), 0, "every cycle converges with the goal carried on");
     assert!(stopped(&off) >= 5, "without it the last cycles stop early: {}", stopped(&off));
     assert_eq!(on.trace.cycles.len(), off.trace.cycles.len());
+}
+
+#[test]
+fn every_cycle_reports_the_planner_call_cpu_time_and_the_run_its_percentiles() {
+    let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
+    let r = run(&s, "lip-mpc-safe", &exact());
+    assert_eq!(r.metrics.outcome, Outcome::Finished);
+    let mut cpu: Vec<f64> = r.trace.cycles.iter().map(|c| c.cpu_time_s).collect();
+    // every cycle solved at least once: it took CPU time, and far less than a second
+    assert!(cpu.iter().all(|&t| t > 0.0 && t < 1.0), "{cpu:?}");
+    cpu.sort_by(|a, b| a.total_cmp(b));
+    let m = &r.metrics;
+    assert_eq!(m.cycle_cpu_max, *cpu.last().unwrap());
+    let rank = (0.99 * cpu.len() as f64).ceil() as usize;
+    assert_eq!(m.cycle_cpu_p99, cpu[rank - 1]);
 }

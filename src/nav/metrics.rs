@@ -55,6 +55,12 @@ pub struct RunMetrics {
     pub solve_time_p50: f64,
     pub solve_time_p99: f64,
     pub solve_time_max: f64,
+    /// Percentiles of the planner calls' thread CPU time (s; [`super::clock`]): the whole
+    /// cycle's work, the planner's own beside its solves.
+    #[serde(default)]
+    pub cycle_cpu_p99: f64,
+    #[serde(default)]
+    pub cycle_cpu_max: f64,
     pub iterations_mean: f64,
     pub iterations_max: usize,
     pub cycles: usize,
@@ -99,13 +105,19 @@ pub struct TableRow {
     pub solve_time_p50: f64,
     pub solve_time_p99: f64,
     pub solve_time_max: f64,
+    /// Over all cycles of all runs: the planner calls' thread CPU time.
+    #[serde(default)]
+    pub cycle_cpu_p99: f64,
+    #[serde(default)]
+    pub cycle_cpu_max: f64,
     pub iterations_mean: f64,
     pub iterations_max: usize,
 }
 
-/// Table I over runs (grouped by planner, in the order `planners` gives; the solve times of all
-/// cycles come in `solve_times[i]` for `runs[i]`).
-pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]]) -> Vec<TableRow> {
+/// Table I over runs (grouped by planner, in the order `planners` gives; the solve times and
+/// the planner calls' CPU times of all cycles come in `solve_times[i]` and `cpu_times[i]` for
+/// `runs[i]`).
+pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]], cpu_times: &[&[f64]]) -> Vec<TableRow> {
     planners
         .iter()
         .map(|p| {
@@ -116,6 +128,7 @@ pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]]) 
                 (!fin.is_empty()).then(|| fin.iter().map(|r| f(r)).sum::<f64>() / fin.len() as f64)
             };
             let mut times: Vec<f64> = idx.iter().flat_map(|&i| solve_times[i].iter().copied()).collect();
+            let mut cpu: Vec<f64> = idx.iter().flat_map(|&i| cpu_times[i].iter().copied()).collect();
             let cycles: usize = idx.iter().map(|&i| runs[i].cycles).sum();
             let iters: f64 = idx.iter().map(|&i| runs[i].iterations_mean * runs[i].cycles as f64).sum();
             TableRow {
@@ -135,6 +148,8 @@ pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]]) 
                 solve_time_p50: percentile(&mut times, 50.0),
                 solve_time_p99: percentile(&mut times, 99.0),
                 solve_time_max: percentile(&mut times, 100.0),
+                cycle_cpu_p99: percentile(&mut cpu, 99.0),
+                cycle_cpu_max: percentile(&mut cpu, 100.0),
                 iterations_mean: if cycles > 0 { iters / cycles as f64 } else { 0.0 },
                 iterations_max: idx.iter().map(|&i| runs[i].iterations_max).max().unwrap_or(0),
             }
@@ -149,8 +164,9 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 impl TableRow {
     /// The row's cells in table order, formatted once for the text table and the HTML report:
     /// planner, runs, the paper's four counts, enter at touchdowns, fell, errors, mean time to
-    /// goal, mean path, clearances (true, inflated), solve time p50/p99/max in ms, mean iterations.
-    pub fn cells(&self) -> [String; 17] {
+    /// goal, mean path, clearances (true, inflated), solve time p50/p99/max in ms, the planner
+    /// calls' CPU time p99/max in ms, mean iterations.
+    pub fn cells(&self) -> [String; 19] {
         [
             self.planner.clone(),
             self.runs.to_string(),
@@ -168,6 +184,8 @@ impl TableRow {
             format!("{:.3}", self.solve_time_p50 * 1e3),
             format!("{:.3}", self.solve_time_p99 * 1e3),
             format!("{:.3}", self.solve_time_max * 1e3),
+            format!("{:.3}", self.cycle_cpu_p99 * 1e3),
+            format!("{:.3}", self.cycle_cpu_max * 1e3),
             format!("{:.1}", self.iterations_mean),
         ]
     }
@@ -176,15 +194,15 @@ impl TableRow {
 /// Table I as plain text (the paper's four counts first).
 pub fn format_table(rows: &[TableRow]) -> String {
     let mut s = format!(
-        "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>6}\n",
+        "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6}\n",
         "Planner", "Runs", "Finish", "Violate", "Enter", "Collide", "Enter@T", "Fell", "Errors", "T_goal/s", "Path/m",
-        "Clr/m", "ClrInf", "p50/ms", "p99/ms", "max/ms", "Iters"
+        "Clr/m", "ClrInf", "p50/ms", "p99/ms", "max/ms", "cpu99/ms", "cpumax/ms", "Iters"
     );
     for r in rows {
         let c = r.cells();
         s += &format!(
-            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>6}\n",
-            c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15], c[16]
+            "{:<18} {:>5} {:>6} {:>7} {:>5} {:>7} | {:>7} {:>4} {:>6} {:>8} {:>7} {:>7} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6}\n",
+            c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15], c[16], c[17], c[18]
         );
     }
     s

@@ -2,6 +2,7 @@
 //! ([`plant::Plant`]) from start to goal; [`run`] is the loop, [`metrics`] judges it,
 //! [`suite`] runs many scenarios and planners, [`planners`] holds the compared planners.
 pub mod builtin;
+pub mod clock;
 pub mod ddmpc;
 pub mod faults;
 pub mod gait;

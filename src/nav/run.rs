@@ -2,6 +2,7 @@
 //! end-of-step state from the measured state and the time left in the step, ask the planner for
 //! the next footstep, send it to the plant; measure the true path for the metrics.
 
+use super::clock::thread_cpu_time;
 use super::faults::{FaultCounts, FaultStream, Faults};
 use super::geometry::{Geometry, Shape};
 use super::metrics::{percentile, Outcome, RunMetrics};
@@ -93,6 +94,10 @@ pub struct Cycle {
     pub feasible: bool,
     pub iterations: usize,
     pub solve_time_s: f64,
+    /// CPU time of the whole planner call (the solves and the planner's own work) on its
+    /// thread ([`super::clock`]); 0 where there is no thread clock.
+    #[serde(default)]
+    pub cpu_time_s: f64,
     pub max_violation: f64,
     pub landing: [f64; 2],
     pub heading_change: f64,
@@ -275,11 +280,13 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
             None
         } else {
             counts.starved_cycles += starved as usize;
-            Some(planner.plan(&ctx))
+            let cpu0 = thread_cpu_time();
+            let planned = planner.plan(&ctx);
+            Some((planned, thread_cpu_time().zip(cpu0).map_or(0.0, |(b, a)| b - a)))
         };
         match planned {
             None => {}
-            Some(Ok(cmd)) => {
+            Some((Ok(cmd), cpu_time)) => {
                 plant.command(cmd.landing, cmd.heading_change);
                 last_plan = Some((cmd.footsteps.clone(), trace.footsteps.len()));
                 let s = &cmd.stats;
@@ -291,6 +298,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
                     feasible: s.feasible,
                     iterations: s.iterations,
                     solve_time_s: s.solve_time_s,
+                    cpu_time_s: cpu_time,
                     max_violation: s.max_violation,
                     landing: cmd.landing,
                     heading_change: cmd.heading_change,
@@ -303,7 +311,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
                     plan_this_step = false;
                 }
             }
-            Some(Err(e)) => {
+            Some((Err(e), _)) => {
                 outcome = Some(Outcome::PlannerError);
                 reason = Some(format!("planner error at t = {t:.2} s: {e}"));
                 break;
@@ -371,6 +379,7 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
     trace.samples.push(Sample { t: plant.time(), com: truth.com, heading: truth.heading });
     let outcome = outcome.unwrap_or(Outcome::Timeout);
     let mut times: Vec<f64> = trace.cycles.iter().map(|c| c.solve_time_s).collect();
+    let mut cpu: Vec<f64> = trace.cycles.iter().map(|c| c.cpu_time_s).collect();
     let n = trace.cycles.len();
     let metrics = RunMetrics {
         suite: String::new(),
@@ -392,6 +401,8 @@ pub fn run(scenario: &NavScenario, planner: &mut dyn NavPlanner, plant: &mut dyn
         solve_time_p50: percentile(&mut times, 50.0),
         solve_time_p99: percentile(&mut times, 99.0),
         solve_time_max: percentile(&mut times, 100.0),
+        cycle_cpu_p99: percentile(&mut cpu, 99.0),
+        cycle_cpu_max: percentile(&mut cpu, 100.0),
         iterations_mean: if n > 0 { trace.cycles.iter().map(|c| c.iterations as f64).sum::<f64>() / n as f64 } else { 0.0 },
         iterations_max: trace.cycles.iter().map(|c| c.iterations).max().unwrap_or(0),
         cycles: n,

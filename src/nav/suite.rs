@@ -154,6 +154,8 @@ fn failed(job: &Job, reason: String) -> RunResult {
             solve_time_p50: 0.0,
             solve_time_p99: 0.0,
             solve_time_max: 0.0,
+            cycle_cpu_p99: 0.0,
+            cycle_cpu_max: 0.0,
             iterations_mean: 0.0,
             iterations_max: 0,
             cycles: 0,

@@ -21,15 +21,16 @@ fn table_html(rows: &[TableRow]) -> String {
         "<table><tr><th>Planner</th><th>Runs</th><th>Finish</th><th>Violate</th><th>Enter</th><th>Collide</th>\
          <th>Enter at touchdowns</th><th>Fell</th><th>Planner errors</th><th>Mean time to goal (s)</th><th>Mean path (m)</th>\
          <th>Min clearance (m)</th><th>Min clearance, inflated (m)</th><th>Solve p50 (ms)</th>\
-         <th>Solve p99 (ms)</th><th>Solve max (ms)</th><th>Iterations (mean / max)</th></tr>",
+         <th>Solve p99 (ms)</th><th>Solve max (ms)</th><th>Cycle CPU p99 (ms)</th><th>Cycle CPU max (ms)</th>\
+         <th>Iterations (mean / max)</th></tr>",
     );
     for r in rows {
         let c = r.cells();
         s += "<tr>";
-        for cell in &c[..16] {
+        for cell in &c[..18] {
             let _ = write!(s, "<td>{}</td>", escape(cell));
         }
-        let _ = write!(s, "<td>{} / {}</td></tr>", c[16], r.iterations_max);
+        let _ = write!(s, "<td>{} / {}</td></tr>", c[18], r.iterations_max);
     }
     s + "</table>"
 }
