@@ -1054,7 +1054,6 @@ fn accept_trial(stages: &mut [Stage], alpha: f64, alpha_d: f64, mu: f64) {
     update_defects(stages);
 }
 
-/// L1 norm of the equality residuals (dynamics defects and `g + s - t`).
 /// `theta = |c|_1` at the current point: the defects and the rows' residuals `g + s - t`.
 fn primal_l1(stages: &[Stage]) -> f64 {
     let mut sum = 0.0;
@@ -1139,11 +1138,17 @@ fn add_stage_barrier(p: &mut BarrierParts, logs: &mut LogSum, st: &Stage, trial:
 /// product stays within `1e+-200` (a factor outside `1e+-100` takes its own `ln`), so it neither
 /// overflows nor loses digits; a factor `<= 0` or NaN gives NaN or `-inf`, as its own `ln`
 /// would (the caller's `interior` flag decides).
-#[derive(Default)]
 struct LogSum {
+    /// logarithms taken so far
     sum: f64,
+    /// product of the factors since (1 when none)
     prod: f64,
-    factors: u32,
+}
+
+impl Default for LogSum {
+    fn default() -> Self {
+        LogSum { sum: 0.0, prod: 1.0 }
+    }
 }
 
 impl LogSum {
@@ -1155,16 +1160,15 @@ impl LogSum {
             self.sum += v.ln();
             return;
         }
-        self.prod = if self.factors == 0 { v } else { self.prod * v };
-        self.factors += 1;
+        self.prod *= v;
         if !(self.prod > 1.0 / Self::WIDE && self.prod < Self::WIDE) {
             self.sum += self.prod.ln();
-            self.factors = 0;
+            self.prod = 1.0;
         }
     }
 
     fn total(&self) -> f64 {
-        if self.factors == 0 { self.sum } else { self.sum + self.prod.ln() }
+        self.sum + self.prod.ln()
     }
 }
 
