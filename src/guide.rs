@@ -41,6 +41,12 @@ impl Default for GuideParams {
 /// Most grid cells along either axis.
 const MAX_CELLS: i64 = 4000;
 
+/// Cells the search may expand before it gives up on a clearance (then the next, smaller
+/// clearance is tried, and at last the straight line). A suite map needs at most about 70 k; a map
+/// hundreds of metres wide with no path (found by the `scenario_cycle` fuzz target: an ellipse
+/// 539 m long) would otherwise search millions of cells three times, for seconds.
+const MAX_EXPANSIONS: usize = 1 << 18;
+
 /// Grids up to this many cells remember which cells are free (one byte each); larger ones
 /// (maps far wider than a robot's) test every visit.
 const MEMO_CELLS: usize = 1 << 22;
@@ -148,18 +154,24 @@ impl<'a> Grid<'a> {
         None
     }
 
-    fn search(&self, s: (i32, i32), g: (i32, i32)) -> Option<Vec<(i32, i32)>> {
+    /// A* from `s` to `g`; `None` when there is no path or it takes more than `budget` expansions.
+    fn search(&self, s: (i32, i32), g: (i32, i32), budget: usize) -> Option<Vec<(i32, i32)>> {
         const STEPS: [(i32, i32, u32); 8] =
             [(1, 0, 10), (-1, 0, 10), (0, 1, 10), (0, -1, 10), (1, 1, 14), (1, -1, 14), (-1, 1, 14), (-1, -1, 14)];
         let h = |c: &(i32, i32)| {
             let (dx, dy) = ((c.0 - g.0).unsigned_abs(), (c.1 - g.1).unsigned_abs());
             10 * dx.max(dy) + 4 * dx.min(dy)
         };
+        // past the budget a cell has no successors: the open list drains and the search fails
+        let expanded = Cell::new(0usize);
         astar(
             &s,
             |&c| {
+                expanded.set(expanded.get() + 1);
+                let steps = if expanded.get() > budget { 0 } else { STEPS.len() };
                 STEPS
                     .iter()
+                    .take(steps)
                     .map(move |&(dx, dy, w)| ((c.0 + dx, c.1 + dy), w))
                     .filter(|&(n, _)| n.0 >= 0 && n.1 >= 0 && n.0 < self.nx && n.1 < self.ny)
                     .filter(|&(n, _)| self.free_cell(n))
@@ -229,7 +241,7 @@ impl Guide {
             let (Some(s), Some(g)) = (grid.nearest_free(grid.cell(start)), grid.nearest_free(grid.cell(goal))) else {
                 continue;
             };
-            let Some(cells) = grid.search(s, g) else { continue };
+            let Some(cells) = grid.search(s, g, MAX_EXPANSIONS) else { continue };
             let mut pts: Vec<[f64; 2]> = cells.iter().map(|&c| grid.point(c)).collect();
             if grid.free(goal) {
                 *pts.last_mut().expect("non-empty") = goal;
@@ -446,6 +458,18 @@ mod tests {
             assert_eq!(*g.path.last().unwrap(), [far, 10.0]);
             assert!(g.subgoal([0.0, 0.0]).iter().all(|v| v.is_finite()));
         }
+    }
+
+    #[test]
+    fn search_gives_up_past_its_expansion_budget() {
+        let barriers = mixed_barriers();
+        let grid = Grid::new([0.0, 0.0], 0.1, 41, 41, &barriers);
+        let (s, g) = ((0, 0), (40, 40));
+        let path = grid.search(s, g, MAX_EXPANSIONS).expect("a path across the map");
+        assert_eq!((path[0], *path.last().unwrap()), (s, g));
+        // a budget below the path's own length of cells cannot reach the goal
+        assert!(grid.search(s, g, path.len() / 2).is_none());
+        assert_eq!(grid.search(s, g, 41 * 41), Some(path));
     }
 
     #[test]
