@@ -235,6 +235,8 @@ fn bad_input_names_the_field() {
     with(&|p| p["mpc"]["gamma"] = json!(0.0), "mpc.gamma");
     with(&|p| p["mpc"]["safety_margin"] = json!(-1.0), "mpc.safety_margin");
     with(&|p| p["mpc"]["heading_cost"] = json!("yes"), "mpc.heading_cost");
+    // a finite weight whose cost overflows at every point (the `solve_json` fuzz target)
+    with(&|p| p["mpc"]["q"] = json!(1.01e308), "not finite at any point");
     cases.push(("{\"state\": [0, 0, 0, 0, NaN]}".to_string(), "JSON"));
     cases.push(("not json".to_string(), "JSON"));
     cases.push(("[1, 2]".to_string(), "object"));

@@ -417,6 +417,18 @@ impl Planner {
             // which JSON cannot carry.
             cold_guess(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.buf.best);
             let ev = self.evaluate(req, false);
+            if !(ev.objective.is_finite() && ev.max_violation.is_finite()) {
+                // not even a plain walk toward the goal has a finite cost and violation: the
+                // numbers overflow double precision, and no plan can be reported honestly
+                // (found by the `solve_json` fuzz target: `q` = 1.01e308)
+                return Err(FieldError::new(
+                    "mpc",
+                    format!(
+                        "the problem is not finite at any point tried (at the first cold guess: objective {}, largest violation {}): a weight, distance or bound too large for double precision",
+                        ev.objective, ev.max_violation
+                    ),
+                ));
+            }
             best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation };
         }
         let fallback = if settled {
