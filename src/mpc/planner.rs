@@ -424,7 +424,7 @@ impl Planner {
                 return Err(FieldError::new(
                     "mpc",
                     format!(
-                        "the problem is not finite at any point tried (at the first cold guess: objective {}, largest violation {}): a weight, distance or bound too large for double precision",
+                        "the problem is not finite at any point tried (at the first cold guess: objective {:.3e}, largest violation {:.3e}): a weight, distance or bound too large for double precision",
                         ev.objective, ev.max_violation
                     ),
                 ));
