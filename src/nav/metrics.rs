@@ -1,5 +1,6 @@
 //! Per-run metrics and the suite's Table I (the paper's counts, plus distances and timings).
 
+use super::run::{Cycle, RunResult};
 use serde::{Deserialize, Serialize};
 
 /// How a run ended.
@@ -114,10 +115,11 @@ pub struct TableRow {
     pub iterations_max: usize,
 }
 
-/// Table I over runs (grouped by planner, in the order `planners` gives; the solve times and
-/// the planner calls' CPU times of all cycles come in `solve_times[i]` and `cpu_times[i]` for
-/// `runs[i]`).
-pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]], cpu_times: &[&[f64]]) -> Vec<TableRow> {
+/// Table I over runs (grouped by planner, in the order `planners` gives): the counts from the
+/// runs' metrics, the time percentiles over the cycles of their traces.
+pub fn table(planners: &[String], results: &[&RunResult]) -> Vec<TableRow> {
+    let runs: Vec<&RunMetrics> = results.iter().map(|r| &r.metrics).collect();
+    let cycle_times = |i: usize, time: fn(&Cycle) -> f64| results[i].trace.cycles.iter().map(time);
     planners
         .iter()
         .map(|p| {
@@ -127,8 +129,8 @@ pub fn table(planners: &[String], runs: &[&RunMetrics], solve_times: &[&[f64]], 
             let mean = |f: &dyn Fn(&RunMetrics) -> f64| {
                 (!fin.is_empty()).then(|| fin.iter().map(|r| f(r)).sum::<f64>() / fin.len() as f64)
             };
-            let mut times: Vec<f64> = idx.iter().flat_map(|&i| solve_times[i].iter().copied()).collect();
-            let mut cpu: Vec<f64> = idx.iter().flat_map(|&i| cpu_times[i].iter().copied()).collect();
+            let mut times: Vec<f64> = idx.iter().flat_map(|&i| cycle_times(i, |c| c.solve_time_s)).collect();
+            let mut cpu: Vec<f64> = idx.iter().flat_map(|&i| cycle_times(i, |c| c.cpu_time_s)).collect();
             let cycles: usize = idx.iter().map(|&i| runs[i].cycles).sum();
             let iters: f64 = idx.iter().map(|&i| runs[i].iterations_mean * runs[i].cycles as f64).sum();
             TableRow {

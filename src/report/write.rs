@@ -27,12 +27,7 @@ pub fn tables<'a>(results: &'a [RunResult], planners: &[String]) -> Vec<(String,
                 }
             }
             names.retain(|p| runs.iter().any(|r| &r.metrics.planner == p));
-            let metrics: Vec<_> = runs.iter().map(|r| &r.metrics).collect();
-            let times: Vec<Vec<f64>> = runs.iter().map(|r| r.trace.cycles.iter().map(|c| c.solve_time_s).collect()).collect();
-            let cpu: Vec<Vec<f64>> = runs.iter().map(|r| r.trace.cycles.iter().map(|c| c.cpu_time_s).collect()).collect();
-            let time_refs: Vec<&[f64]> = times.iter().map(|v| v.as_slice()).collect();
-            let cpu_refs: Vec<&[f64]> = cpu.iter().map(|v| v.as_slice()).collect();
-            (s, table(&names, &metrics, &time_refs, &cpu_refs), runs)
+            (s, table(&names, &runs), runs)
         })
         .collect()
 }
