@@ -1,8 +1,10 @@
 //! Reading JSON input field by field, so every refusal names the field (`mpc.vx[1]: ...`).
 //!
 //! Serde's own errors name a line and column, not a field; the problem files are small, so we
-//! walk a `serde_json::Value` instead and keep the path as we go. Unknown fields are ignored
-//! (the spec allows extra optional fields).
+//! walk a `serde_json::Value` instead and keep the path as we go. Unknown fields are not refused
+//! (the spec allows extra optional fields), but [`unknown_fields`] names them: a misspelt
+//! optional field silently takes its default (`"obstacle": [...]` plans without obstacles), so
+//! the command line warns about each one.
 
 use serde_json::{Map, Value};
 use std::fmt;
@@ -112,4 +114,105 @@ pub fn kind(v: &Value) -> &'static str {
 /// Parses text as JSON, with serde's position in the message.
 pub fn parse_text(text: &str) -> Result<Value, FieldError> {
     serde_json::from_str(text).map_err(|e| FieldError::new("", format!("not valid JSON: {e}")))
+}
+
+/// One field of an input format, for [`unknown_fields`]: its key and, for an object (or an
+/// array of objects), the fields inside. Leaves have none.
+#[derive(Clone, Copy, Debug)]
+pub struct Field {
+    pub key: &'static str,
+    pub inner: &'static [Field],
+}
+
+impl Field {
+    /// A field whose value is not looked into (a number, string, or array of numbers).
+    pub const fn leaf(key: &'static str) -> Field {
+        Field { key, inner: &[] }
+    }
+}
+
+/// A field present in the input that no reader takes, and the known field it most resembles.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UnknownField {
+    /// Dotted path as in [`FieldError::field`], e.g. `mpc.horizn` or `obstacles[1].circle.colour`.
+    pub path: String,
+    /// The closest known key at that place, when one is close (a likely misspelling).
+    pub suggestion: Option<&'static str>,
+}
+
+impl fmt::Display for UnknownField {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "unknown field `{}` ignored", self.path)?;
+        if let Some(s) = self.suggestion {
+            write!(f, " (did you mean `{s}`?)")?;
+        }
+        Ok(())
+    }
+}
+
+/// The fields of `v` that are not in `fields`, in key order. Objects are looked into only
+/// at known fields with inner fields; an array applies the same fields to each entry.
+pub fn unknown_fields(v: &Value, fields: &'static [Field]) -> Vec<UnknownField> {
+    let mut out = Vec::new();
+    collect_unknown(v, fields, "", &mut out);
+    out
+}
+
+fn collect_unknown(v: &Value, fields: &'static [Field], path: &str, out: &mut Vec<UnknownField>) {
+    match v {
+        Value::Array(items) => {
+            for (i, item) in items.iter().enumerate() {
+                collect_unknown(item, fields, &format!("{path}[{i}]"), out);
+            }
+        }
+        Value::Object(obj) => {
+            for (key, value) in obj {
+                match fields.iter().find(|f| f.key == key) {
+                    Some(f) if !f.inner.is_empty() => collect_unknown(value, f.inner, &join(path, key), out),
+                    Some(_) => {}
+                    None => out.push(UnknownField { path: join(path, key), suggestion: closest(key, fields) }),
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The known key nearest to `key` in edit distance, if within a third of its length (at
+/// least 1): `horizn` -> `horizon`, `obstacle` -> `obstacles`; `comment` -> none.
+fn closest(key: &str, fields: &[Field]) -> Option<&'static str> {
+    let limit = (key.chars().count() / 3).max(1);
+    fields
+        .iter()
+        .map(|f| (strsim::levenshtein(key, f.key), f.key))
+        .filter(|&(d, _)| d <= limit)
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, k)| k)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    const INNER: &[Field] = &[Field::leaf("radius"), Field::leaf("center")];
+    const FIELDS: &[Field] = &[Field::leaf("horizon"), Field { key: "obstacles", inner: INNER }, Field::leaf("goal")];
+
+    #[test]
+    fn unknown_fields_are_named_with_the_nearest_known_key() {
+        let v = json!({"horizn": 3, "goal": [1, {"x": 2}], "comment": "hi",
+                       "obstacles": [{"radius": 1}, {"raduis": 1, "center": {"x": 0}}]});
+        let got: Vec<String> = unknown_fields(&v, FIELDS).iter().map(|u| u.to_string()).collect();
+        assert_eq!(
+            got,
+            [
+                "unknown field `comment` ignored",
+                "unknown field `horizn` ignored (did you mean `horizon`?)",
+                "unknown field `obstacles[1].raduis` ignored (did you mean `radius`?)",
+            ]
+        );
+        assert!(unknown_fields(&json!({"horizon": 1, "obstacles": [{"radius": 2}]}), FIELDS).is_empty());
+        // not an object at the top: nothing to name (the reader refuses it)
+        assert!(unknown_fields(&json!(3), FIELDS).is_empty());
+    }
 }

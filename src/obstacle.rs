@@ -6,7 +6,7 @@
 //! `b' = b + d`), which is the spec's `a' b' (ex^2/a'^2 + ey^2/b'^2 - 1)` expanded. So the
 //! gradient is `M (p - c)` and the Hessian the constant `M`.
 
-use crate::input::{self, FieldError};
+use crate::input::{self, Field, FieldError};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -91,6 +91,12 @@ impl Obstacle {
         o.validate(path)?;
         Ok(o)
     }
+
+    /// The two kinds of obstacle object [`Obstacle::from_json`] reads, with their fields.
+    pub const KINDS: [Field; 2] = [
+        Field { key: "circle", inner: &[Field::leaf("center"), Field::leaf("radius")] },
+        Field { key: "ellipse", inner: &[Field::leaf("center"), Field::leaf("semi_axes"), Field::leaf("angle")] },
+    ];
 
     /// Reads an array of obstacles; `path` is e.g. `obstacles`.
     pub fn list_from_json(v: &Value, path: &str) -> Result<Vec<Self>, FieldError> {
@@ -220,5 +226,20 @@ mod tests {
         assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().to_string(), "obstacles[0].circle.radius: 1e200 exceeds 1000000 m");
         let bad = json!([{"ellipse": {"center": [3.0, 2.5], "semi_axes": [1.0, 0.5]}}]);
         assert_eq!(Obstacle::list_from_json(&bad, "obstacles").unwrap_err().field, "obstacles[0].ellipse.angle");
+    }
+
+    /// `KINDS` lists what the reader reads: a wrong type in any listed field is refused under its name.
+    #[test]
+    fn kinds_list_the_fields_read() {
+        let good = json!({"circle": {"center": [3.0, 2.5], "radius": 0.5},
+                          "ellipse": {"center": [6.0, 6.5], "semi_axes": [0.9, 0.4], "angle": 0.6}});
+        for kind in Obstacle::KINDS {
+            for f in kind.inner {
+                let mut body = good[kind.key].clone();
+                body[f.key] = json!("?");
+                let e = Obstacle::from_json(&json!({ kind.key: body }), "o").unwrap_err();
+                assert_eq!(e.field, format!("o.{}.{}", kind.key, f.key));
+            }
+        }
     }
 }

@@ -2,9 +2,10 @@
 //!
 //! Both structs derive serde with per-field defaults for embedding; the command line reads them
 //! with [`RobotParams::from_json`] / [`MpcParams::from_json`], which name the offending field.
-//! Unknown fields are ignored (the spec allows extra optional fields).
+//! Unknown fields are not read (the spec allows extra optional fields); `FIELDS` lists the known
+//! ones, so [`crate::input::unknown_fields`] can name the others for a warning.
 
-use crate::input::{self, FieldError};
+use crate::input::{self, Field, FieldError};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::f64::consts::PI;
@@ -161,6 +162,9 @@ impl RobotParams {
         Ok(())
     }
 
+    /// The fields [`RobotParams::from_json`] reads.
+    pub const FIELDS: &'static [Field] = &[Field::leaf("com_height"), Field::leaf("step_duration"), Field::leaf("gravity")];
+
     /// Reads `robot` from JSON; missing fields take their defaults.
     pub fn from_json(v: &Value, path: &str) -> Result<Self, FieldError> {
         let obj = input::object(v, path)?;
@@ -211,6 +215,24 @@ impl MpcParams {
         }
         Ok(())
     }
+
+    /// The fields [`MpcParams::from_json`] reads.
+    pub const FIELDS: &'static [Field] = &[
+        Field::leaf("horizon"),
+        Field::leaf("q"),
+        Field::leaf("r"),
+        Field::leaf("vx"),
+        Field::leaf("vy"),
+        Field::leaf("leg_reach"),
+        Field::leaf("turn_rate_max"),
+        Field::leaf("alpha"),
+        Field::leaf("gamma"),
+        Field::leaf("safety_margin"),
+        Field::leaf("heading_cost"),
+        Field::leaf("maneuverability"),
+        Field::leaf("soft_dcbf"),
+        Field::leaf("in_step_samples"),
+    ];
 
     /// Reads `mpc` from JSON; missing fields take their defaults.
     pub fn from_json(v: &Value, path: &str) -> Result<Self, FieldError> {

@@ -1,6 +1,6 @@
 //! Navigation scenarios (spec §5): start pose, goal and obstacles at their true sizes.
 
-use crate::input::{self, FieldError};
+use crate::input::{self, Field, FieldError, UnknownField};
 use crate::mpc::request::MAX_COORDINATE;
 use crate::obstacle::Obstacle;
 use serde::{Deserialize, Serialize};
@@ -61,6 +61,15 @@ impl Appearing {
 }
 
 impl Scenario {
+    /// The fields [`Scenario::from_json`] reads.
+    pub const FIELDS: &'static [Field] = &[
+        Field::leaf("name"),
+        Field { key: "start", inner: &[Field::leaf("position"), Field::leaf("heading")] },
+        Field::leaf("goal"),
+        Field { key: "obstacles", inner: &Obstacle::KINDS },
+        Field { key: "appear", inner: &[Field::leaf("time"), Obstacle::KINDS[0], Obstacle::KINDS[1]] },
+    ];
+
     /// Reads and validates a scenario from JSON; errors name the field.
     pub fn from_json(v: &Value) -> Result<Scenario, FieldError> {
         let obj = input::object(v, "")?;
@@ -118,19 +127,33 @@ impl Scenario {
 
     /// Loads a scenario file; the error names the file.
     pub fn load(path: &Path) -> Result<Scenario, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        Scenario::parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+        Scenario::read(path).map(|(s, _)| s)
+    }
+
+    /// Loads a scenario file, with the fields it has that were not read (warn about these: a
+    /// misspelt `obstacles` is a map without obstacles). Errors name the file.
+    pub fn read(path: &Path) -> Result<(Scenario, Vec<UnknownField>), String> {
+        let named = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+        let text = std::fs::read_to_string(path).map_err(|e| named(&e))?;
+        let v = input::parse_text(&text).map_err(|e| named(&e))?;
+        let s = Scenario::from_json(&v).map_err(|e| named(&e))?;
+        Ok((s, input::unknown_fields(&v, Scenario::FIELDS)))
     }
 
     /// Loads every `*.json` in a directory, sorted by file name.
     pub fn load_dir(dir: &Path) -> Result<Vec<Scenario>, String> {
+        Ok(Scenario::read_dir(dir)?.into_iter().map(|(s, _)| s).collect())
+    }
+
+    /// [`Scenario::read`] on every `*.json` in a directory, sorted by file name, with each path.
+    pub fn read_dir(dir: &Path) -> Result<Vec<(Scenario, Vec<UnknownField>)>, String> {
         let mut files: Vec<_> = std::fs::read_dir(dir)
             .map_err(|e| format!("{}: {e}", dir.display()))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "json"))
             .collect();
         files.sort();
-        files.iter().map(|p| Scenario::load(p)).collect()
+        files.iter().map(|p| Scenario::read(p)).collect()
     }
 }
 
@@ -147,6 +170,30 @@ mod tests {
         assert_eq!(maps[0].goal, [10.0, 10.0]);
         assert_eq!(maps[0].obstacles.len(), 8);
         assert!(matches!(maps[0].obstacles[1], Obstacle::Ellipse { .. }));
+    }
+
+    #[test]
+    fn shipped_maps_have_no_unknown_fields_and_misspellings_are_named() {
+        for set in ["paper20", "cluttered20"] {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenarios").join(set);
+            for (s, unknown) in Scenario::read_dir(&dir).unwrap() {
+                assert!(unknown.is_empty(), "{set}/{}: {unknown:?}", s.name);
+            }
+        }
+        let v = input::parse_text(
+            r#"{"name": "x", "start": {"position": [0, 0], "heading": 0, "headng": 1}, "goal": [1, 1],
+                "obstacels": [], "appear": [{"time": 1, "tme": 2, "circle": {"center": [0, 0], "radius": 1}}]}"#,
+        )
+        .unwrap();
+        let got: Vec<String> = input::unknown_fields(&v, Scenario::FIELDS).iter().map(|u| u.to_string()).collect();
+        assert_eq!(
+            got,
+            [
+                "unknown field `appear[0].tme` ignored (did you mean `time`?)",
+                "unknown field `obstacels` ignored (did you mean `obstacles`?)",
+                "unknown field `start.headng` ignored (did you mean `heading`?)",
+            ]
+        );
     }
 
     #[test]

@@ -163,6 +163,7 @@ fn spec_example_from_file_and_stdin() {
     std::fs::write(&path, p.to_string()).unwrap();
     let (code, out, err) = run(&["solve", path.to_str().unwrap()], None);
     assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "the spec's example warns: {err}");
     let sol = check_solution(&p, &out);
     assert_eq!(sol["status"], "optimal");
     let (code, out2, _) = run(&["solve", "-"], Some(&p.to_string()));
@@ -192,6 +193,33 @@ fn variants_stances_and_defaults() {
         let sol = check_solution(&p, &out);
         assert_eq!(sol["status"], "optimal", "{p}");
     }
+}
+
+/// Extra fields are allowed, but each gets a warning line naming it (and the field it most
+/// resembles): a misspelt `obstacles` would otherwise plan through the obstacles unnoticed.
+#[test]
+fn misspelt_fields_are_warned_about() {
+    let mut p = spec_example();
+    let obstacles = p["obstacles"].take();
+    let map = p.as_object_mut().unwrap();
+    map.remove("obstacles");
+    map.insert("obstacle".into(), obstacles);
+    p["mpc"]["horizn"] = json!(5);
+    p["comment"] = json!("from the spec");
+    let (code, out, err) = run(&["solve", "-"], Some(&p.to_string()));
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(
+        lines,
+        [
+            "lipmpc: warning: -: unknown field `comment` ignored",
+            "lipmpc: warning: -: unknown field `mpc.horizn` ignored (did you mean `horizon`?)",
+            "lipmpc: warning: -: unknown field `obstacle` ignored (did you mean `obstacles`?)",
+        ]
+    );
+    // the plan is the one of the file as read: horizon 3 (the default), no obstacles
+    let sol: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(sol["controls"].as_array().unwrap().len(), 3);
 }
 
 #[test]

@@ -11,3 +11,11 @@ pub fn exit_input_error(source: &str, msg: &str) -> ! {
     eprintln!("lipmpc: error: {source}: {msg}");
     std::process::exit(2)
 }
+
+/// One warning line per field of an input file that was not read (the spec allows extra
+/// fields; a misspelt one would otherwise go unnoticed with its default taken).
+pub fn warn_unknown(source: &str, unknown: &[lipmpc::input::UnknownField]) {
+    for u in unknown {
+        eprintln!("lipmpc: warning: {source}: {u}");
+    }
+}

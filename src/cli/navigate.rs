@@ -1,6 +1,8 @@
 //! `lipmpc navigate`: closed-loop runs of the planners on scenario files or directories
 //! (default: the built-in paper20 suite with all three planners).
 
+use crate::cli::warn_unknown;
+use lipmpc::input::Field;
 use lipmpc::nav::builtin;
 use lipmpc::nav::faults::{Faults, Push};
 use lipmpc::nav::planners::{self, PLANNERS};
@@ -224,6 +226,8 @@ fn load_params(path: &Option<PathBuf>) -> Result<(RobotParams, MpcParams), Strin
     let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
     let v = lipmpc::input::parse_text(&text).map_err(|e| format!("{}: {e}", p.display()))?;
     let obj = lipmpc::input::object(&v, "").map_err(|e| format!("{}: {e}", p.display()))?;
+    const FIELDS: &[Field] = &[Field { key: "robot", inner: RobotParams::FIELDS }, Field { key: "mpc", inner: MpcParams::FIELDS }];
+    warn_unknown(&p.display().to_string(), &lipmpc::input::unknown_fields(&v, FIELDS));
     let robot = match obj.get("robot") {
         Some(r) => RobotParams::from_json(r, "robot").map_err(|e| format!("{}: {e}", p.display()))?,
         None => RobotParams::default(),
@@ -235,6 +239,16 @@ fn load_params(path: &Option<PathBuf>) -> Result<(RobotParams, MpcParams), Strin
     Ok((robot, mpc))
 }
 
+/// The scenarios, after a warning for each field they have that was not read.
+fn read_warning(read: Vec<(NavScenario, Vec<lipmpc::input::UnknownField>)>) -> Vec<NavScenario> {
+    read.into_iter()
+        .map(|(s, unknown)| {
+            warn_unknown(&format!("scenario {}", s.name), &unknown);
+            s
+        })
+        .collect()
+}
+
 /// Scenario groups: each directory is a suite named after it; loose files form `files`.
 fn load_inputs(inputs: &[PathBuf]) -> Result<Vec<(String, Vec<NavScenario>)>, String> {
     if inputs.is_empty() {
@@ -244,13 +258,13 @@ fn load_inputs(inputs: &[PathBuf]) -> Result<Vec<(String, Vec<NavScenario>)>, St
     let mut files = Vec::new();
     for p in inputs {
         if p.is_dir() {
-            let list = NavScenario::load_dir(p)?;
+            let list = read_warning(NavScenario::read_dir(p)?);
             if list.is_empty() {
                 return Err(format!("{}: no *.json scenario files", p.display()));
             }
             groups.push((dir_name(p), list));
         } else {
-            files.push(NavScenario::load(p)?);
+            files.extend(read_warning(vec![NavScenario::read(p)?]));
         }
     }
     if !files.is_empty() {

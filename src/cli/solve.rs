@@ -2,7 +2,7 @@
 //! object (spec §4) on stdout. Refused input prints a message naming the field on stderr, nothing
 //! on stdout, and exits with code 2 (as clap does for bad arguments).
 
-use crate::cli::exit_input_error;
+use crate::cli::{exit_input_error, warn_unknown};
 use lipmpc::mpc::{Plan, Planner, ProblemFile};
 use serde::Serialize;
 use std::io::Read;
@@ -67,6 +67,7 @@ pub fn run(args: SolveArgs) -> Result<(), String> {
         std::fs::read_to_string(&args.problem).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()))
     };
     let file = ProblemFile::parse(&text).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
+    warn_unknown(&args.problem, &file.unknown);
     let mut settings = Planner::default_settings();
     if let Some(tol) = args.tol {
         if !(tol.is_finite() && tol > 0.0) {

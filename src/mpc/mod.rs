@@ -17,8 +17,8 @@
 //!   KKT residuals are within 1e-6 (IPOPT's "acceptable" level).
 //! - No obstacle is ever skipped: a DCBF row limits the relative decrease of `h` per step, so
 //!   it can be active however far away the obstacle is.
-//! - Input ([`request`], [`crate::params`]): unknown fields are ignored; every refusal names
-//!   its field.
+//! - Input ([`request`], [`crate::params`]): unknown fields are not read (the spec allows
+//!   them) but listed, for a warning; every refusal names its field.
 
 pub mod evaluate;
 pub mod planner;

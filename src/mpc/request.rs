@@ -1,6 +1,6 @@
 //! The problem file of spec §3 and the per-cycle request of the planner.
 
-use crate::input::{self, FieldError};
+use crate::input::{self, Field, FieldError, UnknownField};
 use crate::lip::{Stance, NX};
 use crate::obstacle::Obstacle;
 use crate::params::{MpcParams, RobotParams};
@@ -67,11 +67,24 @@ pub struct ProblemFile {
     pub robot: RobotParams,
     pub mpc: MpcParams,
     pub request: PlanRequest,
+    /// Fields of the file outside spec §3, which were not read (a misspelt optional field
+    /// takes its default: warn about these).
+    pub unknown: Vec<UnknownField>,
 }
 
 impl ProblemFile {
+    /// The fields of spec §3.
+    pub const FIELDS: &'static [Field] = &[
+        Field { key: "robot", inner: RobotParams::FIELDS },
+        Field { key: "mpc", inner: MpcParams::FIELDS },
+        Field::leaf("state"),
+        Field::leaf("stance"),
+        Field::leaf("goal"),
+        Field { key: "obstacles", inner: &Obstacle::KINDS },
+    ];
+
     /// Reads spec §3's object; `robot` and `mpc` may be partial or absent, `obstacles` absent
-    /// means none; unknown fields are ignored.
+    /// means none; unknown fields are not read and are listed in `unknown`.
     pub fn from_json(v: &Value) -> Result<ProblemFile, FieldError> {
         let obj = input::object(v, "")?;
         let robot = match obj.get("robot") {
@@ -92,7 +105,8 @@ impl ProblemFile {
             Some(o) => Obstacle::list_from_json(o, "obstacles")?,
             None => Vec::new(),
         };
-        Ok(ProblemFile { robot, mpc, request: PlanRequest { state, stance, goal, obstacles } })
+        let unknown = input::unknown_fields(v, ProblemFile::FIELDS);
+        Ok(ProblemFile { robot, mpc, request: PlanRequest { state, stance, goal, obstacles }, unknown })
     }
 
     /// Parses problem text.
@@ -130,6 +144,49 @@ mod tests {
         let minimal = ProblemFile::parse(r#"{"state": [0,0,0,0,0], "stance": "left", "goal": [1, 2]}"#).unwrap();
         assert_eq!(minimal.mpc, MpcParams::default());
         assert!(minimal.request.obstacles.is_empty());
+        assert!(p.unknown.is_empty() && minimal.unknown.is_empty());
+    }
+
+    #[test]
+    fn misspelt_fields_are_listed_with_the_intended_one() {
+        let p = ProblemFile::parse(
+            r#"{"state": [0,0,0,0,0], "stance": "left", "goal": [1, 2], "name": "x",
+                "obstacle": [{"circle": {"center": [1, 1], "radius": 0.2}}],
+                "mpc": {"horizn": 5}, "robot": {"gravity": 9.8, "com_heigth": 0.9},
+                "obstacles": [{"circle": {"center": [1, 1], "radius": 0.2, "color": "red"}}]}"#,
+        )
+        .unwrap();
+        let got: Vec<(&str, Option<&str>)> = p.unknown.iter().map(|u| (u.path.as_str(), u.suggestion)).collect();
+        assert_eq!(
+            got,
+            [
+                ("mpc.horizn", Some("horizon")),
+                ("name", None),
+                ("obstacle", Some("obstacles")),
+                ("obstacles[0].circle.color", None),
+                ("robot.com_heigth", Some("com_height")),
+            ]
+        );
+        // and nothing else changed: the misspelt fields took their defaults
+        assert_eq!(p.mpc, MpcParams::default());
+        assert_eq!(p.request.obstacles.len(), 1);
+    }
+
+    /// Every listed field is really read: a wrong type in it is refused under its name.
+    #[test]
+    fn every_listed_field_is_read() {
+        let base = r#""state": [0,0,0,0,0], "stance": "left", "goal": [1, 2]"#;
+        for (section, fields) in [("robot", RobotParams::FIELDS), ("mpc", MpcParams::FIELDS)] {
+            for f in fields {
+                let text = format!(r#"{{{base}, "{section}": {{"{}": "?"}}}}"#, f.key);
+                assert_eq!(ProblemFile::parse(&text).unwrap_err().field, format!("{section}.{}", f.key));
+            }
+        }
+        for f in ProblemFile::FIELDS.iter().filter(|f| !matches!(f.key, "robot" | "mpc")) {
+            let mut v: Value = serde_json::from_str(&format!("{{{base}}}")).unwrap();
+            v[f.key] = serde_json::json!(true);
+            assert!(ProblemFile::from_json(&v).unwrap_err().field.starts_with(f.key), "{}", f.key);
+        }
     }
 
     #[test]
