@@ -7,6 +7,7 @@
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
 //! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
 //! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles;
+//! `SLACK_FLOOR=..`: `slack_floor`, `REFINE=..`: `refinement_steps`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
@@ -58,6 +59,12 @@ fn main() {
     let mut settings = Planner::default_settings();
     if let Some(m) = std::env::var("MU_WARM").ok().and_then(|v| v.parse().ok()) {
         settings.mu_init_warm = m;
+    }
+    if let Some(t) = std::env::var("REFINE").ok().and_then(|v| v.parse().ok()) {
+        settings.refinement_steps = t;
+    }
+    if let Some(t) = std::env::var("SLACK_FLOOR").ok().and_then(|v| v.parse().ok()) {
+        settings.slack_floor = t;
     }
     if let Some(t) = std::env::var("TOL").ok().and_then(|v| v.parse().ok()) {
         settings.tol = t;
@@ -122,6 +129,13 @@ fn main() {
             iters += s.solve(&p).iterations;
         } else {
             iters += s.solve_warm(if r % 2 == 0 { &q } else { &p }).iterations;
+        }
+    }
+    if std::env::var("DUMP").is_ok() {
+        for k in 0..=n {
+            let x = s.x(k);
+            let d = ((x[0] - map.goal[0]).powi(2) + (x[2] - map.goal[1]).powi(2)).sqrt();
+            println!("k {k:2} x {:?} u {:?} dist {d:.3e}", x, if k < n { s.u(k).to_vec() } else { vec![] });
         }
     }
     let t = start.elapsed().as_secs_f64() / repeats as f64;

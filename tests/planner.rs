@@ -156,6 +156,58 @@ fn no_numerical_error_near_the_goal() {
     eprintln!("near-goal statuses: {counts:?}");
 }
 
+/// The benchmark's start: paper20/env-01's start walked 4 steps by the planner (as
+/// `benches/solve.rs` and `examples/solve_profile.rs` do).
+fn bench_start() -> (Scenario, [f64; 5], Stance) {
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let m = map("env-01.json");
+    let mut planner = Planner::new(robot, MpcParams::default()).unwrap();
+    let mut x = [m.start.position[0], 0.0, m.start.position[1], 0.0, m.start.heading];
+    let mut stance = Stance::Right;
+    for _ in 0..4 {
+        let plan = planner.plan(&PlanRequest { state: x, stance, goal: m.goal, obstacles: m.obstacles.clone() }).unwrap();
+        x = lip.step(&x, &plan.controls[0]);
+        stance = stance.other();
+    }
+    (m, x, stance)
+}
+
+/// The bench's long-horizon case without obstacles (paper20/env-01's start walked 4 steps, the
+/// goal 7.5 m beyond the horizon's reach): a straight walk with the speed rows active on every
+/// step. Without the slack floor of the row weights (`Settings::slack_floor`) the recursion's
+/// control Hessians lost their positive definiteness to rounding and the solve ended in a
+/// numerical error after 82 iterations, and without the merit penalty's relaxation after short steps it stalled at
+/// `|c|_1 ~ 1e-7` (IPOPT: 25 iterations to the optimum). Both starts must reach the optimum,
+/// in a number of iterations comparable to IPOPT's.
+#[test]
+fn a_long_straight_walk_converges() {
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let (m, x, stance) = bench_start();
+    let mpc = MpcParams { horizon: 20, ..MpcParams::default() };
+    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
+    p.set(&x, stance, m.goal, &[]);
+    let mut guess = Vec::new();
+    cold_guess(&lip, &x, m.goal, &mpc, &mut guess);
+    let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
+    for (k, u) in guess.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    let cold = s.solve(&p);
+    assert_eq!(cold.status, Status::Optimal, "cold: {} iterations", cold.iterations);
+    assert!(cold.iterations <= 50, "cold: {} iterations", cold.iterations);
+    // warm, from the solution, at a start moved by a centimetre
+    let mut xq = x;
+    for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
+        *v += d;
+    }
+    p.set(&xq, stance, m.goal, &[]);
+    let warm = s.solve_warm(&p);
+    assert_eq!(warm.status, Status::Optimal, "warm: {} iterations", warm.iterations);
+    assert!(warm.iterations <= 40, "warm: {} iterations", warm.iterations);
+}
+
 /// paper20/env-03, 0.63 m from the goal at full speed: the heading term's infimum lies at the
 /// goal itself, where `atan2` is not differentiable, so there is no regular optimum and the
 /// multipliers grow without bound (every start and barrier rule ran to its limit).
@@ -313,13 +365,14 @@ fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
     assert!(first.max_violation <= 1e-6 && first.iterations <= max_iter, "{first:?}");
     let second = planner.plan(&req).unwrap();
     assert!(second.max_violation <= 1e-6 && second.iterations <= ITER_AFTER_STOP, "{second:?}");
-    // the lateral speed 5 cm/s lower than planned
-    let strayed = PlanRequest { state: [state[0], state[1], state[2], state[3] - 0.05, state[4]], ..req.clone() };
+    // the lateral speed 10 cm/s lower than planned (5 cm/s: the warm start now settles it)
+    let strayed = PlanRequest { state: [state[0], state[1], state[2], state[3] - 0.10, state[4]], ..req.clone() };
     let third = planner.plan(&strayed).unwrap();
     assert_eq!(third.status_str(), "max_iterations");
     assert!(third.max_violation <= 1e-6, "{third:?}");
     assert!(third.iterations > ITER_AFTER_STOP && third.iterations <= ITER_AFTER_STOP + max_iter, "{third:?}");
-    // (measured: 119 and 108 iterations; trying every cold start, 600 and 600: the budget)
+    // (measured: 62 and 59 iterations, 119 and 108 before the slack floor; trying every cold
+    // start, 600 and 600: the budget)
 }
 
 /// The benchmark's shifted start at N = 10 (env-01 walked 4 steps): with the new last step a
@@ -329,15 +382,7 @@ fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
 fn a_paced_shifted_start_needs_fewer_iterations() {
     let robot = RobotParams::default();
     let lip = Lip::new(&robot);
-    let m = map("env-01.json");
-    let mut planner = Planner::new(robot, MpcParams::default()).unwrap();
-    let mut x = [m.start.position[0], 0.0, m.start.position[1], 0.0, m.start.heading];
-    let mut stance = Stance::Right;
-    for _ in 0..4 {
-        let plan = planner.plan(&PlanRequest { state: x, stance, goal: m.goal, obstacles: m.obstacles.clone() }).unwrap();
-        x = lip.step(&x, &plan.controls[0]);
-        stance = stance.other();
-    }
+    let (m, x, stance) = bench_start();
     let mpc = MpcParams { horizon: 10, ..MpcParams::default() };
     let mut p = MpcProblem::new(&robot, &mpc).unwrap();
     p.set(&x, stance, m.goal, &m.obstacles);

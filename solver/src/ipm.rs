@@ -19,6 +19,9 @@ const NEARLY_FEASIBLE: f64 = 1e-4;
 /// Smallest barrier parameter (IPOPT's `mu_min`): below it the row weights `Sigma` pass
 /// 1e20 and the Newton steps are round-off.
 const MU_MIN: f64 = 1e-11;
+/// Merit line search: an accepted step shorter than this relaxes the penalty `nu` at the next
+/// iteration (see `iterate`).
+const NU_RELAX_ALPHA: f64 = 1e-2;
 /// Scaling threshold of the optimality error (IPOPT's `s_max`).
 const S_MAX: f64 = 100.0;
 /// Filter margins and switching-condition exponents (IPOPT's defaults).
@@ -195,6 +198,7 @@ impl Solver {
         // trial point (the same numbers, computed once)
         let mut current: Option<(BarrierParts, f64)> = None;
         let mut short_steps = 0usize;
+        let mut nu_relax = false;
         let mut acceptable = 0usize;
         // progress test at nearly feasible points: the KKT error to beat, and the number of such
         // iterations since it was set
@@ -265,7 +269,7 @@ impl Solver {
             let pc = strategy == MuStrategy::PredictorCorrector;
             clear_corrections(&mut self.ws.stages);
             // the predictor: the affine-scaling direction (mu = 0)
-            condense_rows(&mut self.ws.stages, if pc { 0.0 } else { self.mu });
+            condense_rows(&mut self.ws.stages, if pc { 0.0 } else { self.mu }, set.slack_floor);
             // inertia correction: IPOPT's delta_w schedule
             let mut delta = 0.0_f64;
             build_reduced(&mut self.ws.stages, delta);
@@ -302,7 +306,7 @@ impl Solver {
                 }
                 self.mu = mu_new;
                 // the corrector: same factorisation, new right-hand side
-                condense_rows(&mut self.ws.stages, self.mu);
+                condense_rows(&mut self.ws.stages, self.mu, set.slack_floor);
                 build_rhs(&mut self.ws.stages);
                 riccati::solve(&mut self.ws.stages);
             }
@@ -337,6 +341,12 @@ impl Solver {
                 if nu_req > self.nu {
                     self.nu = nu_req.max(1.5 * self.nu);
                 }
+            } else if nu_relax {
+                // The last step was short although phi descends without the penalty's help: a
+                // large nu from early iterations weighs the rows' curvature along the step
+                // (|c|_1 grows as alpha^2) against a tiny |c|_1 and keeps every step short.
+                // A tenth of it (at least 1) still gives descent here.
+                self.nu = (self.nu / 10.0).max(1.0);
             }
             let merit0 = phi0 + self.nu * theta0;
             let dmerit = dphi - self.nu * theta0;
@@ -403,6 +413,7 @@ impl Solver {
                     Outcome::Done(Status::NumericalError)
                 };
             }
+            nu_relax = set.line_search == LineSearch::Merit && alpha < NU_RELAX_ALPHA;
             accept_trial(&mut self.ws.stages, alpha, alpha_d, mu);
             current = Some(trial);
             if !eval_derivatives(p, &mut self.ws.stages) {
@@ -518,7 +529,7 @@ impl Solver {
                 break;
             }
             clear_corrections(stages);
-            condense_rows(stages, 0.0);
+            condense_rows(stages, 0.0, 0.0);
             build_reduced(stages, 0.0);
             ok = riccati::factor(stages).is_ok();
             if ok {
@@ -807,8 +818,9 @@ fn eval_hessian<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
     ok
 }
 
-/// Per row: `dlam = sigma (G dz + c)` (see the module docs of `workspace`).
-fn condense_rows(stages: &mut [Stage], mu: f64) {
+/// Per row: `dlam = sigma (G dz + c)` (see the module docs of `workspace`); `sigma` sees the
+/// slack as at least `slack_floor` ([`crate::Settings::slack_floor`]).
+fn condense_rows(stages: &mut [Stage], mu: f64, slack_floor: f64) {
     for st in stages.iter_mut() {
         let r = &mut st.rows;
         let m = r.m;
@@ -828,7 +840,7 @@ fn condense_rows(stages: &mut [Stage], mu: f64) {
             } else {
                 (0.0, 0.0)
             };
-            sigma[i] = 1.0 / (s / lam + inv_dt);
+            sigma[i] = 1.0 / (s.max(slack_floor) / lam + inv_dt);
             c[i] = res + mu_s / lam - s - e;
         }
     }
@@ -1358,7 +1370,8 @@ impl Solver {
             return Err(Status::NumericalError);
         }
         clear_corrections(&mut self.ws.stages);
-        condense_rows(&mut self.ws.stages, mu);
+        // the exact Newton step, whatever `slack_floor` is (the tests compare it with a dense KKT solve)
+        condense_rows(&mut self.ws.stages, mu, 0.0);
         build_reduced(&mut self.ws.stages, delta);
         riccati::factor(&mut self.ws.stages).map_err(|_| Status::NumericalError)?;
         riccati::solve(&mut self.ws.stages);

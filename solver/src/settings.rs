@@ -104,6 +104,15 @@ pub struct Settings {
     /// Iterative-refinement steps of each Newton step against the unfactorised reduced
     /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
     pub refinement_steps: usize,
+    /// Smallest slack the row weights `sigma = lam / s` of the reduced system see (`s` below it
+    /// counts as `slack_floor`). Near the end of a solve the active rows' weights reach
+    /// `lam^2 / mu`; several of them on one stage, more than its controls can move
+    /// independently, make the recursion's control Hessians `R + B^T P B` sums of entries near
+    /// 1e14 whose true smallest eigenvalue is lost to rounding, so the factorisation fails and
+    /// the regularisation then spoils the steps. With the floor, a row whose slack is below it
+    /// is taken a little less than exactly by one step; the KKT test is unchanged. In the rows'
+    /// own units: keep it below `tol_primal`. Default 0 (the exact Newton step).
+    pub slack_floor: f64,
     /// After convergence, try one Newton step with `mu = 0` that removes the barrier's bias
     /// (kept only if no KKT residual gets worse). Default true.
     pub polish: bool,
@@ -124,6 +133,9 @@ impl Settings {
         }
         if !pos(self.tol_primal) {
             return Err("tol_primal must be positive and finite");
+        }
+        if !(self.slack_floor >= 0.0 && self.slack_floor.is_finite()) {
+            return Err("slack_floor must be non-negative and finite");
         }
         if !(self.time_limit >= 0.0) {
             return Err("time_limit must be non-negative (infinite for none; 0 stops at the first check)");
@@ -180,8 +192,23 @@ impl Default for Settings {
             stall_iter: 0,
             second_order_correction: true,
             refinement_steps: 1,
+            slack_floor: 0.0,
             polish: true,
             verbose: false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slack_floor_must_be_non_negative_and_finite() {
+        assert!(Settings::default().validate().is_ok());
+        assert!(Settings { slack_floor: 1e-10, ..Settings::default() }.validate().is_ok());
+        for bad in [-1e-12, f64::NAN, f64::INFINITY] {
+            assert_eq!(Settings { slack_floor: bad, ..Settings::default() }.validate(), Err("slack_floor must be non-negative and finite"));
         }
     }
 }

@@ -303,6 +303,42 @@ fn nonconvex_random_problems_match_ipopt() {
     assert_eq!(compared, 12);
 }
 
+/// A floor on the slacks the row weights see (`Settings::slack_floor`) takes the nearly active
+/// rows a little less than exactly per step; the convergence test is the same, so the solve
+/// must reach a KKT point to the same accuracy, with the exact steps' objective (on problems
+/// where both reach one optimum).
+#[test]
+fn a_slack_floor_in_the_row_weights_reaches_the_same_kkt_point() {
+    fn check<P: StageProblem>(name: &str, p: &P) {
+        let tight = Settings { tol: 1e-9, ..Settings::default() };
+        let mut exact = Solver::new(p, tight.clone()).unwrap();
+        let info = exact.solve(p);
+        assert_eq!(info.status, Status::Optimal, "{name}");
+        let mut iterations = vec![info.iterations];
+        let f_exact = penalised_objective(p, &Trajectory::of(&exact));
+        for floor in [1e-3, 1e-6] {
+            let mut s = Solver::new(p, Settings { slack_floor: floor, ..tight.clone() }).unwrap();
+            let info = s.solve(p);
+            assert_eq!(info.status, Status::Optimal, "{name}, floor {floor}: {info:?}");
+            let e = kkt(p, &s);
+            assert!(e.primal <= 1e-7 && e.stationarity <= 1e-5 && e.dual <= 1e-7, "{name}, floor {floor}: {e:?}");
+            let f = penalised_objective(p, &Trajectory::of(&s));
+            assert!((f - f_exact).abs() <= 1e-6 * (1.0 + f_exact.abs()), "{name}, floor {floor}: {f} vs {f_exact}");
+            iterations.push(info.iterations);
+            // the floor binds: another path to the point
+            assert!(Trajectory::of(&s).distance(&Trajectory::of(&exact)) > 0.0, "{name}, floor {floor}");
+        }
+        eprintln!("{name}: iterations exact / floor 1e-3 / 1e-6: {iterations:?}");
+    }
+    for n in [8, 16] {
+        check(&format!("disk N={n}"), &DiskProblem::new(n));
+    }
+    for seed in 0..6u64 {
+        let o = RandomOptions { horizon: 3 + (seed as usize % 5), nonlinearity: 0.6, ..RandomOptions::default() };
+        check(&format!("random seed {seed}"), &RandomProblem::new(300 + seed, o));
+    }
+}
+
 /// Pendulum `theta'' = -sin(theta) + u` (explicit Euler), swing towards upright with bounded
 /// torque: trigonometric dynamics, a nonconvex Lagrangian.
 struct Pendulum {

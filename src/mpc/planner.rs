@@ -176,13 +176,19 @@ impl Planner {
         // one; the LIP-MPC's cost is well scaled, where the merit function's scale sensitivity
         // does not bite. No polishing step: at this tolerance the barrier parameter ends at its
         // floor (1e-10) and the step changes the objective by about 1e-12 relative, for 8 % of
-        // a cold and 15 % of a warm solve's instructions (N = 3, 8 obstacles).
+        // a cold and 15 % of a warm solve's instructions (N = 3, 8 obstacles). The row weights
+        // see slacks of at least 1e-10 (`slack_floor`): the speed rows are active on every
+        // step of a straight walk, and without the floor N = 20 without obstacles ends in a
+        // numerical error after 82 iterations (the recursion's control Hessians reach 1e14 and
+        // lose their positive definiteness to rounding); with it, 36 iterations to the optimum
+        // (IPOPT: 25), and the bench's warm N = 3 solve takes 3 iterations instead of 4.
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
             mu_strategy: MuStrategy::PredictorCorrector,
             stall_iter: 30,
             polish: false,
+            slack_floor: 1e-10,
             ..Settings::default()
         }
     }
