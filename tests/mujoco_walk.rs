@@ -172,6 +172,18 @@ fn walk_command_reports_json_and_writes_a_trajectory() {
         .unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--speed"));
+    // a scenario field the scene does not read is named in a warning; the walk goes on
+    let map = std::env::temp_dir().join(format!("lipmpc-walk-map-{}.json", std::process::id()));
+    std::fs::write(&map, r#"{"name": "m", "start": {"position": [0, 0], "heading": 0}, "goal": [3, 0], "obstacle": []}"#).unwrap();
+    let warned = std::process::Command::new(env!("CARGO_BIN_EXE_lipmpc"))
+        .args(["walk", "--speed", "0.3", "--steps", "2", "--json", "--scenario"])
+        .arg(&map)
+        .output()
+        .unwrap();
+    std::fs::remove_file(&map).ok();
+    let err = String::from_utf8_lossy(&warned.stderr);
+    assert!(warned.status.success(), "{err}");
+    assert!(err.contains("unknown field `obstacle` ignored (did you mean `obstacles`?)"), "{err}");
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! law (straight, curved, in place) and reports falls, landing errors and the real-time factor.
 use lipmpc::sim::mujoco::gait::{walk, WalkCommand, WalkRun};
 use lipmpc::sim::mujoco::{DigitSim, Scenario, SceneSpec, WalkParams};
+use crate::cli::warn_unknown;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -48,10 +49,17 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     }
     let scenario = match &args.scenario {
         // a refused scenario file exits with code 2, as for `solve` and `navigate`
-        Some(p) => Scenario::from_file(p).unwrap_or_else(|e| {
-            eprintln!("lipmpc: error: {e}");
-            std::process::exit(2)
-        }),
+        Some(p) => {
+            let scenario = Scenario::from_file(p).unwrap_or_else(|e| {
+                eprintln!("lipmpc: error: {e}");
+                std::process::exit(2)
+            });
+            // the file was read and parsed above: the fields it has that the scene does not read
+            if let Some(v) = std::fs::read_to_string(p).ok().and_then(|t| serde_json::from_str(&t).ok()) {
+                warn_unknown(&p.display().to_string(), &lipmpc::input::unknown_fields(&v, lipmpc::scenario::Scenario::FIELDS));
+            }
+            scenario
+        }
         None => Scenario::open_floor(),
     };
     let scene = SceneSpec::new(scenario);
