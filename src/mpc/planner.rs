@@ -180,8 +180,10 @@ impl Planner {
         // see slacks of at least 1e-10 (`slack_floor`): the speed rows are active on every
         // step of a straight walk, and without the floor N = 20 without obstacles ends in a
         // numerical error after 82 iterations (the recursion's control Hessians reach 1e14 and
-        // lose their positive definiteness to rounding); with it, 36 iterations to the optimum
-        // (IPOPT: 25), and the bench's warm N = 3 solve takes 3 iterations instead of 4.
+        // lose their positive definiteness to rounding); with it (and the merit penalty's
+        // relaxation after short steps), 36 iterations to the optimum (IPOPT: 25; a floor of
+        // 1e-8: 33, 1e-12: 134, stalled), and the bench's warm N = 3 solve takes 3 iterations
+        // instead of 4.
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
