@@ -289,7 +289,7 @@ impl StageProblem for FuzzProblem {
 }
 
 /// Solver settings varied by the bytes: iteration limit (small), line search, barrier rule,
-/// elastic fallback, second-order correction, elastic start, progress test.
+/// elastic fallback, second-order correction, elastic start, progress test, slack floor.
 fn settings(b: &mut Bytes) -> Settings {
     let flags = b.byte();
     Settings {
@@ -304,6 +304,7 @@ fn settings(b: &mut Bytes) -> Settings {
         second_order_correction: flags & 8 == 0,
         elastic_start: flags & 16 != 0,
         stall_iter: if flags & 32 != 0 { 3 } else { 0 },
+        slack_floor: if flags & 128 != 0 { 1e-10 } else { 0.0 },
         ..Settings::default()
     }
 }
