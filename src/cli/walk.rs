@@ -50,15 +50,12 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     let scenario = match &args.scenario {
         // a refused scenario file exits with code 2, as for `solve` and `navigate`
         Some(p) => {
-            let scenario = Scenario::from_file(p).unwrap_or_else(|e| {
+            let (scenario, unknown) = lipmpc::scenario::Scenario::read(p).unwrap_or_else(|e| {
                 eprintln!("lipmpc: error: {e}");
                 std::process::exit(2)
             });
-            // the file was read and parsed above: the fields it has that the scene does not read
-            if let Some(v) = std::fs::read_to_string(p).ok().and_then(|t| serde_json::from_str(&t).ok()) {
-                warn_unknown(&p.display().to_string(), &lipmpc::input::unknown_fields(&v, lipmpc::scenario::Scenario::FIELDS));
-            }
-            scenario
+            warn_unknown(&p.display().to_string(), &unknown);
+            Scenario::from(&scenario)
         }
         None => Scenario::open_floor(),
     };

@@ -19,28 +19,10 @@ use super::swing::wrap;
 use super::walker::{DigitSim, SimError, SimEvent, StepTarget, WalkParams};
 use crate::nav::faults::Push;
 use crate::nav::plant::{Foot, Measurement, Plant, PlantEvent, Truth};
-use crate::obstacle::Obstacle;
 use crate::scenario::Scenario;
 
 /// Largest heading change per step the simulation accepts (rad).
 const MAX_TURN: f64 = 0.8;
-
-/// The simulation's scenario of a navigation scenario (same file format, separate types).
-pub fn scene_scenario(s: &Scenario) -> scene::Scenario {
-    scene::Scenario {
-        name: s.name.clone(),
-        start: scene::Start { position: s.start.position, heading: s.start.heading },
-        goal: s.goal,
-        obstacles: s
-            .obstacles
-            .iter()
-            .map(|o| match *o {
-                Obstacle::Circle { center, radius } => scene::Obstacle::Circle { center, radius },
-                Obstacle::Ellipse { center, semi_axes, angle } => scene::Obstacle::Ellipse { center, semi_axes, angle },
-            })
-            .collect(),
-    }
-}
 
 fn foot(s: Side) -> Foot {
     match s {
@@ -72,7 +54,7 @@ impl MujocoPlant {
     /// planner's H and T, which the controller holds.
     pub fn new(scenario: &Scenario, com_height: f64, step_time: f64) -> Result<MujocoPlant, SimError> {
         let params = WalkParams { com_height, step_time, ..WalkParams::default() };
-        let scene = SceneSpec::new(scene_scenario(scenario));
+        let scene = SceneSpec::new(scene::Scenario::from(scenario));
         let sim = DigitSim::new(&scene, params)?;
         let heading = sim.estimate().yaw;
         Ok(MujocoPlant {

@@ -1,7 +1,6 @@
 //! Scenes built from a scenario: a floor, the obstacles as 1.5 m tall prisms (circles as
 //! cylinders, ellipses as elliptic prisms from inline convex meshes) and the robot.
 use super::digit;
-use serde::Deserialize;
 use std::fmt::Write;
 
 /// Height of every obstacle prism (m).
@@ -9,41 +8,60 @@ pub const OBSTACLE_HEIGHT: f64 = 1.5;
 /// Vertices on each ellipse outline.
 const ELLIPSE_VERTICES: usize = 32;
 
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Start {
     pub position: [f64; 2],
     pub heading: f64,
 }
 
-/// An obstacle as the scenario files write it.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(rename_all = "lowercase")]
+/// An obstacle of the scene, at its true size.
+#[derive(Debug, Clone, PartialEq)]
 pub enum Obstacle {
     Circle { center: [f64; 2], radius: f64 },
     Ellipse { center: [f64; 2], semi_axes: [f64; 2], angle: f64 },
 }
 
-/// A scenario file: `{"name", "start": {"position", "heading"}, "goal", "obstacles"}`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// What a scene is built from: the start pose, the goal and the obstacles of a scenario file.
+/// Files are read by [`crate::scenario::Scenario`] (one reader, one set of refusals for
+/// `walk`, `navigate` and the library); this is its conversion for the simulation.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     pub name: String,
     pub start: Start,
     pub goal: [f64; 2],
-    #[serde(default)]
     pub obstacles: Vec<Obstacle>,
 }
 
+impl From<&crate::scenario::Scenario> for Scenario {
+    /// The scene of a navigation scenario (its appearing obstacles are not part of the scene).
+    fn from(s: &crate::scenario::Scenario) -> Scenario {
+        use crate::obstacle::Obstacle as O;
+        Scenario {
+            name: s.name.clone(),
+            start: Start { position: s.start.position, heading: s.start.heading },
+            goal: s.goal,
+            obstacles: s
+                .obstacles
+                .iter()
+                .map(|o| match *o {
+                    O::Circle { center, radius } => Obstacle::Circle { center, radius },
+                    O::Ellipse { center, semi_axes, angle } => Obstacle::Ellipse { center, semi_axes, angle },
+                })
+                .collect(),
+        }
+    }
+}
+
 impl Scenario {
-    /// Parses and checks a scenario; errors name the offending field.
+    /// Parses and checks scenario text (as [`crate::scenario::Scenario::parse`]: errors name the
+    /// offending field).
     pub fn from_json(text: &str) -> Result<Scenario, String> {
-        let s: Scenario = serde_json::from_str(text).map_err(|e| format!("scenario: {e}"))?;
-        s.validate()?;
-        Ok(s)
+        crate::scenario::Scenario::parse(text).map(|s| Scenario::from(&s)).map_err(|e| e.to_string())
     }
 
+    /// Loads a scenario file; the error names the file.
     pub fn from_file(path: &std::path::Path) -> Result<Scenario, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("scenario {}: {e}", path.display()))?;
-        Scenario::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
+        crate::scenario::Scenario::load(path).map(|s| Scenario::from(&s))
     }
 
     /// An empty floor with the robot at the origin facing +x.
@@ -54,33 +72,6 @@ impl Scenario {
             goal: [10.0, 0.0],
             obstacles: vec![],
         }
-    }
-
-    fn validate(&self) -> Result<(), String> {
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite(&self.start.position) || !self.start.heading.is_finite() {
-            return Err("scenario: start.position and start.heading must be finite".into());
-        }
-        if !finite(&self.goal) {
-            return Err("scenario: goal must be finite".into());
-        }
-        for (i, o) in self.obstacles.iter().enumerate() {
-            match o {
-                Obstacle::Circle { center, radius } => {
-                    if !finite(center) || !(radius.is_finite() && *radius > 0.0) {
-                        return Err(format!("scenario: obstacles[{i}].circle needs a finite center and radius > 0"));
-                    }
-                }
-                Obstacle::Ellipse { center, semi_axes, angle } => {
-                    if !finite(center) || !angle.is_finite() || !semi_axes.iter().all(|a| a.is_finite() && *a > 0.0) {
-                        return Err(format!(
-                            "scenario: obstacles[{i}].ellipse needs a finite center and angle and semi_axes > 0"
-                        ));
-                    }
-                }
-            }
-        }
-        Ok(())
     }
 }
 
