@@ -1,6 +1,6 @@
 //! Solve times: our `stageipm::Solver` (with the settings each planner ships:
 //! `Planner::default_settings()` for the LIP-MPC — predictor-corrector, merit line search,
-//! `tol = 1e-9` — and the solver's defaults for the DD-MPC; cold `solve` from a fixed guess
+//! `tol = 1e-9`, slack floor 1e-10 — and the solver's defaults for the DD-MPC; cold `solve` from a fixed guess
 //! and warm `solve_warm`) against IPOPT (`stageipm-ipopt`, exact Hessian, the same `tol` as
 //! ours in each case, `bound_relax_factor = 0`, same start) on LIP-MPC problems from one
 //! `paper20` state and on the DD-MPC problem.
@@ -19,7 +19,8 @@
 //! walking-on step instead of the last control repeated (the LIP-MPC planner's `pace_shift`),
 //! the last state its successor. Iterations and statuses go to stderr once per case. Besides criterion's
 //! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
-//! `target/bench-summary.md`. Run: `cargo bench --bench solve` (about 6 min for the 21 cases).
+//! `target/bench-summary.md`, with both solvers' iterations and how their cold solves ended (a
+//! failed solve's time is not a solve time). Run: `cargo bench --bench solve` (about 6 min for the 21 cases).
 
 use criterion::{BenchmarkId, Criterion};
 use lipmpc::lip::{Lip, Stance, NX};
@@ -49,6 +50,9 @@ struct Row {
     ours_cold_iter: usize,
     ours_warm_iter: usize,
     ipopt_iter: usize,
+    /// how the cold solves ended: a time of a failed solve is not a solve time
+    ours_cold_status: &'static str,
+    ipopt_status: String,
     runs: usize,
     /// stages `N + 1`, for the cost per iteration and stage
     stages: usize,
@@ -241,6 +245,8 @@ fn run_case<P: StageProblem>(
             ours_cold_iter: info_cold.iterations,
             ours_warm_iter: info_warm_b.iterations.max(info_warm_a.iterations),
             ipopt_iter: ip.iterations,
+            ours_cold_status: info_cold.status.as_str(),
+            ipopt_status: format!("{:?}", ip.status),
             runs: runs_c.min(runs_w).min(runs_i),
             stages: n + 1,
             ours_shift,
@@ -307,12 +313,12 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | runs (min) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|\n");
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | cold status ours / IPOPT | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | runs (min) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---|---|---:|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} | {} | {:.2} | {} |",
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} / {} | {} | {} | {:.2} | {} |",
             r.case,
             r.ours_cold_us,
             r.ours_warm_us,
@@ -322,6 +328,8 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
             r.ours_cold_iter,
             r.ours_warm_iter,
             r.ipopt_iter,
+            r.ours_cold_status,
+            r.ipopt_status,
             r.ours_shift.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_shift_paced.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,
