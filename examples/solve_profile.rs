@@ -7,7 +7,8 @@
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
 //! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
 //! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles;
-//! `SLACK_FLOOR=..`: `slack_floor`, `REFINE=..`: `refinement_steps`; `DUMP=1`: the solution;
+//! `SLACK_FLOOR=..`: `slack_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
+//! `BOUND_PUSH=..`: `bound_push`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
@@ -59,6 +60,12 @@ fn main() {
     let mut settings = Planner::default_settings();
     if let Some(m) = std::env::var("MU_WARM").ok().and_then(|v| v.parse().ok()) {
         settings.mu_init_warm = m;
+    }
+    if let Some(m) = std::env::var("MU_INIT").ok().and_then(|v| v.parse().ok()) {
+        settings.mu_init = m;
+    }
+    if let Some(m) = std::env::var("BOUND_PUSH").ok().and_then(|v| v.parse().ok()) {
+        settings.bound_push = m;
     }
     if let Some(t) = std::env::var("REFINE").ok().and_then(|v| v.parse().ok()) {
         settings.refinement_steps = t;
