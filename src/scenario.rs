@@ -145,7 +145,7 @@ impl Scenario {
         Ok(Scenario::read_dir(dir)?.into_iter().map(|(s, _)| s).collect())
     }
 
-    /// [`Scenario::read`] on every `*.json` in a directory, sorted by file name, with each path.
+    /// [`Scenario::read`] on every `*.json` in a directory, sorted by file name.
     pub fn read_dir(dir: &Path) -> Result<Vec<(Scenario, Vec<UnknownField>)>, String> {
         let mut files: Vec<_> = std::fs::read_dir(dir)
             .map_err(|e| format!("{}: {e}", dir.display()))?

@@ -173,27 +173,33 @@ fn bench_start() -> (Scenario, [f64; 5], Stance) {
     (m, x, stance)
 }
 
+/// The LIP-MPC of horizon `n` at [`bench_start`] (with the map's obstacles or none) and a solver
+/// with the planner's settings, loaded with the planner's cold guess.
+fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64; 5], Stance) {
+    let robot = RobotParams::default();
+    let (m, x, stance) = bench_start();
+    let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
+    p.set(&x, stance, m.goal, if obstacles { &m.obstacles } else { &[] });
+    let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
+    let mut guess = Vec::new();
+    cold_guess(&Lip::new(&robot), &x, m.goal, &mpc, &mut guess);
+    for (k, u) in guess.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    (p, s, m, x, stance)
+}
+
 /// The bench's long-horizon case without obstacles (paper20/env-01's start walked 4 steps, the
 /// goal 7.5 m beyond the horizon's reach): a straight walk with the speed rows active on every
 /// step. Without the slack floor of the row weights (`Settings::slack_floor`) the recursion's
 /// control Hessians lost their positive definiteness to rounding and the solve ended in a
-/// numerical error after 82 iterations, and without the merit penalty's relaxation after short steps it stalled at
-/// `|c|_1 ~ 1e-7` (IPOPT: 25 iterations to the optimum). Both starts must reach the optimum,
-/// in a number of iterations comparable to IPOPT's.
+/// numerical error after 82 iterations, and without the merit penalty's relaxation after short
+/// steps it stalled at `|c|_1 ~ 1e-7` (IPOPT: 25 iterations to the optimum). Both starts must
+/// reach the optimum, in a number of iterations comparable to IPOPT's.
 #[test]
 fn a_long_straight_walk_converges() {
-    let robot = RobotParams::default();
-    let lip = Lip::new(&robot);
-    let (m, x, stance) = bench_start();
-    let mpc = MpcParams { horizon: 20, ..MpcParams::default() };
-    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
-    p.set(&x, stance, m.goal, &[]);
-    let mut guess = Vec::new();
-    cold_guess(&lip, &x, m.goal, &mpc, &mut guess);
-    let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
-    for (k, u) in guess.iter().enumerate() {
-        s.set_u(k, u);
-    }
+    let (mut p, mut s, m, x, stance) = bench_cold(20, false);
     let cold = s.solve(&p);
     assert_eq!(cold.status, Status::Optimal, "cold: {} iterations", cold.iterations);
     assert!(cold.iterations <= 50, "cold: {} iterations", cold.iterations);
@@ -380,18 +386,8 @@ fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
 /// last control repeated (measured 11 against 25), and both reach an optimum.
 #[test]
 fn a_paced_shifted_start_needs_fewer_iterations() {
-    let robot = RobotParams::default();
-    let lip = Lip::new(&robot);
-    let (m, x, stance) = bench_start();
-    let mpc = MpcParams { horizon: 10, ..MpcParams::default() };
-    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
-    p.set(&x, stance, m.goal, &m.obstacles);
-    let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
-    let mut guess = Vec::new();
-    cold_guess(&lip, &x, m.goal, &mpc, &mut guess);
-    for (k, u) in guess.iter().enumerate() {
-        s.set_u(k, u);
-    }
+    let lip = Lip::new(&RobotParams::default());
+    let (p, mut s, m, x, stance) = bench_cold(10, true);
     assert_eq!(s.solve(&p).status, Status::Optimal);
     let u0: [f64; 3] = s.u(0).try_into().unwrap();
     let mut next = p.clone();
