@@ -3,7 +3,9 @@
 //! `tol = 1e-9`, slack floor 1e-10 — and the solver's defaults for the DD-MPC; cold `solve` from a fixed guess
 //! and warm `solve_warm`) against IPOPT (`stageipm-ipopt`, exact Hessian, the same `tol` as
 //! ours in each case, `bound_relax_factor = 0`, same start) on LIP-MPC problems from one
-//! `paper20` state and on the DD-MPC problem.
+//! `paper20` state and on the DD-MPC problem. Both solvers get the same problems: the
+//! planner's, which leave out the rows of obstacles the speed limits keep out of reach
+//! (`MpcParams::prune_far_obstacles`; the summary's rows column says how many rows remain).
 //!
 //! The state: env-01's start, walked 4 closed-loop steps with the default planner, so it has
 //! a nonzero velocity and is the same on every run. Cases: every horizon N in {3, 5, 10, 20,
@@ -61,6 +63,9 @@ struct Row {
     /// the same with the new last step a walking-on step (`pace`, as the planner's `pace_shift`)
     /// rather than the last control repeated
     ours_shift_paced: Option<(f64, usize)>,
+    /// inequality rows of the problem both solvers get, and of the problem with every row
+    /// (the LIP-MPC leaves far obstacles' rows out: `MpcParams::prune_far_obstacles`)
+    rows: (usize, usize),
 }
 
 /// IPOPT at our solver's `tol` (both measure the scaled KKT error IPOPT defines).
@@ -249,6 +254,7 @@ fn run_case<P: StageProblem>(
             ipopt_status: format!("{:?}", ip.status),
             runs: runs_c.min(runs_w).min(runs_i),
             stages: n + 1,
+            rows: (0..=n).fold((0, 0), |(a, b), k| (a + pa.dims(k).ng, b + pa.max_dims(k).ng)),
             ours_shift,
             ours_shift_paced,
         });
@@ -313,12 +319,12 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | cold status ours / IPOPT | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | runs (min) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---|---|---:|---:|---:|---:|\n");
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | cold status ours / IPOPT | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | rows (of all) | runs (min) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} / {} | {} | {} | {:.2} | {} |",
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} / {} | {} | {} | {:.2} | {} ({}) | {} |",
             r.case,
             r.ours_cold_us,
             r.ours_warm_us,
@@ -333,6 +339,8 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
             r.ours_shift.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_shift_paced.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,
+            r.rows.0,
+            r.rows.1,
             r.runs,
         );
     }

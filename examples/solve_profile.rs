@@ -7,7 +7,7 @@
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
 //! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
 //! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles;
-//! `SLACK_FLOOR=..`: `slack_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
+//! `SLACK_FLOOR=..`: `slack_floor`, `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
 //! `BOUND_PUSH=..`: `bound_push`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
@@ -69,6 +69,9 @@ fn main() {
     }
     if let Some(t) = std::env::var("REFINE").ok().and_then(|v| v.parse().ok()) {
         settings.refinement_steps = t;
+    }
+    if let Some(t) = std::env::var("MU_PRIMAL").ok().and_then(|v| v.parse().ok()) {
+        settings.mu_primal_floor = t;
     }
     if let Some(t) = std::env::var("SLACK_FLOOR").ok().and_then(|v| v.parse().ok()) {
         settings.slack_floor = t;

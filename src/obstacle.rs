@@ -153,6 +153,45 @@ impl Barrier {
     pub fn hessian(&self) -> [[f64; 2]; 2] {
         self.m
     }
+
+    /// Eigenvalues `(low, high)` of `M`: `h` grows at least as `low/2 |p - c|^2` and its
+    /// gradient at most as `high |p - c|`.
+    fn curvature(&self) -> (f64, f64) {
+        let [[a, b], [_, d]] = self.m;
+        let (mean, half) = (0.5 * (a + d), (0.25 * (a - d) * (a - d) + b * b).sqrt());
+        (mean - half, mean + half)
+    }
+
+    /// The distances `|p - c|` of the points within `radius` of `q`.
+    fn distances(&self, q: [f64; 2], radius: f64) -> (f64, f64) {
+        let d = (q[0] - self.center[0]).hypot(q[1] - self.center[1]);
+        ((d - radius).max(0.0), d + radius)
+    }
+
+    /// Does `h(p) > 0` hold for every `p` within `radius` of `q`? (`h >= low/2 |p - c|^2 - k`.)
+    pub fn clear_within(&self, q: [f64; 2], radius: f64) -> bool {
+        let (low, _) = self.curvature();
+        let (dlo, _) = self.distances(q, radius);
+        low > 0.0 && 0.5 * low * dlo * dlo - self.k > 0.0
+    }
+
+    /// Does the DCBF row `h(p1) - (1 - gamma) h(p0) > 0` hold for every `p0` within `radius`
+    /// of `q` and every `p1` within `step` of `p0`? Since `h(p1) >= h(p0) - |dh/dp(p0)| step`
+    /// (`M` is positive definite), the row is at least
+    /// `f(d) = gamma (low/2 d^2 - k) - high d step` at `d = |p0 - c|`: a convex function of
+    /// `d`, whose least value over the distances in reach is tested.
+    pub fn dcbf_holds_within(&self, q: [f64; 2], radius: f64, step: f64, gamma: f64) -> bool {
+        let (low, high) = self.curvature();
+        if !(low > 0.0) {
+            return false;
+        }
+        let (dlo, dhi) = self.distances(q, radius);
+        if !(dlo <= dhi && step >= 0.0 && gamma > 0.0) {
+            return false;
+        }
+        let d = (high * step / (gamma * low)).clamp(dlo, dhi);
+        gamma * (0.5 * low * d * d - self.k) - high * d * step > 0.0
+    }
 }
 
 #[cfg(test)]

@@ -70,6 +70,10 @@ pub struct MpcParams {
     /// inside each step (the DCBF constrains the step ends only, and the CoM swings between
     /// them). Default 0: off, as the spec.
     pub in_step_samples: usize,
+    /// Beyond the spec: leave an obstacle's rows out of the stages where the speed and reach
+    /// limits prove them inactive at every feasible plan (see [`crate::mpc::problem`]): the
+    /// same optimum from fewer rows. Default true; false keeps every row of the spec.
+    pub prune_far_obstacles: bool,
 }
 
 impl Default for MpcParams {
@@ -89,6 +93,7 @@ impl Default for MpcParams {
             maneuverability: true,
             soft_dcbf: 0.0,
             in_step_samples: 0,
+            prune_far_obstacles: true,
         }
     }
 }
@@ -232,6 +237,7 @@ impl MpcParams {
         Field::leaf("maneuverability"),
         Field::leaf("soft_dcbf"),
         Field::leaf("in_step_samples"),
+        Field::leaf("prune_far_obstacles"),
     ];
 
     /// Reads `mpc` from JSON; missing fields take their defaults.
@@ -270,6 +276,9 @@ impl MpcParams {
         }
         if let Some(x) = obj.get("maneuverability") {
             p.maneuverability = input::boolean(x, &f("maneuverability"))?;
+        }
+        if let Some(x) = obj.get("prune_far_obstacles") {
+            p.prune_far_obstacles = input::boolean(x, &f("prune_far_obstacles"))?;
         }
         p.validate()?;
         Ok(p)

@@ -164,12 +164,15 @@ proptest! {
     }
 
     /// The stage rows, read on a rolled-out plan, give the same largest violation and
-    /// objective as the literal evaluation of the spec.
+    /// objective as the literal evaluation of the spec. Every row: no obstacle is left out (the
+    /// plans here break the speed limits, which the proof of a left-out row relies on; see
+    /// `tests/pruning.rs`).
     #[test]
     fn stage_rows_agree_with_independent_evaluation(
         c in case(),
         steps in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, -0.3..0.3f64), 5),
     ) {
+        let c = Case { mpc: MpcParams { prune_far_obstacles: false, ..c.mpc }, ..c };
         let p = problem(&c);
         let n = c.mpc.horizon;
         let robot = RobotParams::default();

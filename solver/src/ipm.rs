@@ -111,7 +111,7 @@ impl Solver {
     /// starting point.
     fn prepare<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool, elastic: bool) -> Result<(), Status> {
         let rows = elastic.then_some(self.settings.elastic_penalty);
-        if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, rows) {
+        if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, rows, warm) {
             return Err(Status::NumericalError);
         }
         for st in self.ws.stages.iter_mut().filter(|st| st.any_fixed) {
@@ -157,7 +157,7 @@ impl Solver {
         for st in self.ws.stages.iter_mut() {
             let r = &mut st.rows;
             for i in 0..r.m {
-                if warm {
+                if warm && !r.fresh[i] {
                     let floor = push.min(1e-3).max(mu);
                     r.s[i] = r.s[i].max(floor);
                     r.lam[i] = r.lam[i].max(mu / r.s[i]).min(1e8);
@@ -237,7 +237,12 @@ impl Solver {
             match strategy {
                 MuStrategy::Monotone => {
                     while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > mu_floor {
-                        self.mu = mu_floor.max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
+                        let next = mu_floor.max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
+                        let next = next.max(set.mu_primal_floor * err.primal);
+                        if next >= self.mu {
+                            break;
+                        }
+                        self.mu = next;
                         err = errors(&self.ws.stages, self.mu);
                         self.filter.clear();
                     }
@@ -392,6 +397,7 @@ impl Solver {
                 short_steps += if accepted { 1 } else { usize::MAX / 2 };
                 if short_steps >= 3 {
                     strategy = MuStrategy::Monotone;
+                    self.mu = self.mu.max(set.mu_primal_floor * err.primal);
                     self.filter.clear();
                     if !accepted {
                         continue;
@@ -596,7 +602,7 @@ impl Solver {
         let w = self.settings.elastic_penalty;
         let push = self.settings.bound_push;
         if !prepared {
-            if !self.ws.load_rows(p, Some(w)) || !eval_values(p, &mut self.ws.stages) {
+            if !self.ws.load_rows(p, Some(w), false) || !eval_values(p, &mut self.ws.stages) {
                 return Status::NumericalError;
             }
             self.mu = self.mu.max(1e-2);
@@ -624,7 +630,7 @@ impl Solver {
             Outcome::LooksInfeasible => Status::Infeasible,
         };
         // back to the user's row kinds for honest classification
-        if !self.ws.load_rows(p, None) || !eval_values(p, &mut self.ws.stages) {
+        if !self.ws.load_rows(p, None, false) || !eval_values(p, &mut self.ws.stages) {
             return Status::NumericalError;
         }
         let feasible = violation(&self.ws.stages) <= 10.0 * self.settings.tol_primal;
@@ -778,8 +784,9 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
         if k < n {
             p.dynamics_jacobian(k, x, u, &mut st.fjac);
         }
-        p.constraints_jacobian(k, x, u, &mut st.gjac);
-        ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(&st.gjac);
+        let gjac = &mut st.gjac[..st.dims.ng * st.dims.nz()];
+        p.constraints_jacobian(k, x, u, gjac);
+        ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(gjac);
         if st.any_fixed {
             // a fixed control is a parameter: no gradient, no coupling in the Newton step
             let (nx1, ng) = (st.nx_next, st.dims.ng);
@@ -855,7 +862,7 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
         st.hbase.copy_from_slice(&st.hess);
         let r = &st.rows;
         if ng > 0 {
-            for (wcol, gcol) in st.wg.chunks_exact_mut(ng).zip(st.gjac.chunks_exact(ng)) {
+            for (wcol, gcol) in st.wg[..ng * nz].chunks_exact_mut(ng).zip(st.gjac[..ng * nz].chunks_exact(ng)) {
                 for ((w, g), sigma) in wcol.iter_mut().zip(gcol).zip(&r.sigma) {
                     *w = sigma * g;
                 }

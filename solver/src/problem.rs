@@ -55,6 +55,22 @@ pub trait StageProblem {
     /// `R^{nx_{k+1}}`. At `k == N`, `nu` must be 0.
     fn dims(&self, k: usize) -> StageDims;
 
+    /// The largest shape stage `k` takes while one solver serves this problem; the solver's
+    /// memory is sized for it. Only the row count may vary between solves (`dims(k).ng <=
+    /// max_dims(k).ng`, same `nx` and `nu`): a problem can leave out rows it has proven
+    /// inactive for this solve without a new solver. Default: [`StageProblem::dims`].
+    fn max_dims(&self, k: usize) -> StageDims {
+        self.dims(k)
+    }
+
+    /// What row `i` of stage `k` is, for warm starts across changes of the row set: a warm
+    /// start gives each row the slack and multipliers of the row with the same id in the
+    /// stored iterate (after [`crate::Solver::shift`], the next stage's), and a row with no
+    /// match starts cold. Ids must be distinct within a stage. Default: the index `i`.
+    fn row_id(&self, _k: usize, i: usize) -> u64 {
+        i as u64
+    }
+
     /// The fixed initial state `x_0` (length `nx_0`).
     fn initial_state(&self, x0: &mut [f64]);
 

@@ -113,6 +113,13 @@ pub struct Settings {
     /// is taken a little less than exactly by one step; the KKT test is unchanged. In the rows'
     /// own units: keep it below `tol_primal`. Default 0 (the exact Newton step).
     pub slack_floor: f64,
+    /// The monotone rule does not decrease the barrier parameter below this multiple of the
+    /// primal infeasibility (max norm), and starts from at least that when the
+    /// predictor-corrector hands over to it after short steps. A superlinear decrease can drop
+    /// `mu` far below a residual the steps have not closed yet; the rows then sit at their
+    /// boundary, every step is cut short and the infeasibility stalls (until the solve takes
+    /// itself for locally infeasible). Default 0 (off).
+    pub mu_primal_floor: f64,
     /// After convergence, try one Newton step with `mu = 0` that removes the barrier's bias
     /// (kept only if no KKT residual gets worse). Default true.
     pub polish: bool,
@@ -136,6 +143,9 @@ impl Settings {
         }
         if !(self.slack_floor >= 0.0 && self.slack_floor.is_finite()) {
             return Err("slack_floor must be non-negative and finite");
+        }
+        if !(self.mu_primal_floor >= 0.0 && self.mu_primal_floor.is_finite()) {
+            return Err("mu_primal_floor must be non-negative and finite");
         }
         if !(self.time_limit >= 0.0) {
             return Err("time_limit must be non-negative (infinite for none; 0 stops at the first check)");
@@ -193,6 +203,7 @@ impl Default for Settings {
             second_order_correction: true,
             refinement_steps: 1,
             slack_floor: 0.0,
+            mu_primal_floor: 0.0,
             polish: true,
             verbose: false,
         }

@@ -3,7 +3,7 @@
 use crate::info::Info;
 use crate::problem::StageProblem;
 use crate::settings::Settings;
-use crate::workspace::{ShapeError, Workspace};
+use crate::workspace::{find_bound, find_id, ShapeError, Workspace};
 
 /// Entries kept by the filter; the oldest is overwritten when full (no allocation).
 const FILTER_CAPACITY: usize = 64;
@@ -121,19 +121,26 @@ impl Solver {
     /// Multipliers of the user rows of stage `k` (`>= 0`; bound multipliers are not included).
     pub fn lambda(&self, k: usize) -> &[f64] {
         let st = &self.ws.stages[k];
-        &st.rows.lam[..st.dims.ng]
+        &st.rows.lam[..st.rows.ng]
     }
 
     /// Slack `s` of the user rows of stage `k` (`g + s - t = 0`).
     pub fn slack(&self, k: usize) -> &[f64] {
         let st = &self.ws.stages[k];
-        &st.rows.s[..st.dims.ng]
+        &st.rows.s[..st.rows.ng]
     }
 
     /// Elastic variables `t` of the user rows of stage `k` (zero for hard rows).
     pub fn elastic(&self, k: usize) -> &[f64] {
         let st = &self.ws.stages[k];
-        &st.rows.t[..st.dims.ng]
+        &st.rows.t[..st.rows.ng]
+    }
+
+    /// Ids ([`crate::StageProblem::row_id`]) of the user rows of stage `k` in the stored
+    /// iterate, in the order of [`Solver::lambda`] and [`Solver::slack`].
+    pub fn row_ids(&self, k: usize) -> &[u64] {
+        let st = &self.ws.stages[k];
+        &st.rows.ids[..st.rows.ng]
     }
 
     /// Multiplier of the dynamics `f_{k-1}(x_{k-1}, u_{k-1}) - x_k = 0` (`k >= 1`).
@@ -143,10 +150,10 @@ impl Solver {
 
     /// Receding horizon: moves the whole primal-dual iterate one stage earlier; the last
     /// stage keeps its values and the last control is repeated. States, controls and dynamics
-    /// multipliers move between stages of the same `nx` (controls of the same `nu`); row
-    /// slacks and multipliers between stages with the same rows (only the user rows when the
-    /// bound rows differ), so a first stage with other rows than the next still gets the next
-    /// stage's state and control.
+    /// multipliers move between stages of the same `nx` (controls of the same `nu`). Each row
+    /// takes the slack and multipliers of the next stage's row with the same id
+    /// ([`crate::StageProblem::row_id`]; bound rows: same variable and side), so stages with
+    /// different rows still pass on the rows they share; a row the next stage lacks keeps its own.
     pub fn shift(&mut self) {
         let n = self.ws.horizon();
         for k in 0..n {
@@ -162,18 +169,25 @@ impl Solver {
                 a.z[nx..nx + nu].copy_from_slice(&b.z[nx..nx + nu]);
             }
             a.pi.copy_from_slice(&b.pi);
-            let same_user_rows = a.dims.ng == b.dims.ng;
-            let m = if same_user_rows && a.rows.m == b.rows.m {
-                a.rows.m
-            } else if same_user_rows {
-                a.dims.ng
-            } else {
-                0
-            };
-            a.rows.s[..m].copy_from_slice(&b.rows.s[..m]);
-            a.rows.lam[..m].copy_from_slice(&b.rows.lam[..m]);
-            a.rows.t[..m].copy_from_slice(&b.rows.t[..m]);
-            a.rows.zeta[..m].copy_from_slice(&b.rows.zeta[..m]);
+            // each row of stage k takes the values of the same row of stage k + 1 (same id, or
+            // the bound on the same variable and side); rows k + 1 does not have keep theirs
+            let (ra, rb) = (&mut a.rows, &b.rows);
+            let (nb_a, nb_b) = (ra.m - ra.ng, rb.m - rb.ng);
+            let mut next: usize = 0;
+            for i in 0..ra.m {
+                let found = if i < ra.ng {
+                    find_id(&rb.ids[..rb.ng], ra.ids[i], next)
+                } else {
+                    let b = i - ra.ng;
+                    debug_assert!(b < nb_a);
+                    let from = next.saturating_sub(rb.ng);
+                    find_bound(&rb.bidx[..nb_b], &rb.bsign[..nb_b], ra.bidx[b], ra.bsign[b], from).map(|b| rb.ng + b)
+                };
+                if let Some(j) = found {
+                    (ra.s[i], ra.lam[i], ra.t[i], ra.zeta[i]) = (rb.s[j], rb.lam[j], rb.t[j], rb.zeta[j]);
+                    next = j + 1;
+                }
+            }
         }
     }
 }

@@ -22,6 +22,14 @@ pub struct Rows {
     pub bidx: Vec<usize>,
     pub bsign: Vec<f64>,
     pub bval: Vec<f64>,
+    /// the user rows' ids ([`StageProblem::row_id`]), which a warm start matches rows by
+    pub ids: Vec<u64>,
+    /// the stored layout while [`Workspace::load_rows`] lays out the new one
+    pub prev_ids: Vec<u64>,
+    pub prev_bidx: Vec<usize>,
+    pub prev_bsign: Vec<f64>,
+    /// rows of a warm start that had no match in the stored iterate: they start cold
+    pub fresh: Vec<bool>,
     /// elastic data: `soft[i]` and its penalty weights
     pub soft: Vec<bool>,
     pub l1: Vec<f64>,
@@ -62,6 +70,7 @@ pub struct Rows {
 }
 
 impl Rows {
+    /// `ng` user rows laid out (ids `0..ng`), room for `nb_max` bound rows after them.
     fn new(ng: usize, nb_max: usize) -> Self {
         let m = ng + nb_max;
         let v = || vec![0.0; m];
@@ -71,6 +80,11 @@ impl Rows {
             bidx: vec![0; nb_max],
             bsign: vec![0.0; nb_max],
             bval: vec![0.0; nb_max],
+            ids: (0..ng as u64).collect(),
+            prev_ids: vec![0; ng],
+            prev_bidx: vec![0; nb_max],
+            prev_bsign: vec![0.0; nb_max],
+            fresh: vec![false; m],
             soft: vec![false; m],
             l1: v(),
             l2: v(),
@@ -101,12 +115,66 @@ impl Rows {
             c_keep: v(),
         }
     }
+
+    /// Moves `s, lam, t, zeta` from the stored layout (`prev_*`: `prev_ng` user rows, `prev_m`
+    /// rows in all) to the current one: a user row takes the values of the row with its id, a
+    /// bound row those of the bound on the same variable and side. Rows without a match are
+    /// `fresh`. Nothing moves when the layouts agree.
+    fn follow_layout(&mut self, prev_ng: usize, prev_m: usize) {
+        let (ng, m) = (self.ng, self.m);
+        let same = prev_ng == ng
+            && prev_m == m
+            && self.prev_ids[..ng] == self.ids[..ng]
+            && self.prev_bidx[..m - ng] == self.bidx[..m - ng]
+            && self.prev_bsign[..m - ng] == self.bsign[..m - ng];
+        if same {
+            return;
+        }
+        // the polishing copies are free outside a solve: they hold the stored values
+        self.s_bak[..prev_m].copy_from_slice(&self.s[..prev_m]);
+        self.lam_bak[..prev_m].copy_from_slice(&self.lam[..prev_m]);
+        self.t_bak[..prev_m].copy_from_slice(&self.t[..prev_m]);
+        self.zeta_bak[..prev_m].copy_from_slice(&self.zeta[..prev_m]);
+        let mut next: usize = 0;
+        for i in 0..m {
+            let found = if i < ng {
+                find_id(&self.prev_ids[..prev_ng], self.ids[i], next)
+            } else {
+                let (b, nb) = (i - ng, prev_m - prev_ng);
+                let from = next.saturating_sub(prev_ng);
+                find_bound(&self.prev_bidx[..nb], &self.prev_bsign[..nb], self.bidx[b], self.bsign[b], from).map(|b| prev_ng + b)
+            };
+            match found {
+                Some(j) => {
+                    (self.s[i], self.lam[i], self.t[i], self.zeta[i]) = (self.s_bak[j], self.lam_bak[j], self.t_bak[j], self.zeta_bak[j]);
+                    next = j + 1;
+                }
+                None => self.fresh[i] = true,
+            }
+        }
+    }
+}
+
+/// The index of `id` in `ids`, looked for from `from` on first: two layouts of one problem
+/// usually list their rows in the same order.
+pub(crate) fn find_id(ids: &[u64], id: u64, from: usize) -> Option<usize> {
+    let from = from.min(ids.len());
+    (from..ids.len()).chain(0..from).find(|&j| ids[j] == id)
+}
+
+/// The index of the bound row on variable `idx`, side `sign`, looked for from `from` on first.
+pub(crate) fn find_bound(bidx: &[usize], bsign: &[f64], idx: usize, sign: f64, from: usize) -> Option<usize> {
+    let from = from.min(bidx.len());
+    (from..bidx.len()).chain(0..from).find(|&j| bidx[j] == idx && bsign[j] == sign)
 }
 
 /// Everything of stage `k`.
 #[derive(Clone, Debug)]
 pub struct Stage {
+    /// this solve's shape (`ng` may change between solves, within `cap.ng`)
     pub dims: StageDims,
+    /// the shape the memory is sized for ([`StageProblem::max_dims`])
+    pub cap: StageDims,
     /// state dimension of the next stage (0 at the terminal stage)
     pub nx_next: usize,
     pub z: Vec<f64>,
@@ -179,6 +247,7 @@ impl Stage {
         let z = || vec![0.0; nz];
         Stage {
             dims,
+            cap: dims,
             nx_next,
             z: z(),
             z_trial: z(),
@@ -279,14 +348,14 @@ impl Workspace {
         let mut stages = Vec::with_capacity(n + 1);
         let mut nmax = 0;
         for k in 0..=n {
-            let d = p.dims(k);
+            let d = p.max_dims(k);
             if k == n && d.nu != 0 {
                 return Err(ShapeError::TerminalControls { nu: d.nu });
             }
             if d.nz() == 0 {
                 return Err(ShapeError::EmptyStage { k });
             }
-            let nx_next = if k < n { p.dims(k + 1).nx } else { 0 };
+            let nx_next = if k < n { p.max_dims(k + 1).nx } else { 0 };
             nmax = nmax.max(d.nz());
             stages.push(Stage::new(d, nx_next));
         }
@@ -303,20 +372,33 @@ impl Workspace {
         self.stages.len() - 1
     }
 
-    /// Same stage shapes as `p`?
+    /// Does `p` fit this memory: the same states and controls per stage, and rows (this
+    /// solve's and at most) within the sized room?
     pub fn fits<P: StageProblem + ?Sized>(&self, p: &P) -> bool {
+        let within = |d: StageDims, c: StageDims| d.nx == c.nx && d.nu == c.nu && d.ng <= c.ng;
         p.horizon() == self.horizon()
-            && self.stages.iter().enumerate().all(|(k, s)| s.dims == p.dims(k))
+            && self.stages.iter().enumerate().all(|(k, s)| within(p.dims(k), s.cap) && within(p.max_dims(k), s.cap))
     }
 
-    /// Reads bounds and row kinds from the problem (they may change between solves).
-    /// Returns `false` on an inverted or NaN bound.
-    pub fn load_rows<P: StageProblem + ?Sized>(&mut self, p: &P, elastic_all: Option<f64>) -> bool {
+    /// Reads this solve's rows, bounds and row kinds from the problem (they may change between
+    /// solves). With `remap`, the stored slacks and multipliers follow their rows into the new
+    /// layout (user rows by [`StageProblem::row_id`], bound rows by variable and side); rows
+    /// without a match are marked `fresh`. Returns `false` on an inverted or NaN bound.
+    pub fn load_rows<P: StageProblem + ?Sized>(&mut self, p: &P, elastic_all: Option<f64>, remap: bool) -> bool {
         let Workspace { stages, xlb, xub, ulb, uub } = self;
         for (k, st) in stages.iter_mut().enumerate() {
+            st.dims = p.dims(k);
             let (nx, nu, ng) = (st.dims.nx, st.dims.nu, st.dims.ng);
             p.bounds(k, &mut xlb[..nx], &mut xub[..nx], &mut ulb[..nu], &mut uub[..nu]);
             let rows = &mut st.rows;
+            let (prev_ng, prev_m) = (rows.ng, rows.m);
+            rows.prev_ids[..prev_ng].copy_from_slice(&rows.ids[..prev_ng]);
+            rows.prev_bidx[..prev_m - prev_ng].copy_from_slice(&rows.bidx[..prev_m - prev_ng]);
+            rows.prev_bsign[..prev_m - prev_ng].copy_from_slice(&rows.bsign[..prev_m - prev_ng]);
+            rows.ng = ng;
+            for (i, id) in rows.ids[..ng].iter_mut().enumerate() {
+                *id = p.row_id(k, i);
+            }
             let mut m = ng;
             st.any_fixed = false;
             for i in 0..nx + nu {
@@ -324,6 +406,8 @@ impl Workspace {
                 // a lower bound +inf or an upper bound -inf admits no value (and would be
                 // dropped below as "absent" when the other bound is the same infinity)
                 if lb.is_nan() || ub.is_nan() || lb > ub || lb == f64::INFINITY || ub == f64::NEG_INFINITY {
+                    // a consistent layout (no bound rows) for the next load to start from
+                    rows.m = ng;
                     return false;
                 }
                 st.fixed[i] = false;
@@ -348,6 +432,10 @@ impl Workspace {
                 }
             }
             rows.m = m;
+            rows.fresh[..m].fill(false);
+            if remap {
+                rows.follow_layout(prev_ng, prev_m);
+            }
             for i in 0..m {
                 let own = if i < ng { p.row_kind(k, i) } else { RowKind::Hard };
                 let kind = match (elastic_all, own) {

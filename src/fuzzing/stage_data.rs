@@ -289,11 +289,14 @@ impl StageProblem for FuzzProblem {
 }
 
 /// Solver settings varied by the bytes: iteration limit (small), line search, barrier rule,
-/// elastic fallback, second-order correction, elastic start, progress test, slack floor.
+/// elastic fallback, second-order correction, elastic start, progress test, slack floor, the
+/// barrier's floor at a fraction of the infeasibility (the iteration byte's high bit).
 fn settings(b: &mut Bytes) -> Settings {
     let flags = b.byte();
+    let iterations = b.byte();
     Settings {
-        max_iter: 1 + b.upto(59),
+        max_iter: 1 + (iterations % 60) as usize,
+        mu_primal_floor: if iterations >= 128 { 0.1 } else { 0.0 },
         line_search: if flags & 1 == 0 { LineSearch::Filter } else { LineSearch::Merit },
         mu_strategy: match (flags & 2 == 0, flags & 64 == 0) {
             (true, _) => MuStrategy::Monotone,

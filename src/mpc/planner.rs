@@ -183,7 +183,13 @@ impl Planner {
         // lose their positive definiteness to rounding); with it (and the merit penalty's
         // relaxation after short steps), 36 iterations to the optimum (IPOPT: 25; a floor of
         // 1e-8: 33, 1e-12: 134, stalled), and the bench's warm N = 3 solve takes 3 iterations
-        // instead of 4.
+        // instead of 4. The barrier stays at least a tenth of the primal infeasibility
+        // (`mu_primal_floor`): on that walk, half of the starts moved by 1e-12 otherwise jammed
+        // with `mu ~ 1e-9` against a residual of 1e-5 and went through the elastic problem
+        // (61-68 iterations; with the floor 35-39, tests/planner.rs). Applied in the
+        // predictor-corrector's every step it would keep warm starts' barrier high (the
+        // bench's warm N = 3 solve: 3 -> 5 iterations), so it bounds only the monotone rule's
+        // decrease and its start after short steps.
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
@@ -191,6 +197,7 @@ impl Planner {
             stall_iter: 30,
             polish: false,
             slack_floor: 1e-10,
+            mu_primal_floor: 0.1,
             ..Settings::default()
         }
     }

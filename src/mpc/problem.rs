@@ -13,6 +13,12 @@
 //! The report (objective, `max_violation`) never relies on this placement: it is recomputed
 //! on every row of the spec by [`crate::mpc::evaluate()`].
 //!
+//! Far obstacles: with [`MpcParams::prune_far_obstacles`] (the default) an obstacle's DCBF and
+//! in-step rows are left out of the stages where the speed and reach limits prove them slack
+//! at every feasible plan ([`MpcProblem::kept`]; the proof is at `keep_reachable`). The
+//! solver is sized for every obstacle's rows (`max_dims`), and `row_id` names each row by its
+//! kind and obstacle, so a warm start follows the rows that stay when the set changes.
+//!
 //! The DCBF row needs `x_{k+1}`; since the dynamics are linear and an equality of the problem,
 //! we substitute `p_{k+1} = c p_k + (s/beta) v_k + (1 - c) f_k` and the row becomes a function
 //! of `(x_k, u_k)`: the same feasible set, and the row stays on stage `k`.
@@ -122,6 +128,10 @@ pub struct MpcProblem {
     in_step_barriers: Vec<Barrier>,
     /// `p(t_i)` per axis as `map[0] p_k + map[1] v_k + map[2] f_k`, one per in-step sample
     in_step_maps: Vec<[f64; 3]>,
+    /// the obstacles with rows on stage `k`: `kept[kept_at[k]..kept_at[k + 1]]`, ascending
+    /// (all of them unless [`MpcParams::prune_far_obstacles`] proves some inactive)
+    kept: Vec<usize>,
+    kept_at: Vec<usize>,
 }
 
 /// `atan2(gy - py, gx - px)`, zero at the goal.
@@ -167,6 +177,8 @@ impl MpcProblem {
             wrap: 0.0,
             in_step_barriers: Vec::new(),
             in_step_maps: Vec::new(),
+            kept: Vec::new(),
+            kept_at: vec![0; mpc.horizon + 2],
         })
     }
 
@@ -191,6 +203,61 @@ impl MpcProblem {
                 self.in_step_maps.push([ch, sh / beta, 1.0 - ch]);
             }
         }
+        self.keep_reachable();
+    }
+
+    /// Fills `kept`: obstacle `j` keeps its rows on stage `k` unless the limits prove them
+    /// slack at every feasible plan. The proof bounds where the CoM can be:
+    /// - The dynamics give `p_{k+1} - p_k = tau (v_k + v_{k+1})` with
+    ///   `tau = (c - 1) / (beta s)`, and `|v_k| <= V` on stages `1..N` (the velocity rows,
+    ///   `V = |(max |vx|, max |vy|)|`). So a step moves the CoM at most
+    ///   `S_k = tau (|v_k| + V)` (`v_0` is known), and `p_k` lies within `rho_k = S_0 + ... + S_{k-1}`
+    ///   of `p_0`.
+    /// - The DCBF row of stage `k` is then at least its least value over those `p_k` and
+    ///   steps ([`Barrier::dcbf_holds_within`]).
+    /// - The in-step CoM lies within `(c - 1) L_max + (s / beta) |v_k|` of `p_k` (the reach row),
+    ///   and the in-step rows need `h > 0` there ([`Barrier::clear_within`]).
+    ///
+    /// The limits are widened by a relative 1e-6, so the proof covers plans that meet the kept
+    /// rows to the solver's tolerance. Far from an obstacle a DCBF row can still bind (it limits
+    /// the *decrease* of `h` per step), which is why the test is on the step, not on distance alone.
+    fn keep_reachable(&mut self) {
+        const WIDEN: f64 = 1e-6;
+        let n = self.mpc.horizon;
+        let nb = self.barriers.len();
+        self.kept.clear();
+        self.kept_at.clear();
+        self.kept_at.push(0);
+        let (beta, c, s) = (self.lip.beta, self.lip.c, self.lip.s);
+        let tau = (c - 1.0) / (beta * s);
+        let m = &self.mpc;
+        let widen = |v: f64| v * (1.0 + WIDEN) + WIDEN;
+        let v_max = widen(m.vx[0].abs().max(m.vx[1].abs()).hypot(m.vy[0].abs().max(m.vy[1].abs())));
+        let reach = widen(m.leg_reach);
+        let q = [self.x0[PX], self.x0[PY]];
+        let mut rho = 0.0;
+        for k in 0..=n {
+            let v_k = if k == 0 { widen(self.x0[VX].hypot(self.x0[VY])) } else { v_max };
+            let step = tau * (v_k + v_max);
+            let swing = (c - 1.0) * reach + s / beta * v_k;
+            let prune = m.prune_far_obstacles && k < n;
+            for j in 0..nb {
+                let slack = prune
+                    && self.barriers[j].dcbf_holds_within(q, rho, step, m.gamma)
+                    && (m.in_step_samples == 0 || self.in_step_barriers[j].clear_within(q, rho + swing));
+                if !slack {
+                    self.kept.push(j);
+                }
+            }
+            self.kept_at.push(self.kept.len());
+            rho += step;
+        }
+    }
+
+    /// The obstacles with rows on stage `k` (indices into the cycle's obstacles; all of them
+    /// unless [`MpcParams::prune_far_obstacles`] left some out).
+    pub fn kept(&self, k: usize) -> &[usize] {
+        &self.kept[self.kept_at[k]..self.kept_at[k + 1]]
     }
 
     /// Instant `t_i = i T / (M + 1)` of in-step sample `i` (`1..=M`).
@@ -250,9 +317,10 @@ impl MpcProblem {
         }
     }
 
-    fn n_step_rows(&self, k: usize) -> usize {
+    /// Reach, maneuverability and obstacle rows of stage `k`, for `obstacles` obstacles.
+    fn n_step_rows(&self, k: usize, obstacles: usize) -> usize {
         if k < self.mpc.horizon {
-            1 + self.maneuver_rows(k) + self.barriers.len() * (1 + self.mpc.in_step_samples)
+            1 + self.maneuver_rows(k) + obstacles * (1 + self.mpc.in_step_samples)
         } else {
             0
         }
@@ -273,12 +341,13 @@ impl MpcProblem {
             return if j == 1 { Row::ManeuverPlus } else { Row::ManeuverMinus };
         }
         let d = j - 1 - nm;
-        let nb = self.barriers.len();
+        let kept = self.kept(k);
+        let nb = kept.len();
         if d < nb {
-            return Row::Dcbf(d);
+            return Row::Dcbf(kept[d]);
         }
         let m = self.mpc.in_step_samples.max(1);
-        Row::InStep { obstacle: (d - nb) / m, sample: 1 + (d - nb) % m }
+        Row::InStep { obstacle: kept[(d - nb) / m], sample: 1 + (d - nb) % m }
     }
 
     /// Largest `|omega_k|` allowed by the bounds. For `k >= 1` it is `Omega_max`; on stage 0 the
@@ -492,7 +561,31 @@ impl StageProblem for MpcProblem {
 
     fn dims(&self, k: usize) -> StageDims {
         let nu = if k < self.mpc.horizon { NU } else { 0 };
-        StageDims { nx: NX, nu, ng: self.velocity_rows(k).len() + self.n_step_rows(k) }
+        StageDims { nx: NX, nu, ng: self.velocity_rows(k).len() + self.n_step_rows(k, self.kept(k).len()) }
+    }
+
+    /// Every obstacle's rows: the shape of the solver's memory, whatever this cycle leaves out.
+    fn max_dims(&self, k: usize) -> StageDims {
+        let nu = if k < self.mpc.horizon { NU } else { 0 };
+        StageDims { nx: NX, nu, ng: self.velocity_rows(k).len() + self.n_step_rows(k, self.barriers.len()) }
+    }
+
+    /// Stable over cycles: the kind of row, and the obstacle (and sample) of an obstacle row.
+    fn row_id(&self, k: usize, i: usize) -> u64 {
+        let nb = self.barriers.len() as u64;
+        match self.row(k, i) {
+            Row::LonLow => 0,
+            Row::LonHigh => 1,
+            Row::LatLow => 2,
+            Row::LatHigh => 3,
+            Row::Reach => 4,
+            Row::ManeuverPlus => 5,
+            Row::ManeuverMinus => 6,
+            Row::Dcbf(j) => 8 + j as u64,
+            Row::InStep { obstacle, sample } => {
+                8 + nb + (obstacle * self.mpc.in_step_samples + sample - 1) as u64
+            }
+        }
     }
 
     fn initial_state(&self, x0: &mut [f64]) {

@@ -230,6 +230,12 @@ impl<P: StageProblem> StageProblem for CostScaled<P> {
     fn dims(&self, k: usize) -> stageipm::StageDims {
         self.inner.dims(k)
     }
+    fn max_dims(&self, k: usize) -> stageipm::StageDims {
+        self.inner.max_dims(k)
+    }
+    fn row_id(&self, k: usize, i: usize) -> u64 {
+        self.inner.row_id(k, i)
+    }
     fn initial_state(&self, x0: &mut [f64]) {
         self.inner.initial_state(x0)
     }
