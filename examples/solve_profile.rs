@@ -7,7 +7,8 @@
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
 //! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
 //! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles;
-//! `SLACK_FLOOR=..`: `slack_floor`, `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
+//! `KEEP_ALL=1`: every obstacle's rows on every stage; `SLACK_FLOOR=..`: `slack_floor`,
+//! `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
 //! `BOUND_PUSH=..`: `bound_push`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
@@ -37,7 +38,8 @@ fn main() {
         x = lip.step(&x, &plan.controls[0]);
         stance = stance.other();
     }
-    let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+    // KEEP_ALL=1: every obstacle's rows on every stage (no `prune_far_obstacles`)
+    let mpc = MpcParams { horizon: n, prune_far_obstacles: std::env::var("KEEP_ALL").is_err(), ..MpcParams::default() };
     // FAR=f: the goal moved on along the line from the state, f times its distance further
     let map = match std::env::var("FAR").ok().and_then(|v| v.parse::<f64>().ok()) {
         Some(f) => Scenario { goal: [map.goal[0] + f * (map.goal[0] - x[0]), map.goal[1] + f * (map.goal[1] - x[2])], ..map },

@@ -132,6 +132,10 @@ pub struct MpcProblem {
     /// (all of them unless [`MpcParams::prune_far_obstacles`] proves some inactive)
     kept: Vec<usize>,
     kept_at: Vec<usize>,
+    /// every stage's rows in order, `table[table_at[k] + i]` (filled by `set`: the evaluations
+    /// look a row up once per row and call)
+    table: Vec<Row>,
+    table_at: Vec<usize>,
 }
 
 /// `atan2(gy - py, gx - px)`, zero at the goal.
@@ -166,7 +170,7 @@ impl MpcProblem {
         mpc.validate()?;
         let lip = Lip::new(robot);
         let (a, b) = (lip.a_axis(), lip.b_axis());
-        Ok(MpcProblem {
+        let mut p = MpcProblem {
             map1: [a[0][0], a[0][1], b[0]],
             lip,
             mpc: *mpc,
@@ -178,8 +182,13 @@ impl MpcProblem {
             in_step_barriers: Vec::new(),
             in_step_maps: Vec::new(),
             kept: Vec::new(),
-            kept_at: vec![0; mpc.horizon + 2],
-        })
+            kept_at: Vec::with_capacity(mpc.horizon + 2),
+            table: Vec::new(),
+            table_at: Vec::with_capacity(mpc.horizon + 2),
+        };
+        p.keep_reachable();
+        p.fill_table();
+        Ok(p)
     }
 
     /// Sets the cycle's initial state, first stance foot, goal and obstacles.
@@ -204,6 +213,21 @@ impl MpcProblem {
             }
         }
         self.keep_reachable();
+        self.fill_table();
+    }
+
+    /// Lays out every stage's rows into `table`.
+    fn fill_table(&mut self) {
+        self.table.clear();
+        self.table_at.clear();
+        for k in 0..=self.mpc.horizon {
+            self.table_at.push(self.table.len());
+            for i in 0..self.dims(k).ng {
+                let row = self.layout_row(k, i);
+                self.table.push(row);
+            }
+        }
+        self.table_at.push(self.table.len());
     }
 
     /// Fills `kept`: obstacle `j` keeps its rows on stage `k` unless the limits prove them
@@ -327,7 +351,13 @@ impl MpcProblem {
     }
 
     /// The meaning of row `i` of stage `k`.
+    #[inline]
     pub fn row(&self, k: usize, i: usize) -> Row {
+        self.table[self.table_at[k] + i]
+    }
+
+    /// Row `i` of stage `k` by the layout of the module docs.
+    fn layout_row(&self, k: usize, i: usize) -> Row {
         let vel = self.velocity_rows(k);
         if i < vel.len() {
             return vel[i];
