@@ -190,43 +190,48 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
     (p, s, m, x, stance)
 }
 
-/// The bench's long-horizon case without obstacles (paper20/env-01's start walked 4 steps, the
+/// The bench's long-horizon cases without obstacles (paper20/env-01's start walked 4 steps, the
 /// goal 7.5 m beyond the horizon's reach): a straight walk with the speed rows active on every
-/// step. Without the slack floor of the row weights (`Settings::slack_floor`) the recursion's
-/// control Hessians lost their positive definiteness to rounding and the solve ended in a
-/// numerical error after 82 iterations, and without the merit penalty's relaxation after short
-/// steps it stalled at `|c|_1 ~ 1e-7` (IPOPT: 25 iterations to the optimum). Without the
+/// step. At N = 20: without the slack floor of the row weights (`Settings::slack_floor`) the
+/// recursion's control Hessians lost their positive definiteness to rounding and the solve ended
+/// in a numerical error after 82 iterations, and without the merit penalty's relaxation after
+/// short steps it stalled at `|c|_1 ~ 1e-7` (IPOPT: 25 iterations to the optimum). Without the
 /// barrier's floor at a tenth of the infeasibility (`Settings::mu_primal_floor`) half of the
 /// starts moved by 1e-12 jammed at `mu ~ 1e-9` with `|c|_1 ~ 1e-5`, were taken for locally
-/// infeasible and needed the elastic problem (61-68 iterations). Every start must reach the
-/// optimum directly, in a number of iterations comparable to IPOPT's.
+/// infeasible and needed the elastic problem (61-68 iterations). At N = 10 the full steps near
+/// the end lower the infeasibility but the merit refuses them for the rows' curvature; with the
+/// second-order correction tried then too (not only when the infeasibility did not fall) the
+/// solve takes 15 iterations instead of 29 (IPOPT: 21). Every start must reach the optimum
+/// directly, in no more iterations than the bounds below.
 #[test]
 fn a_long_straight_walk_converges() {
-    let (_, _, m, x, stance) = bench_cold(20, false);
-    for case in 0..11 {
-        let mut xc = x;
-        if case > 0 {
-            xc[(case - 1) % 5] += if case > 5 { -1e-12 } else { 1e-12 };
+    for (n, cold_max, warm_max) in [(10, 21, 15), (20, 50, 40)] {
+        let (_, _, m, x, stance) = bench_cold(n, false);
+        for case in 0..11 {
+            let mut xc = x;
+            if case > 0 {
+                xc[(case - 1) % 5] += if case > 5 { -1e-12 } else { 1e-12 };
+            }
+            let (mut p, mut s, ..) = bench_cold(n, false);
+            p.set(&xc, stance, m.goal, &[]);
+            let mut guess = Vec::new();
+            cold_guess(p.lip(), &xc, m.goal, p.params(), &mut guess);
+            for (k, u) in guess.iter().enumerate() {
+                s.set_u(k, u);
+            }
+            let cold = s.solve(&p);
+            assert_eq!(cold.status, Status::Optimal, "N = {n}, start {case}, cold: {} iterations", cold.iterations);
+            assert!(cold.iterations <= cold_max && !cold.elastic, "N = {n}, start {case}, cold: {cold:?}");
+            // warm, from the solution, at a start moved by a centimetre
+            let mut xq = xc;
+            for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
+                *v += d;
+            }
+            p.set(&xq, stance, m.goal, &[]);
+            let warm = s.solve_warm(&p);
+            assert_eq!(warm.status, Status::Optimal, "N = {n}, start {case}, warm: {} iterations", warm.iterations);
+            assert!(warm.iterations <= warm_max && !warm.elastic, "N = {n}, start {case}, warm: {warm:?}");
         }
-        let (mut p, mut s, ..) = bench_cold(20, false);
-        p.set(&xc, stance, m.goal, &[]);
-        let mut guess = Vec::new();
-        cold_guess(p.lip(), &xc, m.goal, p.params(), &mut guess);
-        for (k, u) in guess.iter().enumerate() {
-            s.set_u(k, u);
-        }
-        let cold = s.solve(&p);
-        assert_eq!(cold.status, Status::Optimal, "start {case}, cold: {} iterations", cold.iterations);
-        assert!(cold.iterations <= 50 && !cold.elastic, "start {case}, cold: {cold:?}");
-        // warm, from the solution, at a start moved by a centimetre
-        let mut xq = xc;
-        for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
-            *v += d;
-        }
-        p.set(&xq, stance, m.goal, &[]);
-        let warm = s.solve_warm(&p);
-        assert_eq!(warm.status, Status::Optimal, "start {case}, warm: {} iterations", warm.iterations);
-        assert!(warm.iterations <= 40 && !warm.elastic, "start {case}, warm: {warm:?}");
     }
 }
 

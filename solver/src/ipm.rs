@@ -190,7 +190,8 @@ impl Solver {
         self.filter.clear();
         let (mut filter_ready, mut theta_max, mut theta_min) = (false, f64::INFINITY, 0.0);
         // the predictor-corrector's safeguard: after a failed line search or repeated short
-        // steps it hands over to the monotone rule from the current mu (IPOPT's free/fixed modes)
+        // steps it hands over to the monotone rule from the current mu, and takes over again
+        // when that rule has solved a barrier problem (IPOPT's free/fixed modes)
         let mut strategy = set.mu_strategy;
         // the barrier's floor: a tenth of the tolerance, never below IPOPT's `mu_min`
         let mu_floor = (set.tol / 10.0).max(MU_MIN);
@@ -236,6 +237,7 @@ impl Solver {
             // barrier update (possibly several in a row, as IPOPT)
             match strategy {
                 MuStrategy::Monotone => {
+                    let mut solved = false;
                     while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > mu_floor {
                         let next = mu_floor.max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
                         let next = next.max(set.mu_primal_floor * err.primal);
@@ -243,8 +245,17 @@ impl Solver {
                             break;
                         }
                         self.mu = next;
+                        solved = true;
                         err = errors(&self.ws.stages, self.mu);
                         self.filter.clear();
+                    }
+                    // handed over by the predictor-corrector: once the monotone rule has solved
+                    // a barrier problem, the iterate is central again and the predictor-corrector
+                    // takes back over (IPOPT's fixed mode returns to the free one after progress;
+                    // the bench's N = 20 straight walk: 36 -> 30 iterations)
+                    if solved && set.mu_strategy == MuStrategy::PredictorCorrector {
+                        strategy = MuStrategy::PredictorCorrector;
+                        short_steps = 0;
                     }
                 }
                 MuStrategy::Adaptive => {
@@ -370,10 +381,12 @@ impl Solver {
                 } else {
                     f64::INFINITY
                 };
-                // The full step was refused without reducing the infeasibility: the rows'
-                // curvature (the Maratos effect). Correct the step for the residuals at the
-                // trial point with the same factorisation, and test the corrected point.
-                if !soc_tried && alpha == alpha_p_max && theta >= theta0 && theta.is_finite() {
+                // The full step was refused: the rows' curvature (the Maratos effect). Correct
+                // the step for the residuals at the trial point with the same factorisation,
+                // and test the corrected point. IPOPT tries this only when the infeasibility
+                // did not fall; a step that lowers it can still be refused by the merit for
+                // its curvature (straight walks at N = 10: 29 iterations that way, 15 this way).
+                if !soc_tried && alpha == alpha_p_max && theta.is_finite() {
                     soc_tried = true;
                     if let Some((alpha_soc, alpha_d_soc)) = self.second_order_step(alpha, mu, tau) {
                         if let Some(point) = trial_point(p, &mut self.ws.stages, alpha_soc) {

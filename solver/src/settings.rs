@@ -13,7 +13,9 @@ pub enum MuStrategy {
     /// step (`mu = 0`) with the same factorisation, sets `mu = (mu_aff / mu_avg)^3 mu_avg`
     /// from the complementarity that step would reach, and then solves once more with that
     /// `mu` and the second-order correction `ds_aff dlam_aff`. One factorisation, two
-    /// back-substitutions per iteration; typically far fewer iterations on MPC problems.
+    /// back-substitutions per iteration; typically far fewer iterations on MPC problems. After
+    /// repeated short steps it hands over to the monotone rule until that has solved a barrier
+    /// problem.
     PredictorCorrector,
 }
 
@@ -96,10 +98,10 @@ pub struct Settings {
     /// cost is not differentiable: the multipliers grow without bound and more iterations only
     /// cost time. Default 0 (off, as IPOPT).
     pub stall_iter: usize,
-    /// When the first trial step is refused without reducing the infeasibility, try one
-    /// second-order correction of it (IPOPT's `max_soc`, here 0 or 1): against the Maratos
-    /// effect, where curved rows turn full Newton steps into tiny ones near the solution.
-    /// Default true.
+    /// When the first (full) trial step is refused, try one second-order correction of it
+    /// (IPOPT's `max_soc`, here 0 or 1; IPOPT tries it only when the infeasibility did not
+    /// fall): against the Maratos effect, where curved rows turn full Newton steps into tiny
+    /// ones near the solution. Default true.
     pub second_order_correction: bool,
     /// Iterative-refinement steps of each Newton step against the unfactorised reduced
     /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
