@@ -190,8 +190,10 @@ impl Solver {
         self.filter.clear();
         let (mut filter_ready, mut theta_max, mut theta_min) = (false, f64::INFINITY, 0.0);
         // the predictor-corrector's safeguard: after a failed line search or repeated short
-        // steps it hands over to the monotone rule from the current mu, and takes over again
-        // when that rule has solved a barrier problem (IPOPT's free/fixed modes)
+        // steps it hands over to the monotone rule from the current mu (IPOPT's free/fixed modes;
+        // handing back once the monotone rule has solved a barrier problem was tried in session
+        // 9: 36 -> 30 iterations on the bench's N = 20 walk, but a sixth more instructions per
+        // iteration at N = 50, where it runs the predictor-corrector's two solves again)
         let mut strategy = set.mu_strategy;
         // the barrier's floor: a tenth of the tolerance, never below IPOPT's `mu_min`
         let mu_floor = (set.tol / 10.0).max(MU_MIN);
@@ -237,7 +239,6 @@ impl Solver {
             // barrier update (possibly several in a row, as IPOPT)
             match strategy {
                 MuStrategy::Monotone => {
-                    let mut solved = false;
                     while err.kkt(true) <= set.kappa_epsilon * self.mu && self.mu > mu_floor {
                         let next = mu_floor.max((set.kappa_mu * self.mu).min(self.mu.powf(set.theta_mu)));
                         let next = next.max(set.mu_primal_floor * err.primal);
@@ -245,17 +246,8 @@ impl Solver {
                             break;
                         }
                         self.mu = next;
-                        solved = true;
                         err = errors(&self.ws.stages, self.mu);
                         self.filter.clear();
-                    }
-                    // handed over by the predictor-corrector: once the monotone rule has solved
-                    // a barrier problem, the iterate is central again and the predictor-corrector
-                    // takes back over (IPOPT's fixed mode returns to the free one after progress;
-                    // the bench's N = 20 straight walk: 36 -> 30 iterations)
-                    if solved && set.mu_strategy == MuStrategy::PredictorCorrector {
-                        strategy = MuStrategy::PredictorCorrector;
-                        short_steps = 0;
                     }
                 }
                 MuStrategy::Adaptive => {

@@ -14,8 +14,7 @@ pub enum MuStrategy {
     /// from the complementarity that step would reach, and then solves once more with that
     /// `mu` and the second-order correction `ds_aff dlam_aff`. One factorisation, two
     /// back-substitutions per iteration; typically far fewer iterations on MPC problems. After
-    /// repeated short steps it hands over to the monotone rule until that has solved a barrier
-    /// problem.
+    /// repeated short steps it hands over to the monotone rule.
     PredictorCorrector,
 }
 
