@@ -139,3 +139,27 @@ fn a_new_obstacle_count_allocates_once_then_not_again() {
         assert_eq!(n, 0, "cycle {i}");
     }
 }
+
+/// Which obstacles have rows moves with `x_0` (`MpcParams::prune_far_obstacles`): a first cycle
+/// far from both obstacles (their rows left out everywhere), then cycles beside them, with their
+/// rows back, allocate nothing: the problem and the solver have room for every row from the start.
+#[test]
+fn obstacles_coming_into_reach_do_not_allocate() {
+    let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    planner.set_options(PlannerOptions::realtime());
+    let near = Walk::new().req;
+    let far = PlanRequest { state: [-30.0, 0.3, 0.0, 0.1, 0.0], ..near.clone() };
+    let mut plan = planner.plan(&far).unwrap();
+    assert!((0..3).all(|k| planner.problem().kept(k).is_empty()), "far away, every obstacle row is left out");
+    let mut w = Walk { planner, req: near, plan: plan.clone() };
+    for i in 1..20 {
+        w.prepare(i);
+        let Walk { planner, req, plan } = &mut w;
+        let (n, r) = count(|| planner.plan_into(req, plan));
+        r.unwrap();
+        assert_eq!(n, 0, "cycle {i}");
+    }
+    assert!(!w.planner.problem().kept(2).is_empty(), "beside the obstacles, their rows are back");
+    plan = w.plan;
+    assert!(plan.max_violation <= 1e-6);
+}

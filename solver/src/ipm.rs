@@ -190,10 +190,10 @@ impl Solver {
         self.filter.clear();
         let (mut filter_ready, mut theta_max, mut theta_min) = (false, f64::INFINITY, 0.0);
         // the predictor-corrector's safeguard: after a failed line search or repeated short
-        // steps it hands over to the monotone rule from the current mu (IPOPT's free/fixed modes;
-        // handing back once the monotone rule has solved a barrier problem was tried in session
-        // 9: 36 -> 30 iterations on the bench's N = 20 walk, but a sixth more instructions per
-        // iteration at N = 50, where it runs the predictor-corrector's two solves again)
+        // steps it hands over to the monotone rule from the current mu (IPOPT's free/fixed modes).
+        // Handing back once the monotone rule has solved a barrier problem was tried: 36 -> 30
+        // iterations on the bench's N = 20 walk, but a sixth more instructions per iteration at
+        // N = 50 with obstacles, where the predictor-corrector's two solves then run again.
         let mut strategy = set.mu_strategy;
         // the barrier's floor: a tenth of the tolerance, never below IPOPT's `mu_min`
         let mu_floor = (set.tol / 10.0).max(MU_MIN);

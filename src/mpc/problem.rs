@@ -219,6 +219,8 @@ impl MpcProblem {
     /// Lays out every stage's rows into `table`.
     fn fill_table(&mut self) {
         self.table.clear();
+        let most: usize = (0..=self.mpc.horizon).map(|k| self.max_dims(k).ng).sum();
+        self.table.reserve(most);
         self.table_at.clear();
         for k in 0..=self.mpc.horizon {
             self.table_at.push(self.table.len());
@@ -250,6 +252,9 @@ impl MpcProblem {
         let n = self.mpc.horizon;
         let nb = self.barriers.len();
         self.kept.clear();
+        // room for every obstacle on every stage: which ones are kept moves with `x_0`, and a
+        // later cycle must not allocate
+        self.kept.reserve(nb * (n + 1));
         self.kept_at.clear();
         self.kept_at.push(0);
         let (beta, c, s) = (self.lip.beta, self.lip.c, self.lip.s);
