@@ -60,27 +60,19 @@ fn main() {
     cold_guess(&lip, &x, map.goal, &mpc, &mut guess);
     // the planner's settings (what the LIP-MPC ships); MONOTONE=1 for the monotone rule
     let mut settings = Planner::default_settings();
-    if let Some(m) = std::env::var("MU_WARM").ok().and_then(|v| v.parse().ok()) {
-        settings.mu_init_warm = m;
+    // numeric knobs: a setting taken from the environment variable, when it parses
+    fn knob<T: std::str::FromStr>(name: &str, slot: &mut T) {
+        if let Some(v) = std::env::var(name).ok().and_then(|v| v.parse().ok()) {
+            *slot = v;
+        }
     }
-    if let Some(m) = std::env::var("MU_INIT").ok().and_then(|v| v.parse().ok()) {
-        settings.mu_init = m;
-    }
-    if let Some(m) = std::env::var("BOUND_PUSH").ok().and_then(|v| v.parse().ok()) {
-        settings.bound_push = m;
-    }
-    if let Some(t) = std::env::var("REFINE").ok().and_then(|v| v.parse().ok()) {
-        settings.refinement_steps = t;
-    }
-    if let Some(t) = std::env::var("MU_PRIMAL").ok().and_then(|v| v.parse().ok()) {
-        settings.mu_primal_floor = t;
-    }
-    if let Some(t) = std::env::var("SLACK_FLOOR").ok().and_then(|v| v.parse().ok()) {
-        settings.slack_floor = t;
-    }
-    if let Some(t) = std::env::var("TOL").ok().and_then(|v| v.parse().ok()) {
-        settings.tol = t;
-    }
+    knob("MU_WARM", &mut settings.mu_init_warm);
+    knob("MU_INIT", &mut settings.mu_init);
+    knob("BOUND_PUSH", &mut settings.bound_push);
+    knob("REFINE", &mut settings.refinement_steps);
+    knob("MU_PRIMAL", &mut settings.mu_primal_floor);
+    knob("SLACK_FLOOR", &mut settings.slack_floor);
+    knob("TOL", &mut settings.tol);
     if std::env::var("NOPOLISH").is_ok() {
         settings.polish = false;
     }

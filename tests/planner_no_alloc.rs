@@ -83,6 +83,15 @@ impl Walk {
             self.req.state[1] += 1e-4;
         }
     }
+
+    /// Prepares and plans cycle `i`: the heap allocations the planner call made.
+    fn cycle(&mut self, i: usize) -> usize {
+        self.prepare(i);
+        let Walk { planner, req, plan } = self;
+        let (n, r) = count(|| planner.plan_into(req, plan));
+        r.unwrap();
+        n
+    }
 }
 
 #[test]
@@ -126,17 +135,9 @@ fn planner_cycles_do_not_allocate_after_the_first() {
 fn a_new_obstacle_count_allocates_once_then_not_again() {
     let mut w = Walk::new();
     w.req.obstacles.push(Obstacle::Circle { center: [3.0, 2.0], radius: 0.3 });
-    w.prepare(8);
-    let Walk { planner, req, plan } = &mut w;
-    let (n, r) = count(|| planner.plan_into(req, plan));
-    r.unwrap();
-    assert!(n > 0, "the solver is re-sized for one more obstacle");
+    assert!(w.cycle(8) > 0, "the solver is re-sized for one more obstacle");
     for i in 9..40 {
-        w.prepare(i);
-        let Walk { planner, req, plan } = &mut w;
-        let (n, r) = count(|| planner.plan_into(req, plan));
-        r.unwrap();
-        assert_eq!(n, 0, "cycle {i}");
+        assert_eq!(w.cycle(i), 0, "cycle {i}");
     }
 }
 
@@ -149,17 +150,12 @@ fn obstacles_coming_into_reach_do_not_allocate() {
     planner.set_options(PlannerOptions::realtime());
     let near = Walk::new().req;
     let far = PlanRequest { state: [-30.0, 0.3, 0.0, 0.1, 0.0], ..near.clone() };
-    let mut plan = planner.plan(&far).unwrap();
+    let plan = planner.plan(&far).unwrap();
     assert!((0..3).all(|k| planner.problem().kept(k).is_empty()), "far away, every obstacle row is left out");
-    let mut w = Walk { planner, req: near, plan: plan.clone() };
+    let mut w = Walk { planner, req: near, plan };
     for i in 1..20 {
-        w.prepare(i);
-        let Walk { planner, req, plan } = &mut w;
-        let (n, r) = count(|| planner.plan_into(req, plan));
-        r.unwrap();
-        assert_eq!(n, 0, "cycle {i}");
+        assert_eq!(w.cycle(i), 0, "cycle {i}");
     }
     assert!(!w.planner.problem().kept(2).is_empty(), "beside the obstacles, their rows are back");
-    plan = w.plan;
-    assert!(plan.max_violation <= 1e-6);
+    assert!(w.plan.max_violation <= 1e-6);
 }

@@ -3,7 +3,7 @@
 use crate::info::Info;
 use crate::problem::StageProblem;
 use crate::settings::Settings;
-use crate::workspace::{find_bound, find_id, ShapeError, Workspace};
+use crate::workspace::{ShapeError, Workspace};
 
 /// Entries kept by the filter; the oldest is overwritten when full (no allocation).
 const FILTER_CAPACITY: usize = 64;
@@ -172,17 +172,9 @@ impl Solver {
             // each row of stage k takes the values of the same row of stage k + 1 (same id, or
             // the bound on the same variable and side); rows k + 1 does not have keep theirs
             let (ra, rb) = (&mut a.rows, &b.rows);
-            let (nb_a, nb_b) = (ra.m - ra.ng, rb.m - rb.ng);
             let mut next: usize = 0;
             for i in 0..ra.m {
-                let found = if i < ra.ng {
-                    find_id(&rb.ids[..rb.ng], ra.ids[i], next)
-                } else {
-                    let b = i - ra.ng;
-                    debug_assert!(b < nb_a);
-                    let from = next.saturating_sub(rb.ng);
-                    find_bound(&rb.bidx[..nb_b], &rb.bsign[..nb_b], ra.bidx[b], ra.bsign[b], from).map(|b| rb.ng + b)
-                };
+                let found = rb.layout().matching(&ra.layout(), i, next);
                 if let Some(j) = found {
                     (ra.s[i], ra.lam[i], ra.t[i], ra.zeta[i]) = (rb.s[j], rb.lam[j], rb.t[j], rb.zeta[j]);
                     next = j + 1;

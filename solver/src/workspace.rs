@@ -116,6 +116,17 @@ impl Rows {
         }
     }
 
+    /// The current layout.
+    pub(crate) fn layout(&self) -> RowLayout<'_> {
+        let nb = self.m - self.ng;
+        RowLayout { ids: &self.ids[..self.ng], bidx: &self.bidx[..nb], bsign: &self.bsign[..nb] }
+    }
+
+    /// The stored layout while a new one is laid out (`prev_*`).
+    fn prev_layout(&self, ng: usize, m: usize) -> RowLayout<'_> {
+        RowLayout { ids: &self.prev_ids[..ng], bidx: &self.prev_bidx[..m - ng], bsign: &self.prev_bsign[..m - ng] }
+    }
+
     /// Moves `s, lam, t, zeta` from the stored layout (`prev_*`: `prev_ng` user rows, `prev_m`
     /// rows in all) to the current one: a user row takes the values of the row with its id, a
     /// bound row those of the bound on the same variable and side. Rows without a match are
@@ -137,13 +148,7 @@ impl Rows {
         self.zeta_bak[..prev_m].copy_from_slice(&self.zeta[..prev_m]);
         let mut next: usize = 0;
         for i in 0..m {
-            let found = if i < ng {
-                find_id(&self.prev_ids[..prev_ng], self.ids[i], next)
-            } else {
-                let (b, nb) = (i - ng, prev_m - prev_ng);
-                let from = next.saturating_sub(prev_ng);
-                find_bound(&self.prev_bidx[..nb], &self.prev_bsign[..nb], self.bidx[b], self.bsign[b], from).map(|b| prev_ng + b)
-            };
+            let found = self.prev_layout(prev_ng, prev_m).matching(&self.layout(), i, next);
             match found {
                 Some(j) => {
                     (self.s[i], self.lam[i], self.t[i], self.zeta[i]) = (self.s_bak[j], self.lam_bak[j], self.t_bak[j], self.zeta_bak[j]);
@@ -155,17 +160,36 @@ impl Rows {
     }
 }
 
-/// The index of `id` in `ids`, looked for from `from` on first: two layouts of one problem
-/// usually list their rows in the same order.
-pub(crate) fn find_id(ids: &[u64], id: u64, from: usize) -> Option<usize> {
-    let from = from.min(ids.len());
-    (from..ids.len()).chain(0..from).find(|&j| ids[j] == id)
+/// Which rows a stage holds, in order: `ng` user rows with their ids, then bound rows by
+/// variable and side. What a warm start and [`crate::Solver::shift`] match rows by.
+#[derive(Clone, Copy)]
+pub(crate) struct RowLayout<'a> {
+    pub ids: &'a [u64],
+    pub bidx: &'a [usize],
+    pub bsign: &'a [f64],
 }
 
-/// The index of the bound row on variable `idx`, side `sign`, looked for from `from` on first.
-pub(crate) fn find_bound(bidx: &[usize], bsign: &[f64], idx: usize, sign: f64, from: usize) -> Option<usize> {
-    let from = from.min(bidx.len());
-    (from..bidx.len()).chain(0..from).find(|&j| bidx[j] == idx && bsign[j] == sign)
+impl RowLayout<'_> {
+    /// The index here of row `i` of `other` (the same id, or the bound on the same variable
+    /// and side), looked for from `hint` on first: two layouts of one problem usually list
+    /// their rows in the same order.
+    pub fn matching(&self, other: &RowLayout, i: usize, hint: usize) -> Option<usize> {
+        let ng = self.ids.len();
+        let first = |n: usize, from: usize| {
+            let from = from.min(n);
+            (from..n).chain(0..from)
+        };
+        match other.ids.get(i) {
+            Some(&id) => first(ng, hint).find(|&j| self.ids[j] == id),
+            None => {
+                let b = i - other.ids.len();
+                let (idx, sign) = (other.bidx[b], other.bsign[b]);
+                first(self.bidx.len(), hint.saturating_sub(ng))
+                    .find(|&j| self.bidx[j] == idx && self.bsign[j] == sign)
+                    .map(|j| ng + j)
+            }
+        }
+    }
 }
 
 /// Everything of stage `k`.
@@ -392,9 +416,11 @@ impl Workspace {
             p.bounds(k, &mut xlb[..nx], &mut xub[..nx], &mut ulb[..nu], &mut uub[..nu]);
             let rows = &mut st.rows;
             let (prev_ng, prev_m) = (rows.ng, rows.m);
-            rows.prev_ids[..prev_ng].copy_from_slice(&rows.ids[..prev_ng]);
-            rows.prev_bidx[..prev_m - prev_ng].copy_from_slice(&rows.bidx[..prev_m - prev_ng]);
-            rows.prev_bsign[..prev_m - prev_ng].copy_from_slice(&rows.bsign[..prev_m - prev_ng]);
+            if remap {
+                rows.prev_ids[..prev_ng].copy_from_slice(&rows.ids[..prev_ng]);
+                rows.prev_bidx[..prev_m - prev_ng].copy_from_slice(&rows.bidx[..prev_m - prev_ng]);
+                rows.prev_bsign[..prev_m - prev_ng].copy_from_slice(&rows.bsign[..prev_m - prev_ng]);
+            }
             rows.ng = ng;
             for (i, id) in rows.ids[..ng].iter_mut().enumerate() {
                 *id = p.row_id(k, i);
