@@ -5,10 +5,12 @@
 use std::time::Instant;
 
 use crate::dense::*;
+use crate::fold::{copy_by_rows, fold_hessian, rows_transposed_times};
 use crate::info::{Info, Status};
 use crate::problem::StageProblem;
 use crate::riccati;
 use crate::settings::{LineSearch, MuStrategy};
+use crate::shape::with_width;
 use crate::solver::Solver;
 use crate::workspace::Stage;
 
@@ -207,7 +209,7 @@ impl Solver {
         // iterations since it was set
         let (mut progress_best, mut no_progress) = (f64::INFINITY, 0usize);
         loop {
-            let mut err = errors(&self.ws.stages, self.mu);
+            let mut err = errors(&mut self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
                 if set.polish {
                     self.polish(p, err);
@@ -246,7 +248,7 @@ impl Solver {
                             break;
                         }
                         self.mu = next;
-                        err = errors(&self.ws.stages, self.mu);
+                        err = errors(&mut self.ws.stages, self.mu);
                         self.filter.clear();
                     }
                 }
@@ -415,7 +417,7 @@ impl Solver {
                 // no acceptable point along the Newton direction: restoration is needed; at a
                 // feasible point already at the acceptable level, that level is the answer
                 // (IPOPT's "solved to acceptable level" when restoration fails)
-                let e = errors(&self.ws.stages, mu);
+                let e = errors(&mut self.ws.stages, mu);
                 return if e.primal > set.tol_primal {
                     Outcome::LooksInfeasible
                 } else if set.acceptable_iter > 0 && e.kkt(false) <= set.acceptable_tol {
@@ -792,15 +794,17 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
         let gjac = &mut st.gjac[..st.dims.ng * st.dims.nz()];
         p.constraints_jacobian(k, x, u, gjac);
         ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(gjac);
+        let (nz, ng) = (st.dims.nz(), st.dims.ng);
         if st.any_fixed {
             // a fixed control is a parameter: no gradient, no coupling in the Newton step
-            let (nx1, ng) = (st.nx_next, st.dims.ng);
-            for a in (0..st.z.len()).filter(|&a| st.fixed[a]) {
+            let nx1 = st.nx_next;
+            for a in (0..nz).filter(|&a| st.fixed[a]) {
                 st.grad[a] = 0.0;
                 st.fjac[a * nx1..(a + 1) * nx1].fill(0.0);
                 st.gjac[a * ng..(a + 1) * ng].fill(0.0);
             }
         }
+        with_width!(nz, |w| copy_by_rows(w, &st.gjac, ng, &mut st.grow));
     }
     ok
 }
@@ -864,16 +868,9 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
         let ng = st.dims.ng;
-        st.hbase.copy_from_slice(&st.hess);
         let r = &st.rows;
-        if ng > 0 {
-            for (wcol, gcol) in st.wg[..ng * nz].chunks_exact_mut(ng).zip(st.gjac[..ng * nz].chunks_exact(ng)) {
-                for ((w, g), sigma) in wcol.iter_mut().zip(gcol).zip(&r.sigma) {
-                    *w = sigma * g;
-                }
-            }
-            gemm_tn_sym_acc(&st.gjac, &st.wg, ng, nz, &mut st.hbase);
-        }
+        // `hred` is the fold's scratch: `regularise` writes it next
+        with_width!(nz, |w| fold_hessian(w, &st.grow, &r.sigma, ng, &st.hess, &mut st.hred, &mut st.hbase));
         for j in ng..r.m {
             let idx = r.bidx[j - ng];
             st.hbase[idx + idx * nz] += r.sigma[j];
@@ -883,8 +880,8 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
     build_rhs(stages);
 }
 
-/// `hred = hbase + delta I` (kept in `hkeep` for the refinement): all an inertia-correction
-/// retry has to redo before factorising again.
+/// `hred = hbase + delta I`: all an inertia-correction retry has to redo before factorising
+/// again (`delta` is kept for the refinement's residual).
 fn regularise(stages: &mut [Stage], delta: f64) {
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
@@ -894,7 +891,7 @@ fn regularise(stages: &mut [Stage], delta: f64) {
                 st.hred[a + a * nz] += delta;
             }
         }
-        st.hkeep.copy_from_slice(&st.hred);
+        st.delta = delta;
     }
 }
 
@@ -904,13 +901,13 @@ fn build_rhs(stages: &mut [Stage]) {
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
         let ng = st.dims.ng;
-        st.qred.copy_from_slice(&st.grad);
         let r = &st.rows;
-        if ng > 0 {
-            for (y, ((lam, sigma), c)) in st.rowy[..ng].iter_mut().zip(r.lam.iter().zip(&r.sigma).zip(&r.c)) {
-                *y = lam + sigma * c;
-            }
-            gemv_t(&st.gjac, &st.rowy, ng, nz, &mut st.qred, true);
+        for (y, ((lam, sigma), c)) in st.rowy[..ng].iter_mut().zip(r.lam.iter().zip(&r.sigma).zip(&r.c)) {
+            *y = lam + sigma * c;
+        }
+        with_width!(nz, |w| rows_transposed_times(w, &st.grow, &st.rowy, ng, &mut st.qred));
+        for (q, g) in st.qred.iter_mut().zip(&st.grad) {
+            *q = g + *q;
         }
         for j in ng..r.m {
             let b = j - ng;
@@ -1240,26 +1237,30 @@ fn complementarity_stats(stages: &[Stage]) -> (f64, f64) {
 }
 
 /// Residuals of the KKT conditions at the current point (multipliers `pi`, `lam`, `zeta`).
-fn errors(stages: &[Stage], mu: f64) -> Errors {
+fn errors(stages: &mut [Stage], mu: f64) -> Errors {
     let n = stages.len() - 1;
     let mut e = Errors::default();
     let (mut mult_sum, mut mult_cnt, mut ineq_sum, mut ineq_cnt) = (0.0, 0usize, 0.0, 0usize);
     for k in 0..=n {
-        let st = &stages[k];
+        let (head, tail) = stages.split_at_mut(k + 1);
+        let st = &mut head[k];
         let (nx, nz, ng) = (st.dims.nx, st.dims.nz(), st.dims.ng);
+        // the rows' part of the stationarity residual, G^T lam
+        with_width!(nz, |w| rows_transposed_times(w, &st.grow, &st.rows.lam, ng, &mut st.gty));
+        let st = &head[k];
+        let pi_next: &[f64] = if k < n { &tail[0].pi } else { &[] };
         let r = &st.rows;
         let first = if k == 0 { nx } else { 0 };
         // bound rows are stored in variable order (see `Workspace::load_rows`): one cursor
         let mut j = ng;
-        let lam = &r.lam[..ng];
         let nx1 = st.nx_next;
         for a in first..nz {
             while j < r.m && r.bidx[j - ng] < a {
                 j += 1;
             }
-            let mut d = st.grad[a] + dot(&st.gjac[a * ng..(a + 1) * ng], lam);
+            let mut d = st.grad[a] + st.gty[a];
             if k < n {
-                d += dot(&st.fjac[a * nx1..(a + 1) * nx1], &stages[k + 1].pi);
+                d += dot(&st.fjac[a * nx1..(a + 1) * nx1], pi_next);
             }
             if a < nx {
                 d -= st.pi[a];

@@ -7,7 +7,7 @@
 //!
 //! Modules: [`problem`] (what the user describes), [`settings`] (tunables with defaults),
 //! [`info`] (status and statistics), `workspace` (the iterate and scratch memory),
-//! `riccati` (the structured KKT solve), `ipm` (the interior-point iteration), `shape` (stage
+//! `fold` (the rows folded into their stage), `riccati` (the structured KKT solve), `ipm` (the interior-point iteration), `shape` (stage
 //! dimensions as compile-time constants for the small kernels), `dense` (the kernels).
 
 pub mod info;
@@ -19,6 +19,7 @@ pub use problem::{RowKind, StageDims, StageProblem};
 pub use settings::{LineSearch, MuStrategy, Settings};
 
 mod dense;
+mod fold;
 mod ipm;
 mod riccati;
 mod shape;

@@ -159,11 +159,17 @@ fn forward_stage<S: Shape>(shape: S, st: &mut Stage, next: &mut Stage) {
     }
 }
 
-/// `tmp = hkeep dz + qred + F^T pi_{k+1}` of one stage (`pi_next` empty at the last one).
+/// `tmp = (hbase + delta I) dz + qred + F^T pi_{k+1}` of one stage (`pi_next` empty at the
+/// last one).
 #[inline(always)]
 fn stationarity_residual<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
     let (nz, nx1) = (shape.nz(), shape.nx1());
-    gemv_n(&st.hkeep, &st.dz, nz, nz, &mut st.tmp, false);
+    gemv_n(&st.hbase, &st.dz, nz, nz, &mut st.tmp, false);
+    if st.delta > 0.0 {
+        for i in 0..nz {
+            st.tmp[i] += st.delta * st.dz[i];
+        }
+    }
     for i in 0..nz {
         st.tmp[i] += st.qred[i];
     }
@@ -173,7 +179,7 @@ fn stationarity_residual<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
 }
 
 /// One step of iterative refinement of the Newton step against the unfactorised reduced
-/// system (`hkeep`): when row weights `Sigma` reach 1e10 and more near convergence, the
+/// system (`hbase + delta I`): when row weights `Sigma` reach 1e10 and more near convergence, the
 /// recursion loses digits; the residual is solved for with the same factorisation. Skipped
 /// when the residual is already below [`REFINE_REL`] of the right-hand side (most steps away
 /// from convergence). Returns the infinity norm of the stationarity residual before the correction.
@@ -184,7 +190,7 @@ pub fn refine(stages: &mut [Stage]) -> f64 {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let (nx, nz) = (st.dims.nx, st.dims.nz());
-        // res = hkeep dz + qred + F^T pi_{k+1} - [pi_k; 0]
+        // res = (hbase + delta I) dz + qred + F^T pi_{k+1} - [pi_k; 0]
         let pi_next: &[f64] = if k < n { &tail[0].pi_new } else { &[] };
         with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| stationarity_residual(shape, st, pi_next));
         if k > 0 {

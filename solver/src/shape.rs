@@ -98,3 +98,59 @@ macro_rules! with_shape {
 
 
 pub(crate) use with_shape;
+
+/// The width `nz` of a stage's row block, as the row kernels (`fold`) see it: [`DynWidth`] at
+/// run time or [`Cols`] at compile time. The row kernels only need `nz`: unlike [`Shape`],
+/// the terminal stage (no next state) gets a compile-time width too.
+pub(crate) trait Width: Copy {
+    fn nz(self) -> usize;
+}
+
+#[derive(Clone, Copy)]
+pub(crate) struct DynWidth(pub usize);
+
+impl Width for DynWidth {
+    #[inline(always)]
+    fn nz(self) -> usize {
+        self.0
+    }
+}
+
+#[derive(Clone, Copy)]
+pub(crate) struct Cols<const NZ: usize>;
+
+impl<const NZ: usize> Width for Cols<NZ> {
+    #[inline(always)]
+    fn nz(self) -> usize {
+        NZ
+    }
+}
+
+/// Calls `$body` with `$width` bound to [`Cols`] for the small widths (2..=9: the robots'
+/// stages, states and controls together), else to [`DynWidth`].
+macro_rules! with_width {
+    ($nz:expr, |$width:ident| $body:expr) => {{
+        macro_rules! arm {
+            ($a:literal) => {{
+                let $width = $crate::shape::Cols::<$a>;
+                $body
+            }};
+        }
+        match $nz {
+            2 => arm!(2),
+            3 => arm!(3),
+            4 => arm!(4),
+            5 => arm!(5),
+            6 => arm!(6),
+            7 => arm!(7),
+            8 => arm!(8),
+            9 => arm!(9),
+            nz => {
+                let $width = $crate::shape::DynWidth(nz);
+                $body
+            }
+        }
+    }};
+}
+
+pub(crate) use with_width;

@@ -214,9 +214,12 @@ pub struct Stage {
     pub fval: Vec<f64>,
     pub fjac: Vec<f64>,
     pub gjac: Vec<f64>,
-    /// scratch of the row folding: `Sigma G` (ng x nz) and `lam + Sigma c` (ng); `rowy` is also
-    /// `G dz` of every row (bound rows included) when the row steps are recovered
-    pub wg: Vec<f64>,
+    /// `gjac` by rows, as the row kernels read it ([`crate::fold`])
+    pub grow: Vec<f64>,
+    /// `G^T lam`, the rows' part of the stationarity residual
+    pub gty: Vec<f64>,
+    /// scratch of the row folding: `lam + Sigma c` (ng); also `G dz` of every row (bound
+    /// rows included) when the row steps are recovered
     pub rowy: Vec<f64>,
     // at the trial point
     pub cost_trial: f64,
@@ -244,8 +247,9 @@ pub struct Stage {
     /// `H + G^T Sigma G` before the regularisation `delta_w I`: an inertia-correction retry
     /// only changes `delta_w`, so the rows are folded once per iteration
     pub hbase: Vec<f64>,
-    /// iterative refinement: `hred` before factorisation and saved right-hand sides
-    pub hkeep: Vec<f64>,
+    /// the regularisation `delta_w` in `hred` (iterative refinement: the residual of the
+    /// unfactorised system is `hbase + delta_w I`), and saved right-hand sides
+    pub delta: f64,
     pub qsave: Vec<f64>,
     pub dsave: Vec<f64>,
     pub dzsave: Vec<f64>,
@@ -284,7 +288,8 @@ impl Stage {
             fval: vec![0.0; nx_next],
             fjac: vec![0.0; nx_next * nz],
             gjac: vec![0.0; dims.ng * nz],
-            wg: vec![0.0; dims.ng * nz],
+            grow: vec![0.0; dims.ng * nz],
+            gty: z(),
             rowy: vec![0.0; dims.ng + 2 * nz],
             cost_trial: 0.0,
             fval_trial: vec![0.0; nx_next],
@@ -302,7 +307,7 @@ impl Stage {
             defect: vec![0.0; nx_next],
             tmp: vec![0.0; nz.max(nx_next)],
             hbase: vec![0.0; nz * nz],
-            hkeep: vec![0.0; nz * nz],
+            delta: 0.0,
             qsave: z(),
             dsave: vec![0.0; nx_next],
             dzsave: z(),

@@ -103,13 +103,6 @@ struct VelocityRow {
     c: f64,
 }
 
-/// Stage cost with gradient and Hessian over `z`.
-struct CostEval {
-    value: f64,
-    grad: [f64; NZ],
-    hess: [[f64; NZ]; NZ],
-}
-
 /// The LIP-MPC for one planning cycle. Build once with [`MpcProblem::new`]; [`MpcProblem::set`]
 /// changes the cycle's data without allocating when the obstacle count does not grow.
 #[derive(Clone, Debug)]
@@ -537,7 +530,7 @@ impl MpcProblem {
     }
 
     /// Stage cost alone, for the line search's trial points: no derivatives, no trigonometry
-    /// beyond the bearing (the same operations as [`MpcProblem::eval_cost`]'s value).
+    /// beyond the bearing.
     fn cost_value(&self, k: usize, z: &[f64; NZ]) -> f64 {
         if k == 0 {
             return 0.0;
@@ -552,19 +545,21 @@ impl MpcProblem {
         value
     }
 
-    /// Stage cost with gradient and Hessian over `z` (zero at stage 0).
-    fn eval_cost(&self, k: usize, z: &[f64; NZ]) -> CostEval {
-        let mut e = CostEval { value: 0.0, grad: [0.0; NZ], hess: [[0.0; NZ]; NZ] };
+    /// Gradient of the stage cost over `z` and, with `hess` (zeroed by the caller), its
+    /// Hessian (both zero at stage 0). The gradient alone skips the Hessian's products.
+    fn cost_derivatives(&self, k: usize, z: &[f64; NZ], mut hess: Option<&mut [[f64; NZ]; NZ]>) -> [f64; NZ] {
+        let mut grad = [0.0; NZ];
         if k == 0 {
-            return e;
+            return grad;
         }
         let q = self.mpc.q;
         let (dx, dy) = (z[PX] - self.goal[0], z[PY] - self.goal[1]);
-        e.value = q * (dx * dx + dy * dy);
-        e.grad[PX] = 2.0 * q * dx;
-        e.grad[PY] = 2.0 * q * dy;
-        e.hess[PX][PX] = 2.0 * q;
-        e.hess[PY][PY] = 2.0 * q;
+        grad[PX] = 2.0 * q * dx;
+        grad[PY] = 2.0 * q * dy;
+        if let Some(h) = hess.as_deref_mut() {
+            h[PX][PX] = 2.0 * q;
+            h[PY][PY] = 2.0 * q;
+        }
         let r = self.mpc.heading_weight();
         if r != 0.0 {
             let (phi, dphi, d2phi) = bearing(self.goal, z[PX], z[PY]);
@@ -572,20 +567,23 @@ impl MpcProblem {
             // de/dz over (px, py, theta) and d2e/dz2 = -d2phi on (px, py).
             let idx = [PX, PY, TH];
             let de = [-dphi[0], -dphi[1], 1.0];
-            e.value += r * err * err;
             for a in 0..3 {
-                e.grad[idx[a]] += 2.0 * r * err * de[a];
-                for b in 0..3 {
-                    e.hess[idx[a]][idx[b]] += 2.0 * r * de[a] * de[b];
-                }
+                grad[idx[a]] += 2.0 * r * err * de[a];
             }
-            for a in 0..2 {
-                for b in 0..2 {
-                    e.hess[idx[a]][idx[b]] -= 2.0 * r * err * d2phi[a][b];
+            if let Some(h) = hess {
+                for a in 0..3 {
+                    for b in 0..3 {
+                        h[idx[a]][idx[b]] += 2.0 * r * de[a] * de[b];
+                    }
+                }
+                for a in 0..2 {
+                    for b in 0..2 {
+                        h[idx[a]][idx[b]] -= 2.0 * r * err * d2phi[a][b];
+                    }
                 }
             }
         }
-        e
+        grad
     }
 }
 
@@ -632,9 +630,9 @@ impl StageProblem for MpcProblem {
     }
 
     fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
-        let e = self.eval_cost(k, &Self::stage_z(x, u));
+        let g = self.cost_derivatives(k, &Self::stage_z(x, u), None);
         let nz = grad.len();
-        grad.copy_from_slice(&e.grad[..nz]);
+        grad.copy_from_slice(&g[..nz]);
     }
 
     fn dynamics(&self, _k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
@@ -689,11 +687,13 @@ impl StageProblem for MpcProblem {
         // weights, reach rows by their multiplier, DCBF rows by `sum lambda_j M_j`.
         let sp = self.stage_point(x, u);
         let nz = x.len() + u.len();
-        let c = self.eval_cost(k, &sp.z);
-        let mut h = c.hess;
-        for row in h.iter_mut() {
-            for v in row.iter_mut() {
-                *v *= sigma;
+        let mut h = [[0.0; NZ]; NZ];
+        self.cost_derivatives(k, &sp.z, Some(&mut h));
+        if sigma != 1.0 {
+            for row in h.iter_mut() {
+                for v in row.iter_mut() {
+                    *v *= sigma;
+                }
             }
         }
         let (mut w_lon, mut w_lat, mut w_reach) = (0.0, 0.0, 0.0);
@@ -746,8 +746,10 @@ impl StageProblem for MpcProblem {
         }
         // Mirror so both triangles are bitwise equal (rounding in the products differs).
         for j in 0..nz {
-            for i in 0..nz {
-                hess[j * nz + i] = 0.5 * (h[i][j] + h[j][i]);
+            for i in j..nz {
+                let v = 0.5 * (h[i][j] + h[j][i]);
+                hess[j * nz + i] = v;
+                hess[i * nz + j] = v;
             }
         }
     }

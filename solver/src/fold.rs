@@ -1,0 +1,167 @@
+//! The inequality rows folded into their stage: `H + G^T Sigma G` and `G^T y`.
+//!
+//! The problem writes a stage's row Jacobian `G` (`ng x nz`) by columns; these kernels read a
+//! copy by rows, so that each row is one contiguous block of the stage's width and the loops
+//! over it vectorise once the width is a compile-time constant ([`Width`]). Every sum runs
+//! over the rows in the same order as the dot product of a column would, so the results are
+//! bitwise those of the column-wise products.
+
+use crate::shape::Width;
+
+/// Entries of a column summed in one local array (registers) by the row kernels.
+const BLOCK: usize = 16;
+
+/// `grow` = the first `ng` rows of `G` by rows (row `i` at `i nz..(i + 1) nz`), from `gjac`
+/// by columns.
+#[inline(always)]
+pub(crate) fn copy_by_rows<W: Width>(w: W, gjac: &[f64], ng: usize, grow: &mut [f64]) {
+    let nz = w.nz();
+    if ng == 0 || nz == 0 {
+        return;
+    }
+    let gjac = &gjac[..ng * nz];
+    for (i, row) in grow[..ng * nz].chunks_exact_mut(nz).enumerate() {
+        for (a, v) in row.iter_mut().enumerate() {
+            *v = gjac[a * ng + i];
+        }
+    }
+}
+
+/// `hbase = hess + G^T diag(sigma) G` over the first `ng` rows of `grow`. The rows' rank-one
+/// terms are summed by whole columns in `acc` (`nz x nz` scratch: the vectorised part); its
+/// lower triangle is then added to both triangles of `hess`, so they stay bitwise equal.
+#[inline(always)]
+pub(crate) fn fold_hessian<W: Width>(
+    w: W,
+    grow: &[f64],
+    sigma: &[f64],
+    ng: usize,
+    hess: &[f64],
+    acc: &mut [f64],
+    hbase: &mut [f64],
+) {
+    let nz = w.nz();
+    let (hess, hbase) = (&hess[..nz * nz], &mut hbase[..nz * nz]);
+    if ng == 0 || nz == 0 {
+        hbase.copy_from_slice(hess);
+        return;
+    }
+    let acc = &mut acc[..nz * nz];
+    // column by column, in blocks of a local array (which the compiler keeps in registers)
+    for (b, col) in acc.chunks_exact_mut(nz).enumerate() {
+        for a0 in (0..nz).step_by(BLOCK) {
+            let len = BLOCK.min(nz - a0);
+            let mut sum = [0.0; BLOCK];
+            for (g, &s) in grow[..ng * nz].chunks_exact(nz).zip(&sigma[..ng]) {
+                let wb = s * g[b];
+                for (c, &ga) in sum[..len].iter_mut().zip(&g[a0..a0 + len]) {
+                    *c += ga * wb;
+                }
+            }
+            col[a0..a0 + len].copy_from_slice(&sum[..len]);
+        }
+    }
+    for b in 0..nz {
+        for a in b..nz {
+            let v = acc[a + b * nz];
+            hbase[a + b * nz] = hess[a + b * nz] + v;
+            hbase[b + a * nz] = hess[b + a * nz] + v;
+        }
+    }
+}
+
+/// `out = G^T y` over the first `ng` rows of `grow`.
+#[inline(always)]
+pub(crate) fn rows_transposed_times<W: Width>(w: W, grow: &[f64], y: &[f64], ng: usize, out: &mut [f64]) {
+    let nz = w.nz();
+    let out = &mut out[..nz];
+    if ng == 0 || nz == 0 {
+        out.fill(0.0);
+        return;
+    }
+    for a0 in (0..nz).step_by(BLOCK) {
+        let len = BLOCK.min(nz - a0);
+        let mut sum = [0.0; BLOCK];
+        for (g, &yi) in grow[..ng * nz].chunks_exact(nz).zip(&y[..ng]) {
+            for (o, &ga) in sum[..len].iter_mut().zip(&g[a0..a0 + len]) {
+                *o += ga * yi;
+            }
+        }
+        out[a0..a0 + len].copy_from_slice(&sum[..len]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dense::{gemm_tn_sym_acc, gemv_t};
+    use crate::shape::{Cols, DynWidth};
+
+    /// A 3 x 4 block with entries of many magnitudes (so any change of summation order shows).
+    fn block() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (ng, nz) = (3, 4);
+        let gjac: Vec<f64> = (0..ng * nz).map(|i| ((i * 7 + 3) % 11) as f64 * 10f64.powi(i as i32 % 5 - 2) - 0.3).collect();
+        let sigma = vec![1e10, 3.7e-3, 0.91];
+        let mut hess = vec![0.0; nz * nz];
+        for b in 0..nz {
+            for a in 0..nz {
+                hess[a + b * nz] = 1.0 / (1.0 + a as f64 + b as f64);
+            }
+        }
+        (gjac, sigma, hess)
+    }
+
+    fn by_rows(gjac: &[f64], ng: usize, nz: usize) -> Vec<f64> {
+        let mut grow = vec![0.0; ng * nz];
+        copy_by_rows(DynWidth(nz), gjac, ng, &mut grow);
+        grow
+    }
+
+    #[test]
+    fn copy_by_rows_transposes() {
+        let grow = by_rows(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], 2, 3);
+        assert_eq!(grow, [1.0, 3.0, 5.0, 2.0, 4.0, 6.0]);
+    }
+
+    #[test]
+    fn fold_is_bitwise_the_column_wise_product_at_both_widths() {
+        let (ng, nz) = (3, 4);
+        let (gjac, sigma, hess) = block();
+        // the column-wise reference: hess + G^T (Sigma G)
+        let mut wg = gjac.clone();
+        for (a, v) in wg.iter_mut().enumerate() {
+            *v *= sigma[a % ng];
+        }
+        let mut want = hess.clone();
+        gemm_tn_sym_acc(&gjac, &wg, ng, nz, &mut want);
+        let grow = by_rows(&gjac, ng, nz);
+        for fixed in [false, true] {
+            let (mut acc, mut got) = (vec![f64::NAN; nz * nz], vec![f64::NAN; nz * nz]);
+            if fixed {
+                fold_hessian(Cols::<4>, &grow, &sigma, ng, &hess, &mut acc, &mut got);
+            } else {
+                fold_hessian(DynWidth(nz), &grow, &sigma, ng, &hess, &mut acc, &mut got);
+            }
+            assert_eq!(got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        }
+        // without rows: the Hessian itself
+        let (mut acc, mut got) = (vec![0.0; nz * nz], vec![f64::NAN; nz * nz]);
+        fold_hessian(Cols::<4>, &grow, &sigma, 0, &hess, &mut acc, &mut got);
+        assert_eq!(got, hess);
+    }
+
+    #[test]
+    fn transposed_product_is_bitwise_the_column_dots() {
+        let (ng, nz) = (3, 4);
+        let (gjac, _, _) = block();
+        let y = [0.25, -3e5, 1.0 / 3.0];
+        let mut want = vec![0.0; nz];
+        gemv_t(&gjac, &y, ng, nz, &mut want, false);
+        let grow = by_rows(&gjac, ng, nz);
+        let mut got = vec![f64::NAN; nz];
+        rows_transposed_times(Cols::<4>, &grow, &y, ng, &mut got);
+        assert_eq!(got, want);
+        rows_transposed_times(DynWidth(nz), &grow, &y, 0, &mut got);
+        assert_eq!(got, vec![0.0; nz]);
+    }
+}
