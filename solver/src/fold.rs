@@ -1,4 +1,4 @@
-//! The inequality rows folded into their stage: `H + G^T Sigma G` and `G^T y`.
+//! The inequality rows folded into their stage: `H + G^T Sigma G`, `G^T y` and `G dz`.
 //!
 //! The problem writes a stage's row Jacobian `G` (`ng x nz`) by columns; these kernels read a
 //! copy by rows, so that each row is one contiguous block of the stage's width and the loops
@@ -91,10 +91,28 @@ pub(crate) fn rows_transposed_times<W: Width>(w: W, grow: &[f64], y: &[f64], ng:
     }
 }
 
+/// `out = G v` over the first `ng` rows of `grow`: one dot product per row, in column order.
+#[inline(always)]
+pub(crate) fn rows_times<W: Width>(w: W, grow: &[f64], v: &[f64], ng: usize, out: &mut [f64]) {
+    let nz = w.nz();
+    if nz == 0 {
+        out[..ng].fill(0.0);
+        return;
+    }
+    let v = &v[..nz];
+    for (o, g) in out[..ng].iter_mut().zip(grow[..ng * nz].chunks_exact(nz)) {
+        let mut sum = 0.0;
+        for (ga, va) in g.iter().zip(v) {
+            sum += ga * va;
+        }
+        *o = sum;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dense::{gemm_tn_sym_acc, gemv_t};
+    use crate::dense::{gemm_tn_sym_acc, gemv_n, gemv_t};
     use crate::shape::{Cols, DynWidth};
 
     /// A 3 x 4 block with entries of many magnitudes (so any change of summation order shows).
@@ -148,6 +166,19 @@ mod tests {
         let (mut acc, mut got) = (vec![0.0; nz * nz], vec![f64::NAN; nz * nz]);
         fold_hessian(Cols::<4>, &grow, &sigma, 0, &hess, &mut acc, &mut got);
         assert_eq!(got, hess);
+    }
+
+    #[test]
+    fn product_is_bitwise_the_column_sums() {
+        let (ng, nz) = (3, 4);
+        let (gjac, _, _) = block();
+        let v = [0.25, -3e5, 1.0 / 3.0, 7.0];
+        let mut want = vec![0.0; ng];
+        gemv_n(&gjac, &v, ng, nz, &mut want, false);
+        let grow = by_rows(&gjac, ng, nz);
+        let mut got = vec![f64::NAN; ng];
+        rows_times(Cols::<4>, &grow, &v, ng, &mut got);
+        assert_eq!(got, want);
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use crate::dense::*;
-use crate::fold::{copy_by_rows, fold_hessian, rows_transposed_times};
+use crate::fold::{copy_by_rows, fold_hessian, rows_times, rows_transposed_times};
 use crate::info::{Info, Status};
 use crate::problem::StageProblem;
 use crate::riccati;
@@ -974,8 +974,7 @@ fn recover_row_steps(stages: &mut [Stage], mu: f64, tau: f64) -> Option<(f64, f6
         let nz = st.dims.nz();
         let ng = st.dims.ng;
         finite &= all_finite(&st.dz) && all_finite(&st.pi_new);
-        // G dz by columns (G is column-major)
-        gemv_n(&st.gjac, &st.dz, ng, nz, &mut st.rowy, false);
+        with_width!(nz, |w| rows_times(w, &st.grow, &st.dz, ng, &mut st.rowy));
         let r = &mut st.rows;
         let m = r.m;
         for (b, gdz) in st.rowy[ng..m].iter_mut().enumerate() {
