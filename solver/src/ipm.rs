@@ -838,27 +838,36 @@ fn eval_hessian<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
 /// slack as at least `slack_floor` ([`crate::Settings::slack_floor`]).
 fn condense_rows(stages: &mut [Stage], mu: f64, slack_floor: f64) {
     for st in stages.iter_mut() {
-        let r = &mut st.rows;
-        let m = r.m;
-        // every row array cut to `m` once: no bounds checks in the loop
-        let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
-        let (corr_s, corr_t, soft, l1, l2) = (&r.corr_s[..m], &r.corr_t[..m], &r.soft[..m], &r.l1[..m], &r.l2[..m]);
-        let (sigma, c) = (&mut r.sigma[..m], &mut r.c[..m]);
-        for i in 0..m {
-            let (s, lam) = (s[i], lam[i]);
-            let res = g[i] + s - t[i];
-            let (mu_s, mu_t) = (mu - corr_s[i], mu - corr_t[i]);
-            let (inv_dt, e) = if soft[i] {
-                let (t, zeta) = (t[i], zeta[i]);
-                let rt = l1[i] + l2[i] * t - lam - zeta;
-                let inv_dt = 1.0 / (l2[i] + zeta / t);
-                (inv_dt, (mu_t / t - zeta - rt) * inv_dt)
-            } else {
-                (0.0, 0.0)
-            };
-            sigma[i] = 1.0 / (s.max(slack_floor) / lam + inv_dt);
-            c[i] = res + mu_s / lam - s - e;
+        if st.rows.any_soft {
+            condense_stage_rows::<true>(&mut st.rows, mu, slack_floor);
+        } else {
+            condense_stage_rows::<false>(&mut st.rows, mu, slack_floor);
         }
+    }
+}
+
+/// [`condense_rows`] of one stage; `SOFT = false` when no row is elastic (no branch per row).
+#[inline(always)]
+fn condense_stage_rows<const SOFT: bool>(r: &mut crate::workspace::Rows, mu: f64, slack_floor: f64) {
+    let m = r.m;
+    // every row array cut to `m` once: no bounds checks in the loop
+    let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
+    let (corr_s, corr_t, soft, l1, l2) = (&r.corr_s[..m], &r.corr_t[..m], &r.soft[..m], &r.l1[..m], &r.l2[..m]);
+    let (sigma, c) = (&mut r.sigma[..m], &mut r.c[..m]);
+    for i in 0..m {
+        let (s, lam) = (s[i], lam[i]);
+        let res = g[i] + s - t[i];
+        let (inv_dt, e) = if SOFT && soft[i] {
+            let (t, zeta) = (t[i], zeta[i]);
+            let mu_t = mu - corr_t[i];
+            let rt = l1[i] + l2[i] * t - lam - zeta;
+            let inv_dt = 1.0 / (l2[i] + zeta / t);
+            (inv_dt, (mu_t / t - zeta - rt) * inv_dt)
+        } else {
+            (0.0, 0.0)
+        };
+        sigma[i] = 1.0 / (s.max(slack_floor) / lam + inv_dt);
+        c[i] = res + (mu - corr_s[i]) / lam - s - e;
     }
 }
 
@@ -964,11 +973,6 @@ fn clear_corrections(stages: &mut [Stage]) {
 /// steps) is not finite.
 fn recover_row_steps(stages: &mut [Stage], mu: f64, tau: f64) -> Option<(f64, f64)> {
     let (mut ap, mut ad): (f64, f64) = (1.0, 1.0);
-    let lim = |v: f64, d: f64, a: &mut f64| {
-        if d < 0.0 {
-            *a = a.min(-tau * v / d);
-        }
-    };
     let mut finite = true;
     for st in stages.iter_mut() {
         let nz = st.dims.nz();
@@ -980,35 +984,61 @@ fn recover_row_steps(stages: &mut [Stage], mu: f64, tau: f64) -> Option<(f64, f6
         for (b, gdz) in st.rowy[ng..m].iter_mut().enumerate() {
             *gdz = r.bsign[b] * st.dz[r.bidx[b]];
         }
-        let (gdz, s, lam, sigma, c) = (&st.rowy[..m], &r.s[..m], &r.lam[..m], &r.sigma[..m], &r.c[..m]);
-        let (t, zeta, soft, l1, l2) = (&r.t[..m], &r.zeta[..m], &r.soft[..m], &r.l1[..m], &r.l2[..m]);
-        let (corr_s, corr_t) = (&r.corr_s[..m], &r.corr_t[..m]);
-        let (ds, dlam, dt, dzeta) = (&mut r.ds[..m], &mut r.dlam[..m], &mut r.dt[..m], &mut r.dzeta[..m]);
-        for i in 0..m {
-            let (s, lam) = (s[i], lam[i]);
-            let (mu_s, mu_t) = (mu - corr_s[i], mu - corr_t[i]);
-            let dl = sigma[i] * (gdz[i] + c[i]);
-            let dsi = mu_s / lam - s - (s / lam) * dl;
-            (dlam[i], ds[i]) = (dl, dsi);
-            finite &= dl.is_finite() && dsi.is_finite();
-            lim(s, dsi, &mut ap);
-            lim(lam, dl, &mut ad);
-            if soft[i] {
-                let (t, zeta) = (t[i], zeta[i]);
-                let rt = l1[i] + l2[i] * t - lam - zeta;
-                let dti = (dl + mu_t / t - zeta - rt) / (l2[i] + zeta / t);
-                let dzetai = mu_t / t - zeta - (zeta / t) * dti;
-                (dt[i], dzeta[i]) = (dti, dzetai);
-                finite &= dti.is_finite() && dzetai.is_finite();
-                lim(t, dti, &mut ap);
-                lim(zeta, dzetai, &mut ad);
-            } else {
-                dt[i] = 0.0;
-                dzeta[i] = 0.0;
-            }
-        }
+        finite &= if r.any_soft {
+            stage_row_steps::<true>(r, &st.rowy[..m], mu, tau, &mut ap, &mut ad)
+        } else {
+            stage_row_steps::<false>(r, &st.rowy[..m], mu, tau, &mut ap, &mut ad)
+        };
     }
     finite.then_some((ap, ad))
+}
+
+/// [`recover_row_steps`] of one stage's rows from `gdz = G dz`: the steps, the longest lengths
+/// folded into `ap`, `ad`, and whether every step is finite. `SOFT = false` when no row is
+/// elastic: one branch-free pass for the steps, then one for the lengths.
+#[inline(always)]
+fn stage_row_steps<const SOFT: bool>(r: &mut crate::workspace::Rows, gdz: &[f64], mu: f64, tau: f64, ap: &mut f64, ad: &mut f64) -> bool {
+    let lim = |v: f64, d: f64, a: &mut f64| {
+        if d < 0.0 {
+            *a = a.min(-tau * v / d);
+        }
+    };
+    let m = r.m;
+    let (s, lam, sigma, c) = (&r.s[..m], &r.lam[..m], &r.sigma[..m], &r.c[..m]);
+    let (t, zeta, soft, l1, l2) = (&r.t[..m], &r.zeta[..m], &r.soft[..m], &r.l1[..m], &r.l2[..m]);
+    let (corr_s, corr_t) = (&r.corr_s[..m], &r.corr_t[..m]);
+    let (ds, dlam, dt, dzeta) = (&mut r.ds[..m], &mut r.dlam[..m], &mut r.dt[..m], &mut r.dzeta[..m]);
+    let gdz = &gdz[..m];
+    // `x * 0` is zero for a finite `x` and NaN otherwise (see `all_finite`)
+    let mut nan = 0.0;
+    for i in 0..m {
+        let (s, lam) = (s[i], lam[i]);
+        let dl = sigma[i] * (gdz[i] + c[i]);
+        let dsi = (mu - corr_s[i]) / lam - s - (s / lam) * dl;
+        (dlam[i], ds[i]) = (dl, dsi);
+        nan += dl * 0.0 + dsi * 0.0;
+        if SOFT && soft[i] {
+            let (t, zeta) = (t[i], zeta[i]);
+            let mu_t = mu - corr_t[i];
+            let rt = l1[i] + l2[i] * t - lam - zeta;
+            let dti = (dl + mu_t / t - zeta - rt) / (l2[i] + zeta / t);
+            let dzetai = mu_t / t - zeta - (zeta / t) * dti;
+            (dt[i], dzeta[i]) = (dti, dzetai);
+            nan += dti * 0.0 + dzetai * 0.0;
+        } else {
+            dt[i] = 0.0;
+            dzeta[i] = 0.0;
+        }
+    }
+    for i in 0..m {
+        lim(s[i], ds[i], ap);
+        lim(lam[i], dlam[i], ad);
+        if SOFT && soft[i] {
+            lim(t[i], dt[i], ap);
+            lim(zeta[i], dzeta[i], ad);
+        }
+    }
+    nan == 0.0
 }
 
 /// Exchanges the Newton direction, the defects and the row terms `c` with their `_keep`

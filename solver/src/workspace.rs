@@ -30,8 +30,10 @@ pub struct Rows {
     pub prev_bsign: Vec<f64>,
     /// rows of a warm start that had no match in the stored iterate: they start cold
     pub fresh: Vec<bool>,
-    /// elastic data: `soft[i]` and its penalty weights
+    /// elastic data: `soft[i]` and its penalty weights; `any_soft`: some row is (the row
+    /// loops without elastic rows skip their branch)
     pub soft: Vec<bool>,
+    pub any_soft: bool,
     pub l1: Vec<f64>,
     pub l2: Vec<f64>,
     /// row values at the current and the trial point
@@ -86,6 +88,7 @@ impl Rows {
             prev_bsign: vec![0.0; nb_max],
             fresh: vec![false; m],
             soft: vec![false; m],
+            any_soft: false,
             l1: v(),
             l2: v(),
             g: v(),
@@ -467,6 +470,7 @@ impl Workspace {
             if remap {
                 rows.follow_layout(prev_ng, prev_m);
             }
+            rows.any_soft = false;
             for i in 0..m {
                 let own = if i < ng { p.row_kind(k, i) } else { RowKind::Hard };
                 let kind = match (elastic_all, own) {
@@ -484,6 +488,7 @@ impl Workspace {
                             return false;
                         }
                         rows.soft[i] = true;
+                        rows.any_soft = true;
                         rows.l1[i] = l1;
                         rows.l2[i] = l2;
                     }
