@@ -174,7 +174,12 @@ fn walk_command_reports_json_and_writes_a_trajectory() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--speed"));
     // a scenario field the scene does not read is named in a warning; the walk goes on
     let map = std::env::temp_dir().join(format!("lipmpc-walk-map-{}.json", std::process::id()));
-    std::fs::write(&map, r#"{"name": "m", "start": {"position": [0, 0], "heading": 0}, "goal": [3, 0], "obstacle": []}"#).unwrap();
+    std::fs::write(
+        &map,
+        r#"{"name": "m", "start": {"position": [0, 0], "heading": 0}, "goal": [3, 0], "obstacle": [],
+            "appear": [{"time": 1, "circle": {"center": [5, 0], "radius": 0.3}}]}"#,
+    )
+    .unwrap();
     let warned = std::process::Command::new(env!("CARGO_BIN_EXE_lipmpc"))
         .args(["walk", "--speed", "0.3", "--steps", "2", "--json", "--scenario"])
         .arg(&map)
@@ -184,6 +189,8 @@ fn walk_command_reports_json_and_writes_a_trajectory() {
     let err = String::from_utf8_lossy(&warned.stderr);
     assert!(warned.status.success(), "{err}");
     assert!(err.contains("unknown field `obstacle` ignored (did you mean `obstacles`?)"), "{err}");
+    // so is a field it reads but cannot use: obstacles appearing during a run
+    assert!(err.contains("`appear` ignored (walk builds the scene from `obstacles` only)"), "{err}");
 }
 
 #[test]

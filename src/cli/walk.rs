@@ -55,6 +55,10 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
                 std::process::exit(2)
             });
             warn_unknown(&p.display().to_string(), &unknown);
+            if !scenario.appear.is_empty() {
+                // the scene is built once: obstacles that appear during a run are `navigate`'s
+                eprintln!("lipmpc: warning: {}: `appear` ignored (walk builds the scene from `obstacles` only)", p.display());
+            }
             Scenario::from(&scenario)
         }
         None => Scenario::open_floor(),
