@@ -10,7 +10,7 @@ use crate::info::{Info, Status};
 use crate::problem::StageProblem;
 use crate::riccati;
 use crate::settings::{LineSearch, MuStrategy};
-use crate::shape::with_width;
+use crate::shape::{with_shape, with_width, Shape};
 use crate::solver::Solver;
 use crate::workspace::Stage;
 
@@ -1265,6 +1265,31 @@ fn complementarity_stats(stages: &[Stage]) -> (f64, f64) {
     }
 }
 
+/// The stationarity residual of one stage, `grad + G^T lam + F^T pi_{k+1} - [pi_k; 0]` plus the
+/// bound rows' multipliers, into `gty` (which holds `G^T lam` on entry).
+#[inline(always)]
+fn stationarity_in_gty<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
+    let (nx, nz, nx1) = (shape.nx(), shape.nz(), shape.nx1());
+    let d = &mut st.gty[..nz];
+    for (d, g) in d.iter_mut().zip(&st.grad[..nz]) {
+        *d = g + *d;
+    }
+    if !pi_next.is_empty() {
+        let pi_next = &pi_next[..nx1];
+        for (d, col) in d.iter_mut().zip(st.fjac[..nz * nx1].chunks_exact(nx1.max(1))) {
+            *d += dot(col, pi_next);
+        }
+    }
+    for (d, p) in d[..nx].iter_mut().zip(&st.pi[..nx]) {
+        *d -= p;
+    }
+    let r = &st.rows;
+    let ng = r.ng;
+    for ((&idx, &sign), lam) in r.bidx[..r.m - ng].iter().zip(&r.bsign).zip(&r.lam[ng..r.m]) {
+        d[idx] += sign * lam;
+    }
+}
+
 /// Residuals of the KKT conditions at the current point (multipliers `pi`, `lam`, `zeta`).
 fn errors(stages: &mut [Stage], mu: f64) -> Errors {
     let n = stages.len() - 1;
@@ -1274,35 +1299,17 @@ fn errors(stages: &mut [Stage], mu: f64) -> Errors {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let (nx, nz, ng) = (st.dims.nx, st.dims.nz(), st.dims.ng);
-        // the rows' part of the stationarity residual, G^T lam
         with_width!(nz, |w| rows_transposed_times(w, &st.grow, &st.rows.lam, ng, &mut st.gty));
-        let st = &head[k];
         let pi_next: &[f64] = if k < n { &tail[0].pi } else { &[] };
-        let r = &st.rows;
+        with_shape!(nx, st.dims.nu, st.nx_next, |shape| stationarity_in_gty(shape, st, pi_next));
         let first = if k == 0 { nx } else { 0 };
-        // bound rows are stored in variable order (see `Workspace::load_rows`): one cursor
-        let mut j = ng;
-        let nx1 = st.nx_next;
-        for a in first..nz {
-            while j < r.m && r.bidx[j - ng] < a {
-                j += 1;
+        for (d, &fixed) in st.gty[first..nz].iter().zip(&st.fixed[first..nz]) {
+            if !fixed {
+                e.dual = e.dual.max(d.abs());
             }
-            let mut d = st.grad[a] + st.gty[a];
-            if k < n {
-                d += dot(&st.fjac[a * nx1..(a + 1) * nx1], pi_next);
-            }
-            if a < nx {
-                d -= st.pi[a];
-            }
-            while j < r.m && r.bidx[j - ng] == a {
-                d += r.bsign[j - ng] * r.lam[j];
-                j += 1;
-            }
-            if st.fixed[a] {
-                continue;
-            }
-            e.dual = e.dual.max(d.abs());
         }
+        let st = &head[k];
+        let r = &st.rows;
         if k < n {
             e.primal = e.primal.max(norm_inf(&st.defect));
         }
@@ -1312,27 +1319,12 @@ fn errors(stages: &mut [Stage], mu: f64) -> Errors {
                 mult_cnt += 1;
             }
         }
-        let m = r.m;
-        let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
-        let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
-        mult_cnt += m;
-        ineq_cnt += m;
-        for i in 0..m {
-            e.primal = e.primal.max((g[i] + s[i] - t[i]).abs());
-            let c = s[i] * lam[i];
-            e.compl0 = e.compl0.max(c);
-            e.compl_mu = e.compl_mu.max((c - mu).abs());
-            mult_sum += lam[i].abs();
-            ineq_sum += lam[i].abs();
-            if soft[i] {
-                let rt = l1[i] + l2[i] * t[i] - lam[i] - zeta[i];
-                e.dual = e.dual.max(rt.abs());
-                let c = t[i] * zeta[i];
-                e.compl0 = e.compl0.max(c);
-                e.compl_mu = e.compl_mu.max((c - mu).abs());
-                ineq_sum += zeta[i].abs();
-                ineq_cnt += 1;
-            }
+        mult_cnt += r.m;
+        ineq_cnt += r.m;
+        if r.any_soft {
+            add_row_errors::<true>(&mut e, r, mu, &mut mult_sum, &mut ineq_sum, &mut ineq_cnt);
+        } else {
+            add_row_errors::<false>(&mut e, r, mu, &mut mult_sum, &mut ineq_sum, &mut ineq_cnt);
         }
     }
     if e.dual.is_nan() {
@@ -1344,6 +1336,39 @@ fn errors(stages: &mut [Stage], mu: f64) -> Errors {
     e.s_d = (S_MAX.max(mult_sum / mult_cnt.max(1) as f64)) / S_MAX;
     e.s_c = (S_MAX.max(ineq_sum / ineq_cnt.max(1) as f64)) / S_MAX;
     e
+}
+
+/// [`errors`]' terms of one stage's rows: infeasibility, complementarity and the multipliers'
+/// sums; `SOFT = false` when no row is elastic (no branch per row).
+#[inline(always)]
+fn add_row_errors<const SOFT: bool>(
+    e: &mut Errors,
+    r: &crate::workspace::Rows,
+    mu: f64,
+    mult_sum: &mut f64,
+    ineq_sum: &mut f64,
+    ineq_cnt: &mut usize,
+) {
+    let m = r.m;
+    let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
+    let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
+    for i in 0..m {
+        e.primal = e.primal.max((g[i] + s[i] - t[i]).abs());
+        let c = s[i] * lam[i];
+        e.compl0 = e.compl0.max(c);
+        e.compl_mu = e.compl_mu.max((c - mu).abs());
+        *mult_sum += lam[i].abs();
+        *ineq_sum += lam[i].abs();
+        if SOFT && soft[i] {
+            let rt = l1[i] + l2[i] * t[i] - lam[i] - zeta[i];
+            e.dual = e.dual.max(rt.abs());
+            let c = t[i] * zeta[i];
+            e.compl0 = e.compl0.max(c);
+            e.compl_mu = e.compl_mu.max((c - mu).abs());
+            *ineq_sum += zeta[i].abs();
+            *ineq_cnt += 1;
+        }
+    }
 }
 
 /// Largest true violation: dynamics defects and `max(0, g)` of every hard row, at the
