@@ -102,6 +102,29 @@ pub fn gemv_n(a: &[f64], x: &[f64], m: usize, p: usize, y: &mut [f64], acc: bool
     }
 }
 
+/// `y = (a + delta I) x` for an `n x n` matrix `a`, bitwise the product [`gemv_n`] takes with
+/// the matrix `a + delta I` itself (the refinement's residual without a copy of it).
+#[inline(always)]
+pub fn gemv_n_shifted(a: &[f64], delta: f64, x: &[f64], n: usize, y: &mut [f64]) {
+    if delta == 0.0 {
+        gemv_n(a, x, n, n, y, false);
+        return;
+    }
+    let y = &mut y[..n];
+    y.fill(0.0);
+    if n == 0 {
+        return;
+    }
+    for (l, (col, &xl)) in a[..n * n].chunks_exact(n).zip(x).enumerate() {
+        if xl != 0.0 {
+            for (i, (yi, &ai)) in y.iter_mut().zip(col).enumerate() {
+                let ai = if i == l { ai + delta } else { ai };
+                *yi += ai * xl;
+            }
+        }
+    }
+}
+
 /// In-place Cholesky `a = L L^T` of an `n x n` symmetric matrix (lower triangle read and
 /// overwritten by `L`; the strict upper triangle is zeroed). Returns `false` if `a` is not
 /// numerically positive definite (a pivot `<= 0` or not finite).
@@ -238,6 +261,23 @@ mod tests {
         gemm_tn(&a, &a, 2, 3, 3, &mut d, false);
         assert_eq!(d[0], 17.0);
         assert_eq!(d[1 + 2 * 3], 2.0 * 3.0 + 5.0 * 6.0);
+    }
+
+    #[test]
+    fn shifted_product_is_bitwise_the_product_with_the_shifted_matrix() {
+        let n = 4;
+        let a: Vec<f64> = (0..n * n).map(|i| ((i * 5 + 1) % 7) as f64 * 10f64.powi(i as i32 % 4 - 1) - 0.7).collect();
+        let x = [0.3, 0.0, -2e3, 1.0 / 7.0];
+        for delta in [0.0, 1e-4, 3.7, 1e8] {
+            let mut shifted = a.clone();
+            for i in 0..n {
+                shifted[i + i * n] += delta;
+            }
+            let (mut want, mut got) = (vec![0.0; n], vec![f64::NAN; n]);
+            gemv_n(&shifted, &x, n, n, &mut want, false);
+            gemv_n_shifted(&a, delta, &x, n, &mut got);
+            assert_eq!(got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "delta {delta}");
+        }
     }
 
     /// Found by the `solver_stage_data` fuzz target: an empty result panicked.

@@ -164,20 +164,7 @@ fn forward_stage<S: Shape>(shape: S, st: &mut Stage, next: &mut Stage) {
 #[inline(always)]
 fn stationarity_residual<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
     let (nz, nx1) = (shape.nz(), shape.nx1());
-    if st.delta > 0.0 {
-        // (hbase + delta I) dz by columns, as the product with the regularised matrix itself
-        let tmp = &mut st.tmp[..nz];
-        tmp.fill(0.0);
-        for (l, (col, &d)) in st.hbase[..nz * nz].chunks_exact(nz).zip(&st.dz).enumerate() {
-            if d != 0.0 {
-                for (i, (t, &h)) in tmp.iter_mut().zip(col).enumerate() {
-                    *t += if i == l { h + st.delta } else { h } * d;
-                }
-            }
-        }
-    } else {
-        gemv_n(&st.hbase, &st.dz, nz, nz, &mut st.tmp, false);
-    }
+    gemv_n_shifted(&st.hbase, st.delta, &st.dz, nz, &mut st.tmp);
     for i in 0..nz {
         st.tmp[i] += st.qred[i];
     }

@@ -219,7 +219,7 @@ pub struct Stage {
     pub gjac: Vec<f64>,
     /// `gjac` by rows, as the row kernels read it ([`crate::fold`])
     pub grow: Vec<f64>,
-    /// `G^T lam`, the rows' part of the stationarity residual
+    /// the KKT error's scratch: `G^T lam`, then the stage's stationarity residual
     pub gty: Vec<f64>,
     /// scratch of the row folding: `lam + Sigma c` (ng); also `G dz` of every row (bound
     /// rows included) when the row steps are recovered
