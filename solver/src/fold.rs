@@ -115,11 +115,11 @@ mod tests {
     use crate::dense::{gemm_tn_sym_acc, gemv_n, gemv_t};
     use crate::shape::{Cols, DynWidth};
 
-    /// A 3 x 4 block with entries of many magnitudes (so any change of summation order shows).
-    fn block() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let (ng, nz) = (3, 4);
+    /// An `ng x nz` block with entries of many magnitudes (so any change of summation order
+    /// shows), row weights and a symmetric Hessian.
+    fn block(ng: usize, nz: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let gjac: Vec<f64> = (0..ng * nz).map(|i| ((i * 7 + 3) % 11) as f64 * 10f64.powi(i as i32 % 5 - 2) - 0.3).collect();
-        let sigma = vec![1e10, 3.7e-3, 0.91];
+        let sigma: Vec<f64> = (0..ng).map(|i| [1e10, 3.7e-3, 0.91][i % 3] * (1.0 + i as f64)).collect();
         let mut hess = vec![0.0; nz * nz];
         for b in 0..nz {
             for a in 0..nz {
@@ -135,6 +135,13 @@ mod tests {
         grow
     }
 
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// The shapes checked: a robot-sized stage at both widths, and one wider than a block.
+    const SHAPES: [(usize, usize); 2] = [(3, 4), (5, 21)];
+
     #[test]
     fn copy_by_rows_transposes() {
         let grow = by_rows(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], 2, 3);
@@ -142,57 +149,66 @@ mod tests {
     }
 
     #[test]
-    fn fold_is_bitwise_the_column_wise_product_at_both_widths() {
-        let (ng, nz) = (3, 4);
-        let (gjac, sigma, hess) = block();
-        // the column-wise reference: hess + G^T (Sigma G)
-        let mut wg = gjac.clone();
-        for (a, v) in wg.iter_mut().enumerate() {
-            *v *= sigma[a % ng];
-        }
-        let mut want = hess.clone();
-        gemm_tn_sym_acc(&gjac, &wg, ng, nz, &mut want);
-        let grow = by_rows(&gjac, ng, nz);
-        for fixed in [false, true] {
-            let (mut acc, mut got) = (vec![f64::NAN; nz * nz], vec![f64::NAN; nz * nz]);
-            if fixed {
-                fold_hessian(Cols::<4>, &grow, &sigma, ng, &hess, &mut acc, &mut got);
-            } else {
-                fold_hessian(DynWidth(nz), &grow, &sigma, ng, &hess, &mut acc, &mut got);
+    fn fold_is_bitwise_the_column_wise_product() {
+        for (ng, nz) in SHAPES {
+            let (gjac, sigma, hess) = block(ng, nz);
+            // the column-wise reference: hess + G^T (Sigma G)
+            let mut wg = gjac.clone();
+            for (a, v) in wg.iter_mut().enumerate() {
+                *v *= sigma[a % ng];
             }
-            assert_eq!(got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+            let mut want = hess.clone();
+            gemm_tn_sym_acc(&gjac, &wg, ng, nz, &mut want);
+            let grow = by_rows(&gjac, ng, nz);
+            let (mut acc, mut got) = (vec![f64::NAN; nz * nz], vec![f64::NAN; nz * nz]);
+            fold_hessian(DynWidth(nz), &grow, &sigma, ng, &hess, &mut acc, &mut got);
+            assert_eq!(bits(&got), bits(&want), "{ng} x {nz}");
+            if nz == 4 {
+                got.fill(f64::NAN);
+                fold_hessian(Cols::<4>, &grow, &sigma, ng, &hess, &mut acc, &mut got);
+                assert_eq!(bits(&got), bits(&want), "{ng} x {nz} at a compile-time width");
+            }
+            // without rows: the Hessian itself
+            fold_hessian(DynWidth(nz), &grow, &sigma, 0, &hess, &mut acc, &mut got);
+            assert_eq!(got, hess);
         }
-        // without rows: the Hessian itself
-        let (mut acc, mut got) = (vec![0.0; nz * nz], vec![f64::NAN; nz * nz]);
-        fold_hessian(Cols::<4>, &grow, &sigma, 0, &hess, &mut acc, &mut got);
-        assert_eq!(got, hess);
     }
 
     #[test]
     fn product_is_bitwise_the_column_sums() {
-        let (ng, nz) = (3, 4);
-        let (gjac, _, _) = block();
-        let v = [0.25, -3e5, 1.0 / 3.0, 7.0];
-        let mut want = vec![0.0; ng];
-        gemv_n(&gjac, &v, ng, nz, &mut want, false);
-        let grow = by_rows(&gjac, ng, nz);
-        let mut got = vec![f64::NAN; ng];
-        rows_times(Cols::<4>, &grow, &v, ng, &mut got);
-        assert_eq!(got, want);
+        for (ng, nz) in SHAPES {
+            let (gjac, _, _) = block(ng, nz);
+            let v: Vec<f64> = (0..nz).map(|i| [0.25, -3e5, 1.0 / 3.0, 0.0, 7.0][i % 5]).collect();
+            let mut want = vec![0.0; ng];
+            gemv_n(&gjac, &v, ng, nz, &mut want, false);
+            let grow = by_rows(&gjac, ng, nz);
+            let mut got = vec![f64::NAN; ng];
+            rows_times(DynWidth(nz), &grow, &v, ng, &mut got);
+            assert_eq!(got, want, "{ng} x {nz}");
+            if nz == 4 {
+                rows_times(Cols::<4>, &grow, &v, ng, &mut got);
+                assert_eq!(got, want);
+            }
+        }
     }
 
     #[test]
     fn transposed_product_is_bitwise_the_column_dots() {
-        let (ng, nz) = (3, 4);
-        let (gjac, _, _) = block();
-        let y = [0.25, -3e5, 1.0 / 3.0];
-        let mut want = vec![0.0; nz];
-        gemv_t(&gjac, &y, ng, nz, &mut want, false);
-        let grow = by_rows(&gjac, ng, nz);
-        let mut got = vec![f64::NAN; nz];
-        rows_transposed_times(Cols::<4>, &grow, &y, ng, &mut got);
-        assert_eq!(got, want);
-        rows_transposed_times(DynWidth(nz), &grow, &y, 0, &mut got);
-        assert_eq!(got, vec![0.0; nz]);
+        for (ng, nz) in SHAPES {
+            let (gjac, _, _) = block(ng, nz);
+            let y: Vec<f64> = (0..ng).map(|i| [0.25, -3e5, 1.0 / 3.0][i % 3] * (1.0 + i as f64)).collect();
+            let mut want = vec![0.0; nz];
+            gemv_t(&gjac, &y, ng, nz, &mut want, false);
+            let grow = by_rows(&gjac, ng, nz);
+            let mut got = vec![f64::NAN; nz];
+            rows_transposed_times(DynWidth(nz), &grow, &y, ng, &mut got);
+            assert_eq!(bits(&got), bits(&want), "{ng} x {nz}");
+            if nz == 4 {
+                rows_transposed_times(Cols::<4>, &grow, &y, ng, &mut got);
+                assert_eq!(bits(&got), bits(&want));
+            }
+            rows_transposed_times(DynWidth(nz), &grow, &y, 0, &mut got);
+            assert_eq!(got, vec![0.0; nz]);
+        }
     }
 }
