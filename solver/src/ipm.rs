@@ -1069,9 +1069,16 @@ fn set_stage_trial(st: &mut Stage, alpha: f64) {
     let m = r.m;
     let (s, ds, t, dt, soft) = (&r.s[..m], &r.ds[..m], &r.t[..m], &r.dt[..m], &r.soft[..m]);
     let (s_trial, t_trial) = (&mut r.s_trial[..m], &mut r.t_trial[..m]);
-    for i in 0..m {
-        s_trial[i] = s[i] + alpha * ds[i];
-        t_trial[i] = if soft[i] { t[i] + alpha * dt[i] } else { 0.0 };
+    if r.any_soft {
+        for i in 0..m {
+            s_trial[i] = s[i] + alpha * ds[i];
+            t_trial[i] = if soft[i] { t[i] + alpha * dt[i] } else { 0.0 };
+        }
+    } else {
+        for i in 0..m {
+            s_trial[i] = s[i] + alpha * ds[i];
+        }
+        t_trial.fill(0.0);
     }
 }
 
@@ -1175,7 +1182,7 @@ fn add_stage_barrier(p: &mut BarrierParts, logs: &mut LogSum, st: &Stage, trial:
     for i in 0..m {
         logs.add(s[i]);
         p.interior &= s[i] > 0.0;
-        if soft[i] {
+        if r.any_soft && soft[i] {
             let t = t[i];
             p.penalty += l1[i] * t + 0.5 * l2[i] * t * t;
             logs.add(t);
