@@ -720,10 +720,12 @@ fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &m
     let z = if trial { &st.z_trial } else { &st.z };
     let (x, u) = z.split_at(nx);
     let c = p.cost(k, x, u);
+    // at a trial point, a value that is not finite makes the infeasibility `theta` so, which
+    // `trial_point` tests once (the dynamics' defects and every row enter it)
     if k < n {
         let f = if trial { &mut st.fval_trial } else { &mut st.fval };
         p.dynamics(k, x, u, f);
-        ok &= all_finite(f);
+        ok &= trial || all_finite(f);
     }
     let r = &mut st.rows;
     let g = if trial { &mut r.g_trial } else { &mut r.g };
@@ -732,7 +734,7 @@ fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &m
         let b = j - ng;
         g[j] = r.bsign[b] * (z[r.bidx[b]] - r.bval[b]);
     }
-    ok &= c.is_finite() && all_finite(&g[..r.m]);
+    ok &= c.is_finite() && (trial || all_finite(&g[..r.m]));
     if trial {
         st.cost_trial = c;
     } else {
@@ -766,7 +768,7 @@ fn trial_point<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], alpha: f64
     }
     theta = add_rows_l1(theta, &stages[n].rows, true);
     parts.logs = logs.total();
-    ok.then_some((parts, theta))
+    (ok && theta.is_finite()).then_some((parts, theta))
 }
 
 /// `b_k = f_k(z_k) - x_{k+1}` at the current point.

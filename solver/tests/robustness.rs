@@ -220,11 +220,28 @@ fn bad_number_during_the_solve_is_a_numerical_error() {
     }
 }
 
-/// NaN in an evaluation at one trial point only (a region where the model is undefined):
-/// the line search must step back, and the solve still succeeds.
+/// NaN in an evaluation at one trial point only (a region where the model is undefined): the
+/// line search must step back, and the solve still succeeds. The cost, the dynamics or the rows
+/// (the trial point's dynamics and rows are tested through its infeasibility).
 #[test]
 fn nan_at_a_rejected_trial_point_is_survived() {
-    struct Undefined(DiskProblem, f64, Cell<usize>);
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum Where {
+        Cost,
+        Dynamics,
+        Rows,
+    }
+    struct Undefined(DiskProblem, f64, Cell<usize>, Where);
+    impl Undefined {
+        /// undefined above y = self.1 (the optimum stays below)
+        fn outside(&self, x: &[f64], at: Where) -> bool {
+            let out = self.3 == at && x[1] > self.1;
+            if out {
+                self.2.set(self.2.get() + 1);
+            }
+            out
+        }
+    }
     impl StageProblem for Undefined {
         fn horizon(&self) -> usize {
             self.0.horizon()
@@ -236,9 +253,7 @@ fn nan_at_a_rejected_trial_point_is_survived() {
             self.0.initial_state(x0)
         }
         fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
-            // undefined above y = self.1 (the optimum stays below)
-            if x[1] > self.1 {
-                self.2.set(self.2.get() + 1);
+            if self.outside(x, Where::Cost) {
                 f64::NAN
             } else {
                 self.0.cost(k, x, u)
@@ -248,13 +263,19 @@ fn nan_at_a_rejected_trial_point_is_survived() {
             self.0.cost_gradient(k, x, u, g)
         }
         fn dynamics(&self, k: usize, x: &[f64], u: &[f64], n: &mut [f64]) {
-            self.0.dynamics(k, x, u, n)
+            self.0.dynamics(k, x, u, n);
+            if self.outside(x, Where::Dynamics) {
+                n[0] = f64::NAN;
+            }
         }
         fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], j: &mut [f64]) {
             self.0.dynamics_jacobian(k, x, u, j)
         }
         fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
-            self.0.constraints(k, x, u, g)
+            self.0.constraints(k, x, u, g);
+            if !g.is_empty() && self.outside(x, Where::Rows) {
+                g[0] = f64::NAN;
+            }
         }
         fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], j: &mut [f64]) {
             self.0.constraints_jacobian(k, x, u, j)
@@ -273,15 +294,17 @@ fn nan_at_a_rejected_trial_point_is_survived() {
         s.solve(&p);
         (0..=p.n).map(|k| s.x(k)[1]).fold(f64::NEG_INFINITY, f64::max)
     };
-    let p = Undefined(base(), top + 0.02, Cell::new(0));
-    for line_search in [LineSearch::Merit, LineSearch::Filter] {
-        let mut s = Solver::new(&p, Settings { line_search, ..Settings::default() }).unwrap();
-        let info = s.solve(&p);
-        assert_eq!(info.status, Status::Optimal, "{line_search:?}: {info:?}");
-        assert!((info.objective - clean_solution()).abs() < 1e-6 * (1.0 + info.objective.abs()));
-        eprintln!("{line_search:?}: {} NaN costs met", p.2.get());
-        assert!(p.2.get() > 0, "{line_search:?}: no trial point was in the undefined region");
-        p.2.set(0);
+    for at in [Where::Cost, Where::Dynamics, Where::Rows] {
+        let p = Undefined(base(), top + 0.02, Cell::new(0), at);
+        for line_search in [LineSearch::Merit, LineSearch::Filter] {
+            let mut s = Solver::new(&p, Settings { line_search, ..Settings::default() }).unwrap();
+            let info = s.solve(&p);
+            assert_eq!(info.status, Status::Optimal, "{at:?}, {line_search:?}: {info:?}");
+            assert!((info.objective - clean_solution()).abs() < 1e-6 * (1.0 + info.objective.abs()));
+            eprintln!("{at:?}, {line_search:?}: {} NaN evaluations met", p.2.get());
+            assert!(p.2.get() > 0, "{at:?}, {line_search:?}: no trial point was in the undefined region");
+            p.2.set(0);
+        }
     }
 }
 
