@@ -917,8 +917,9 @@ fn build_rhs(stages: &mut [Stage]) {
             *y = lam + sigma * c;
         }
         with_width!(nz, |w| rows_transposed_times(w, &st.grow, &st.rowy, ng, &mut st.qred));
+        // `qred = grad + G^T y` (addition commutes exactly)
         for (q, g) in st.qred.iter_mut().zip(&st.grad) {
-            *q = g + *q;
+            *q += g;
         }
         for j in ng..r.m {
             let b = j - ng;
@@ -1281,7 +1282,7 @@ fn stationarity_in_gty<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
     let (nx, nz, nx1) = (shape.nx(), shape.nz(), shape.nx1());
     let d = &mut st.gty[..nz];
     for (d, g) in d.iter_mut().zip(&st.grad[..nz]) {
-        *d = g + *d;
+        *d += g;
     }
     if !pi_next.is_empty() {
         let pi_next = &pi_next[..nx1];
