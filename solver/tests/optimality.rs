@@ -391,12 +391,7 @@ impl StageProblem for Pendulum {
         }
     }
     fn bounds(&self, k: usize, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
-        xlb.fill(f64::NEG_INFINITY);
-        xub.fill(f64::INFINITY);
-        if k < self.n {
-            ulb.fill(-self.umax);
-            uub.fill(self.umax);
-        }
+        common::control_box(k < self.n, self.umax, xlb, xub, ulb, uub);
     }
 }
 

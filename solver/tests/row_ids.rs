@@ -2,6 +2,7 @@
 //! a warm start and `Solver::shift` give each row the values of the row with the same id,
 //! whatever its position, and a row without a match starts cold.
 
+mod common;
 use stageipm::{Settings, Solver, StageDims, StageProblem, Status};
 
 /// A point mass in the plane (`x_{k+1} = x_k + dt u_k`) walking to a goal past disks; each
@@ -102,12 +103,7 @@ impl StageProblem for Disks {
         }
     }
     fn bounds(&self, k: usize, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
-        xlb.fill(f64::NEG_INFINITY);
-        xub.fill(f64::INFINITY);
-        if k < self.n {
-            ulb.fill(-self.vmax);
-            uub.fill(self.vmax);
-        }
+        common::control_box(k < self.n, self.vmax, xlb, xub, ulb, uub);
     }
 }
 

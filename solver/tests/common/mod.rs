@@ -4,6 +4,17 @@ pub mod check;
 pub mod random;
 use stageipm::{RowKind, StageDims, StageProblem};
 
+/// Bounds of the test problems with a speed box: free states, and (on stages with controls,
+/// `controls`) every control within `[-max, max]`.
+pub fn control_box(controls: bool, max: f64, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
+    xlb.fill(f64::NEG_INFINITY);
+    xub.fill(f64::INFINITY);
+    if controls {
+        ulb.fill(-max);
+        uub.fill(max);
+    }
+}
+
 /// Linear-quadratic problem: `x+ = A x + B u`, cost `1/2 z^T W z + w^T z` per stage,
 /// linear rows `C z <= d`, optional bounds on `u`. Same data at every stage.
 #[derive(Clone, Debug)]
@@ -221,11 +232,6 @@ impl StageProblem for DiskProblem {
         }
     }
     fn bounds(&self, k: usize, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
-        xlb.fill(f64::NEG_INFINITY);
-        xub.fill(f64::INFINITY);
-        if k < self.n {
-            ulb.fill(-self.vmax);
-            uub.fill(self.vmax);
-        }
+        control_box(k < self.n, self.vmax, xlb, xub, ulb, uub);
     }
 }
