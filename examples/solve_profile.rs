@@ -9,7 +9,8 @@
 //! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles;
 //! `KEEP_ALL=1`: every obstacle's rows on every stage; `SLACK_FLOOR=..`: `slack_floor`,
 //! `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
-//! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`; `DUMP=1`: the solution;
+//! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`, `ACC_STALL=..`:
+//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
@@ -74,6 +75,8 @@ fn main() {
     knob("SLACK_FLOOR", &mut settings.slack_floor);
     knob("TOL", &mut settings.tol);
     knob("ACC_ITER", &mut settings.acceptable_iter);
+    knob("ACC_STALL", &mut settings.acceptable_stall_iter);
+    knob("SAFEGUARD", &mut settings.corrector_safeguard);
     if std::env::var("NOPOLISH").is_ok() {
         settings.polish = false;
     }

@@ -420,3 +420,71 @@ fn a_paced_shifted_start_needs_fewer_iterations() {
     assert_eq!((repeated.status, paced.status), (Status::Optimal, Status::Optimal));
     assert!(paced.iterations < repeated.iterations, "paced {paced:?}, repeated {repeated:?}");
 }
+
+/// `bench_cold` with `settings` instead of the planner's.
+fn bench_cold_with(n: usize, obstacles: bool, settings: Settings) -> (MpcProblem, Solver, Scenario, [f64; 5], Stance) {
+    let (p, s, m, x, stance) = bench_cold(n, obstacles);
+    let mut s2 = Solver::new(&p, settings).unwrap();
+    for k in 0..n {
+        s2.set_u(k, s.u(k));
+    }
+    (p, s2, m, x, stance)
+}
+
+/// Mehrotra's second-order correction can cut a long affine step short far from the central
+/// path (the bench's straight walk at N = 5, third iteration: affine step 0.84, corrected 0.04).
+/// The safeguard (`Settings::corrector_safeguard`) then takes the centred step without the
+/// correction. Measured cold without obstacles: N = 5 13 -> 7 iterations, N = 20 36 -> 17; the
+/// same optimum either way.
+#[test]
+fn the_corrector_safeguard_keeps_cold_steps_long() {
+    for n in [5, 20] {
+        let off = Settings { corrector_safeguard: 0.0, ..Planner::default_settings() };
+        let (p, mut without, ..) = bench_cold_with(n, false, off);
+        let (_, mut with, ..) = bench_cold(n, false);
+        let (a, b) = (without.solve(&p), with.solve(&p));
+        // (without the safeguard the N = 20 solve ends at the acceptable level)
+        assert!(matches!(a.status, Status::Optimal | Status::Acceptable) && b.status == Status::Optimal, "N = {n}: {a:?} {b:?}");
+        assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "N = {n}: {a:?} {b:?}");
+        eprintln!("N = {n}: {} -> {} iterations", a.iterations, b.iterations);
+        assert!(b.iterations < a.iterations, "N = {n}: without {a:?}, with {b:?}");
+    }
+}
+
+/// At N = 50 with the map's obstacles the dual residual of the last stage stops at about 1e-8,
+/// above the planner's `tol` (1e-9): the iterations after that repeat it until
+/// `acceptable_iter` (10) runs out. With `acceptable_stall_iter` (the planner's 2) the solve
+/// stops after two full steps that did not halve the error, at the same point as far as the
+/// acceptable level tells; a solve that converges (N = 3) is not cut.
+#[test]
+fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
+    let patient = Settings { acceptable_stall_iter: 0, ..Planner::default_settings() };
+    for (n, cut) in [(3, false), (50, true)] {
+        let (mut p, mut slow, m, x, stance) = bench_cold_with(n, true, patient.clone());
+        let (_, mut quick, ..) = bench_cold(n, true);
+        let mut runs = Vec::new();
+        for warm in [false, true] {
+            if warm {
+                let mut xq = x;
+                for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
+                    *v += d;
+                }
+                p.set(&xq, stance, m.goal, &m.obstacles);
+            }
+            let (a, b) = if warm { (slow.solve_warm(&p), quick.solve_warm(&p)) } else { (slow.solve(&p), quick.solve(&p)) };
+            eprintln!("N = {n}, warm {warm}: {} ({:?}) -> {} ({:?}) iterations", a.iterations, a.status, b.iterations, b.status);
+            assert!(matches!(b.status, Status::Optimal | Status::Acceptable), "N = {n}, warm {warm}: {b:?}");
+            assert!(b.dual_infeasibility <= 1e-6 && b.complementarity <= 1e-6 && b.primal_infeasibility <= 1e-8, "{b:?}");
+            assert!((a.objective - b.objective).abs() <= 1e-8 * a.objective.abs(), "N = {n}, warm {warm}: {a:?} {b:?}");
+            runs.push((a, b));
+        }
+        for (a, b) in &runs {
+            if cut {
+                assert_eq!(b.status, Status::Acceptable);
+                assert!(b.iterations < a.iterations, "N = {n}: {a:?} {b:?}");
+            } else {
+                assert_eq!((a.status, b.status, a.iterations), (Status::Optimal, Status::Optimal, b.iterations), "N = {n}");
+            }
+        }
+    }
+}

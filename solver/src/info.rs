@@ -6,7 +6,8 @@ pub enum Status {
     /// KKT conditions met to the tolerances.
     Optimal,
     /// KKT conditions met to `acceptable_tol` (and the primal tolerance) for
-    /// `acceptable_iter` iterations in a row, but not to `tol` (IPOPT's "solved to acceptable level").
+    /// `acceptable_iter` iterations in a row, or there for `acceptable_stall_iter` full steps
+    /// that did not halve the error (round-off), but not to `tol` (IPOPT's "solved to acceptable level").
     Acceptable,
     /// No point satisfies the hard rows (locally); the iterate is the least-violation point found.
     Infeasible,

@@ -24,6 +24,9 @@ const MU_MIN: f64 = 1e-11;
 /// Merit line search: an accepted step shorter than this relaxes the penalty `nu` at the next
 /// iteration (see `iterate`).
 const NU_RELAX_ALPHA: f64 = 1e-2;
+/// A step at least this long (primal and dual) counts as a full Newton step for the
+/// round-off test at the acceptable level (`tau`'s fraction to the boundary is `1 - mu`).
+const FULL_STEP: f64 = 0.99;
 /// Scaling threshold of the optimality error (IPOPT's `s_max`).
 const S_MAX: f64 = 100.0;
 /// Filter margins and switching-condition exponents (IPOPT's defaults).
@@ -205,6 +208,9 @@ impl Solver {
         let mut short_steps = 0usize;
         let mut nu_relax = false;
         let mut acceptable = 0usize;
+        // the acceptable level's round-off test (`acceptable_stall_iter`): steps in a row that did
+        // not halve the smallest error there, and whether the last step was a full one
+        let (mut flat, mut acceptable_best, mut last_full) = (0usize, f64::INFINITY, false);
         // progress test at nearly feasible points: the KKT error to beat, and the number of such
         // iterations since it was set
         let (mut progress_best, mut no_progress) = (f64::INFINITY, 0usize);
@@ -218,14 +224,18 @@ impl Solver {
             }
             if err.kkt(false) <= set.acceptable_tol && err.primal <= set.tol_primal {
                 acceptable += 1;
-                if set.acceptable_iter > 0 && acceptable >= set.acceptable_iter {
+                // the round-off floor: full steps that no longer halve the error
+                flat = if last_full && err.kkt(false) > 0.5 * acceptable_best { flat + 1 } else { 0 };
+                acceptable_best = acceptable_best.min(err.kkt(false));
+                let flat_stop = set.acceptable_stall_iter > 0 && flat >= set.acceptable_stall_iter;
+                if flat_stop || (set.acceptable_iter > 0 && acceptable >= set.acceptable_iter) {
                     if set.polish {
                         self.polish(p, err);
                     }
                     return Outcome::Done(Status::Acceptable);
                 }
             } else {
-                acceptable = 0;
+                (acceptable, flat, acceptable_best) = (0, 0, f64::INFINITY);
             }
             // (the infeasibility test covers the other points)
             if err.primal <= NEARLY_FEASIBLE {
@@ -305,11 +315,13 @@ impl Solver {
                 delta_last = delta;
             }
             riccati::solve(&mut self.ws.stages);
+            // the affine step's longest lengths (`tau = 1`), which set the centring
+            let mut affine = (0.0, 0.0);
             if pc {
-                // the affine step's longest lengths (`tau = 1`) set the centring
-                let Some(affine) = recover_row_steps(&mut self.ws.stages, 0.0, 1.0) else {
+                let Some(lengths) = recover_row_steps(&mut self.ws.stages, 0.0, 1.0) else {
                     return Outcome::Done(Status::NumericalError);
                 };
+                affine = lengths;
                 let mu_new = mehrotra_mu(&mut self.ws.stages, affine, mu_floor);
                 if mu_new != self.mu {
                     self.filter.clear();
@@ -321,13 +333,24 @@ impl Solver {
                 riccati::solve(&mut self.ws.stages);
             }
             let mu = self.mu;
-            for _ in 0..set.refinement_steps {
-                riccati::refine(&mut self.ws.stages);
-            }
             let tau = set.tau_min.max(1.0 - mu);
-            let Some((alpha_p_max, alpha_d)) = recover_row_steps(&mut self.ws.stages, mu, tau) else {
+            let Some(mut lengths) = self.refined_row_steps(mu, tau) else {
                 return Outcome::Done(Status::NumericalError);
             };
+            // the corrector's safeguard: a second-order term that cuts the affine step short is
+            // dropped (the centred Newton step with the same mu)
+            let f = set.corrector_safeguard;
+            if pc && (lengths.0 < f * affine.0 || lengths.1 < f * affine.1) {
+                clear_corrections(&mut self.ws.stages);
+                condense_rows(&mut self.ws.stages, mu, set.slack_floor);
+                build_rhs(&mut self.ws.stages);
+                riccati::solve(&mut self.ws.stages);
+                let Some(centred) = self.refined_row_steps(mu, tau) else {
+                    return Outcome::Done(Status::NumericalError);
+                };
+                lengths = centred;
+            }
+            let (alpha_p_max, alpha_d) = lengths;
 
             // line search on theta = |c|_1 and the barrier objective phi
             let (parts0, theta0) = current.unwrap_or_else(|| (barrier_parts(&self.ws.stages), primal_l1(&self.ws.stages)));
@@ -428,6 +451,7 @@ impl Solver {
             }
             nu_relax = set.line_search == LineSearch::Merit && alpha < NU_RELAX_ALPHA;
             accept_trial(&mut self.ws.stages, alpha, alpha_d, mu);
+            last_full = alpha >= FULL_STEP && alpha_d >= FULL_STEP;
             current = Some(trial);
             if !eval_derivatives(p, &mut self.ws.stages) {
                 return Outcome::Done(Status::NumericalError);
@@ -450,6 +474,15 @@ impl Solver {
                 stall = 0;
             }
         }
+    }
+
+    /// The Newton step's refinement (`refinement_steps`) and its row steps with their longest
+    /// lengths ([`recover_row_steps`]).
+    fn refined_row_steps(&mut self, mu: f64, tau: f64) -> Option<(f64, f64)> {
+        for _ in 0..self.settings.refinement_steps {
+            riccati::refine(&mut self.ws.stages);
+        }
+        recover_row_steps(&mut self.ws.stages, mu, tau)
     }
 
     /// The line search's test of a trial point with infeasibility `theta` and barrier

@@ -44,6 +44,13 @@ pub struct Settings {
     pub acceptable_tol: f64,
     /// Consecutive acceptable iterations before stopping there; 0 turns it off. Default 10.
     pub acceptable_iter: usize,
+    /// Stop with [`crate::Status::Acceptable`] sooner, after this many full Newton steps in a
+    /// row at the acceptable level that did not halve the smallest KKT error seen there: the
+    /// round-off floor of an ill-conditioned problem, which the tight `tol` cannot pass and
+    /// [`Settings::acceptable_iter`] only waits out (LIP-MPC at N = 50: the dual residual of the
+    /// last stage sat at 1e-8 for 8 of a warm solve's 16 iterations). Steps cut short by the
+    /// line search or the boundary do not count. 0 turns it off. Default 0 (IPOPT has no such test).
+    pub acceptable_stall_iter: usize,
     /// Iteration limit. Default 200.
     pub max_iter: usize,
     /// Wall-time limit in seconds for one `solve`. Default: none (`f64::INFINITY`).
@@ -102,6 +109,12 @@ pub struct Settings {
     /// fall): against the Maratos effect, where curved rows turn full Newton steps into tiny
     /// ones near the solution. Default true.
     pub second_order_correction: bool,
+    /// Safeguard of the predictor-corrector: when the corrected step is shorter than this
+    /// fraction of the affine step (primal or dual length), the second-order term is dropped and
+    /// the step solved again (one more back-substitution): far from the central path
+    /// Mehrotra's correction can turn a long affine step into a very short one (a LIP-MPC start
+    /// without obstacles: affine 0.84, corrected 0.04). 0 turns it off. Default 0.3.
+    pub corrector_safeguard: f64,
     /// Iterative-refinement steps of each Newton step against the unfactorised reduced
     /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
     pub refinement_steps: usize,
@@ -163,6 +176,9 @@ impl Settings {
         if !(self.delta_w_min >= 0.0 && pos(self.delta_w_first) && self.delta_w_max > self.delta_w_first) {
             return Err("regularisation: need 0 <= delta_w_min, 0 < delta_w_first < delta_w_max");
         }
+        if !(self.corrector_safeguard >= 0.0 && self.corrector_safeguard <= 1.0) {
+            return Err("corrector_safeguard must be in [0, 1]");
+        }
         if !frac(self.bound_push) {
             return Err("bound_push must be in (0, 1)");
         }
@@ -180,6 +196,7 @@ impl Default for Settings {
             tol_primal: 1e-8,
             acceptable_tol: 1e-6,
             acceptable_iter: 10,
+            acceptable_stall_iter: 0,
             max_iter: 200,
             time_limit: f64::INFINITY,
             mu_init: 0.1,
@@ -202,6 +219,7 @@ impl Default for Settings {
             infeasible_stall_iter: 8,
             stall_iter: 0,
             second_order_correction: true,
+            corrector_safeguard: 0.3,
             refinement_steps: 1,
             slack_floor: 0.0,
             mu_primal_floor: 0.0,
@@ -221,6 +239,16 @@ mod tests {
         assert!(Settings { slack_floor: 1e-10, ..Settings::default() }.validate().is_ok());
         for bad in [-1e-12, f64::NAN, f64::INFINITY] {
             assert_eq!(Settings { slack_floor: bad, ..Settings::default() }.validate(), Err("slack_floor must be non-negative and finite"));
+        }
+    }
+
+    #[test]
+    fn corrector_safeguard_is_a_fraction() {
+        for ok in [0.0, 0.3, 1.0] {
+            assert!(Settings { corrector_safeguard: ok, ..Settings::default() }.validate().is_ok());
+        }
+        for bad in [-0.1, 1.5, f64::NAN] {
+            assert_eq!(Settings { corrector_safeguard: bad, ..Settings::default() }.validate(), Err("corrector_safeguard must be in [0, 1]"));
         }
     }
 }

@@ -190,6 +190,10 @@ impl Planner {
         // predictor-corrector's every step it would keep warm starts' barrier high (the
         // bench's warm N = 3 solve: 3 -> 5 iterations), so it bounds only the monotone rule's
         // decrease and its start after short steps.
+        // At the acceptable level two full steps that do not halve the KKT error end the solve
+        // (`acceptable_stall_iter`): at N = 50 the dual residual's round-off floor (1e-8) sits
+        // above `tol`, and a warm solve took 16 iterations instead of 10 waiting for
+        // `acceptable_iter` (tests/planner.rs).
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
@@ -198,6 +202,7 @@ impl Planner {
             polish: false,
             slack_floor: 1e-10,
             mu_primal_floor: 0.1,
+            acceptable_stall_iter: 2,
             ..Settings::default()
         }
     }
