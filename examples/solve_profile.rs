@@ -10,7 +10,7 @@
 //! `KEEP_ALL=1`: every obstacle's rows on every stage; `SLACK_FLOOR=..`: `slack_floor`,
 //! `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
 //! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`, `ACC_STALL=..`:
-//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`; `DUMP=1`: the solution;
+//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`: `refine_mu_max`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
@@ -77,6 +77,7 @@ fn main() {
     knob("ACC_ITER", &mut settings.acceptable_iter);
     knob("ACC_STALL", &mut settings.acceptable_stall_iter);
     knob("SAFEGUARD", &mut settings.corrector_safeguard);
+    knob("REFINE_MU", &mut settings.refine_mu_max);
     if std::env::var("NOPOLISH").is_ok() {
         settings.polish = false;
     }

@@ -488,3 +488,27 @@ fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
         }
     }
 }
+
+/// The planner refines Newton steps only once `mu <= 1e-4` (`Settings::refine_mu_max`): on the
+/// bench's solves that changes no iteration count and no optimum (and saves the residual test of
+/// the early steps, 4.6 % of a cold N = 3 solve's instructions).
+#[test]
+fn refining_only_late_steps_keeps_the_bench_solves() {
+    let always = Settings { refine_mu_max: f64::INFINITY, ..Planner::default_settings() };
+    for n in [3, 10, 50] {
+        let (mut p, mut every, m, x, stance) = bench_cold_with(n, true, always.clone());
+        let (_, mut late, ..) = bench_cold(n, true);
+        for warm in [false, true] {
+            if warm {
+                let mut xq = x;
+                for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
+                    *v += d;
+                }
+                p.set(&xq, stance, m.goal, &m.obstacles);
+            }
+            let (a, b) = if warm { (every.solve_warm(&p), late.solve_warm(&p)) } else { (every.solve(&p), late.solve(&p)) };
+            assert_eq!((a.status, a.iterations), (b.status, b.iterations), "N = {n}, warm {warm}: {a:?} {b:?}");
+            assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "N = {n}, warm {warm}: {a:?} {b:?}");
+        }
+    }
+}

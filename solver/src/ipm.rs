@@ -9,7 +9,7 @@ use crate::fold::{copy_by_rows, fold_hessian, rows_times, rows_transposed_times}
 use crate::info::{Info, Status};
 use crate::problem::StageProblem;
 use crate::riccati;
-use crate::settings::{LineSearch, MuStrategy};
+use crate::settings::{LineSearch, MuStrategy, Settings};
 use crate::shape::{with_shape, with_width, Shape};
 use crate::solver::Solver;
 use crate::workspace::Stage;
@@ -476,12 +476,10 @@ impl Solver {
         }
     }
 
-    /// The Newton step's refinement (`refinement_steps`) and its row steps with their longest
-    /// lengths ([`recover_row_steps`]).
+    /// The Newton step's refinement (`refinement_steps`, once `mu <= refine_mu_max`) and its
+    /// row steps with their longest lengths ([`recover_row_steps`]).
     fn refined_row_steps(&mut self, mu: f64, tau: f64) -> Option<(f64, f64)> {
-        for _ in 0..self.settings.refinement_steps {
-            riccati::refine(&mut self.ws.stages);
-        }
+        refine_step(&mut self.ws.stages, &self.settings, mu);
         recover_row_steps(&mut self.ws.stages, mu, tau)
     }
 
@@ -539,9 +537,7 @@ impl Solver {
         }
         build_rhs(stages);
         riccati::solve(stages);
-        for _ in 0..self.settings.refinement_steps {
-            riccati::refine(stages);
-        }
+        refine_step(stages, &self.settings, mu);
         let lengths = recover_row_steps(stages, mu, tau);
         if lengths.is_none() {
             exchange_step(stages);
@@ -580,9 +576,7 @@ impl Solver {
             ok = riccati::factor(stages).is_ok();
             if ok {
                 riccati::solve(stages);
-                for _ in 0..self.settings.refinement_steps {
-                    riccati::refine(stages);
-                }
+                refine_step(stages, &self.settings, 0.0);
                 ok = recover_row_steps(stages, 0.0, 1.0).is_some();
             }
             if !ok {
@@ -731,6 +725,16 @@ fn init_row(r: &mut crate::workspace::Rows, i: usize, push: f64, mu: f64) {
         r.zeta[i] = 0.0;
     }
     r.lam[i] = mu / r.s[i];
+}
+
+/// Iterative refinement of the Newton step (`refinement_steps`) once the barrier parameter is at
+/// most `refine_mu_max`.
+fn refine_step(stages: &mut [Stage], set: &Settings, mu: f64) {
+    if mu <= set.refine_mu_max {
+        for _ in 0..set.refinement_steps {
+            riccati::refine(stages);
+        }
+    }
 }
 
 /// Cost, dynamics and rows at the current point; `false` when any is not finite.

@@ -118,6 +118,14 @@ pub struct Settings {
     /// Iterative-refinement steps of each Newton step against the unfactorised reduced
     /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
     pub refinement_steps: usize,
+    /// Refinement only once the barrier parameter is at most this: before, the steps are cut by
+    /// the line search and the boundary, and a residual of 1e-12 of the right-hand side is far
+    /// finer than the iterate's own error, while the residual test alone costs about one
+    /// back-substitution. Default `f64::INFINITY` (every step; the LIP-MPC planner's 1e-4: 4.6 %
+    /// of a cold N = 3 solve's instructions, 5.4 % of a warm N = 50 one's, the same iterations;
+    /// with 1e-6 two of eleven N = 20 straight walks took 22 iterations instead of 17; the DD-MPC
+    /// baseline's monotone solves took 4 % more iterations with 1e-4).
+    pub refine_mu_max: f64,
     /// Smallest slack the row weights `sigma = lam / s` of the reduced system see (`s` below it
     /// counts as `slack_floor`). Near the end of a solve the active rows' weights reach
     /// `lam^2 / mu`; several of them on one stage, more than its controls can move
@@ -176,6 +184,9 @@ impl Settings {
         if !(self.delta_w_min >= 0.0 && pos(self.delta_w_first) && self.delta_w_max > self.delta_w_first) {
             return Err("regularisation: need 0 <= delta_w_min, 0 < delta_w_first < delta_w_max");
         }
+        if !(self.refine_mu_max >= 0.0) {
+            return Err("refine_mu_max must be non-negative (infinite: refine every step)");
+        }
         if !(self.corrector_safeguard >= 0.0 && self.corrector_safeguard <= 1.0) {
             return Err("corrector_safeguard must be in [0, 1]");
         }
@@ -221,6 +232,7 @@ impl Default for Settings {
             second_order_correction: true,
             corrector_safeguard: 0.3,
             refinement_steps: 1,
+            refine_mu_max: f64::INFINITY,
             slack_floor: 0.0,
             mu_primal_floor: 0.0,
             polish: true,
@@ -239,6 +251,16 @@ mod tests {
         assert!(Settings { slack_floor: 1e-10, ..Settings::default() }.validate().is_ok());
         for bad in [-1e-12, f64::NAN, f64::INFINITY] {
             assert_eq!(Settings { slack_floor: bad, ..Settings::default() }.validate(), Err("slack_floor must be non-negative and finite"));
+        }
+    }
+
+    #[test]
+    fn refine_mu_max_is_non_negative() {
+        for ok in [0.0, 1e-6, f64::INFINITY] {
+            assert!(Settings { refine_mu_max: ok, ..Settings::default() }.validate().is_ok());
+        }
+        for bad in [-1e-6, f64::NAN] {
+            assert!(Settings { refine_mu_max: bad, ..Settings::default() }.validate().is_err());
         }
     }
 

@@ -291,7 +291,8 @@ impl StageProblem for FuzzProblem {
 /// Solver settings varied by the bytes: iteration limit (small), line search, barrier rule,
 /// elastic fallback, second-order correction, elastic start, progress test, slack floor, the
 /// barrier's floor at a fraction of the infeasibility (the iteration byte's high bit), the
-/// round-off stop at the acceptable level (its next bit).
+/// round-off stop at the acceptable level (its next bit), refinement only at small barrier
+/// parameters (the next).
 fn settings(b: &mut Bytes) -> Settings {
     let flags = b.byte();
     let iterations = b.byte();
@@ -299,6 +300,7 @@ fn settings(b: &mut Bytes) -> Settings {
         max_iter: 1 + (iterations % 60) as usize,
         mu_primal_floor: if iterations >= 128 { 0.1 } else { 0.0 },
         acceptable_stall_iter: if iterations & 64 != 0 { 2 } else { 0 },
+        refine_mu_max: if iterations & 32 != 0 { 1e-4 } else { f64::INFINITY },
         line_search: if flags & 1 == 0 { LineSearch::Filter } else { LineSearch::Merit },
         mu_strategy: match (flags & 2 == 0, flags & 64 == 0) {
             (true, _) => MuStrategy::Monotone,

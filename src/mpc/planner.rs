@@ -193,7 +193,8 @@ impl Planner {
         // At the acceptable level two full steps that do not halve the KKT error end the solve
         // (`acceptable_stall_iter`): at N = 50 the dual residual's round-off floor (1e-8) sits
         // above `tol`, and a warm solve took 16 iterations instead of 10 waiting for
-        // `acceptable_iter` (tests/planner.rs).
+        // `acceptable_iter` (tests/planner.rs). Newton steps are refined once `mu <= 1e-4`
+        // (`refine_mu_max`): the same iterations, 4.6 % fewer instructions at N = 3 (cold).
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
@@ -203,6 +204,7 @@ impl Planner {
             slack_floor: 1e-10,
             mu_primal_floor: 0.1,
             acceptable_stall_iter: 2,
+            refine_mu_max: 1e-4,
             ..Settings::default()
         }
     }
