@@ -223,11 +223,7 @@ fn a_long_straight_walk_converges() {
             assert_eq!(cold.status, Status::Optimal, "N = {n}, start {case}, cold: {} iterations", cold.iterations);
             assert!(cold.iterations <= cold_max && !cold.elastic, "N = {n}, start {case}, cold: {cold:?}");
             // warm, from the solution, at a start moved by a centimetre
-            let mut xq = xc;
-            for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
-                *v += d;
-            }
-            p.set(&xq, stance, m.goal, &[]);
+            p.set(&moved_by_a_centimetre(xc), stance, m.goal, &[]);
             let warm = s.solve_warm(&p);
             assert_eq!(warm.status, Status::Optimal, "N = {n}, start {case}, warm: {} iterations", warm.iterations);
             assert!(warm.iterations <= warm_max && !warm.elastic, "N = {n}, start {case}, warm: {warm:?}");
@@ -431,6 +427,26 @@ fn bench_cold_with(n: usize, obstacles: bool, settings: Settings) -> (MpcProblem
     (p, s2, m, x, stance)
 }
 
+/// `x` moved by about a centimetre (the bench's warm-start partner of a start).
+fn moved_by_a_centimetre(x: [f64; 5]) -> [f64; 5] {
+    let mut xq = x;
+    for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
+        *v += d;
+    }
+    xq
+}
+
+/// The bench's cold solve at horizon `n` with the map's obstacles, then the warm one at the start
+/// [`moved_by_a_centimetre`], each with `settings` and with the planner's: `[cold, warm]`, each
+/// `(with settings, with the planner's)`.
+fn bench_cold_then_warm(n: usize, settings: Settings) -> [(stageipm::Info, stageipm::Info); 2] {
+    let (mut p, mut a, m, x, stance) = bench_cold_with(n, true, settings);
+    let (_, mut b, ..) = bench_cold(n, true);
+    let cold = (a.solve(&p), b.solve(&p));
+    p.set(&moved_by_a_centimetre(x), stance, m.goal, &m.obstacles);
+    [cold, (a.solve_warm(&p), b.solve_warm(&p))]
+}
+
 /// Mehrotra's second-order correction can cut a long affine step short far from the central
 /// path (the bench's straight walk at N = 5, third iteration: affine step 0.84, corrected 0.04).
 /// The safeguard (`Settings::corrector_safeguard`) then takes the centred step without the
@@ -460,23 +476,12 @@ fn the_corrector_safeguard_keeps_cold_steps_long() {
 fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
     let patient = Settings { acceptable_stall_iter: 0, ..Planner::default_settings() };
     for (n, cut) in [(3, false), (50, true)] {
-        let (mut p, mut slow, m, x, stance) = bench_cold_with(n, true, patient.clone());
-        let (_, mut quick, ..) = bench_cold(n, true);
-        let mut runs = Vec::new();
-        for warm in [false, true] {
-            if warm {
-                let mut xq = x;
-                for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
-                    *v += d;
-                }
-                p.set(&xq, stance, m.goal, &m.obstacles);
-            }
-            let (a, b) = if warm { (slow.solve_warm(&p), quick.solve_warm(&p)) } else { (slow.solve(&p), quick.solve(&p)) };
+        let runs = bench_cold_then_warm(n, patient.clone());
+        for (&(a, b), warm) in runs.iter().zip([false, true]) {
             eprintln!("N = {n}, warm {warm}: {} ({:?}) -> {} ({:?}) iterations", a.iterations, a.status, b.iterations, b.status);
             assert!(matches!(b.status, Status::Optimal | Status::Acceptable), "N = {n}, warm {warm}: {b:?}");
             assert!(b.dual_infeasibility <= 1e-6 && b.complementarity <= 1e-6 && b.primal_infeasibility <= 1e-8, "{b:?}");
             assert!((a.objective - b.objective).abs() <= 1e-8 * a.objective.abs(), "N = {n}, warm {warm}: {a:?} {b:?}");
-            runs.push((a, b));
         }
         for (a, b) in &runs {
             if cut {
@@ -496,17 +501,7 @@ fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
 fn refining_only_late_steps_keeps_the_bench_solves() {
     let always = Settings { refine_mu_max: f64::INFINITY, ..Planner::default_settings() };
     for n in [3, 10, 50] {
-        let (mut p, mut every, m, x, stance) = bench_cold_with(n, true, always.clone());
-        let (_, mut late, ..) = bench_cold(n, true);
-        for warm in [false, true] {
-            if warm {
-                let mut xq = x;
-                for (v, d) in xq.iter_mut().zip([0.01, 0.005, -0.01, 0.005, 0.01]) {
-                    *v += d;
-                }
-                p.set(&xq, stance, m.goal, &m.obstacles);
-            }
-            let (a, b) = if warm { (every.solve_warm(&p), late.solve_warm(&p)) } else { (every.solve(&p), late.solve(&p)) };
+        for ((a, b), warm) in bench_cold_then_warm(n, always.clone()).into_iter().zip([false, true]) {
             assert_eq!((a.status, a.iterations), (b.status, b.iterations), "N = {n}, warm {warm}: {a:?} {b:?}");
             assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "N = {n}, warm {warm}: {a:?} {b:?}");
         }
