@@ -14,7 +14,9 @@
 //!
 //! Warm: the solver alternates between the problem at `x_0` and at a slightly perturbed
 //! `x_0` (as the next planning cycle would see it), each warm solve starting from the other
-//! one's solution. Shifted (LIP cases): solved at `x_0`, [`Solver::shift`]ed one stage, then
+//! one's solution; IPOPT the same way (`warm_start_init_point yes` from the other solve's
+//! primal-dual point, each row's multiplier from the row with its id, `mu_init` our
+//! `mu_init_warm`). Shifted (LIP cases): solved at `x_0`, [`Solver::shift`]ed one stage, then
 //! warm on the next step's problem (`x_0` moved by the solution's first step, the other stance
 //! foot), as the receding horizon does at every touchdown; each timed run starts from a copy
 //! of the shifted solver. Shifted, paced: the same with the new last step `pace`'s
@@ -49,6 +51,10 @@ struct Row {
     ours_cold_us: f64,
     ours_warm_us: f64,
     ipopt_us: f64,
+    /// IPOPT warm-started as ours (the other problem's solution and multipliers,
+    /// `warm_start_init_point yes`, `mu_init` our `mu_init_warm`): median µs, iterations (the
+    /// larger of the two directions) and how those solves ended
+    ipopt_warm: (f64, usize, String),
     ours_cold_iter: usize,
     ours_warm_iter: usize,
     ipopt_iter: usize,
@@ -147,7 +153,7 @@ fn run_case<P: StageProblem>(
     summary: Option<&mut Vec<Row>>,
 ) {
     let n = guess.len();
-    let tol = settings.tol;
+    let (tol, mu_init_warm) = (settings.tol, settings.mu_init_warm);
     let mut ours = Solver::new(pa, settings).expect("solver fits the problem");
     let cold = |s: &mut Solver| {
         for (k, u) in guess.iter().enumerate() {
@@ -156,6 +162,8 @@ fn run_case<P: StageProblem>(
         s.solve(pa)
     };
     let mut ipopt = IpoptSolver::new(pa, &ipopt_options(tol)).expect("IPOPT problem");
+    let warm_options = IpoptOptions { warm_start: true, mu_init: Some(mu_init_warm), ..ipopt_options(tol) };
+    let mut ipopt_w = IpoptSolver::new(pa, &warm_options).expect("IPOPT problem");
     // shifted: solved at `pa`, shifted one stage, then warm on the next step's problem; paced:
     // the same shifted solver with its last step padded
     let shifted_solver = next.map(|_| {
@@ -182,6 +190,14 @@ fn run_case<P: StageProblem>(
     let info_warm_b = ours.solve_warm(pb);
     let info_warm_a = ours.solve_warm(pa);
     let ip = ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
+    // IPOPT's warm solves alternate as ours do, each from the other problem's solution
+    ipopt_w.solve(pa, Some(guess), None).expect("IPOPT solve");
+    let ip_warm_b = ipopt_w.solve(pb, None, None).expect("IPOPT solve");
+    let ip_warm_a = ipopt_w.solve(pa, None, None).expect("IPOPT solve");
+    eprintln!(
+        "{case}: IPOPT warm {} / {} it {:?} / {:?} obj {:.9} / {:.9}",
+        ip_warm_b.iterations, ip_warm_a.iterations, ip_warm_b.status, ip_warm_a.status, ip_warm_b.objective, ip_warm_a.objective
+    );
     eprintln!(
         "{case}: ours cold {} it {} obj {:.9}, warm {} / {} it {} / {}; IPOPT {} it {:?} obj {:.9}",
         info_cold.iterations,
@@ -221,6 +237,12 @@ fn run_case<P: StageProblem>(
     group.bench_function(BenchmarkId::new("ipopt", "cold"), |b| {
         b.iter(|| ipopt.solve(pa, Some(guess), None).expect("IPOPT solve"))
     });
+    let mut flip_ipopt = false;
+    let mut warm_ipopt = |s: &mut IpoptSolver| {
+        flip_ipopt = !flip_ipopt;
+        s.solve(if flip_ipopt { pb } else { pa }, None, None).expect("IPOPT solve")
+    };
+    group.bench_function(BenchmarkId::new("ipopt", "warm"), |b| b.iter(|| warm_ipopt(&mut ipopt_w)));
     group.finish();
 
     if let Some(rows) = summary {
@@ -242,17 +264,26 @@ fn run_case<P: StageProblem>(
         let (ipopt_us, runs_i) = median_us(|| {
             ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
         });
+        let (ipopt_warm_us, runs_iw) = median_us(|| {
+            warm_ipopt(&mut ipopt_w);
+        });
+        let warm_status = if ip_warm_a.status == ip_warm_b.status {
+            format!("{:?}", ip_warm_a.status)
+        } else {
+            format!("{:?} / {:?}", ip_warm_b.status, ip_warm_a.status)
+        };
         rows.push(Row {
             case: case.to_string(),
             ours_cold_us: cold_us,
             ours_warm_us: warm_us,
             ipopt_us,
+            ipopt_warm: (ipopt_warm_us, ip_warm_b.iterations.max(ip_warm_a.iterations), warm_status),
             ours_cold_iter: info_cold.iterations,
             ours_warm_iter: info_warm_b.iterations.max(info_warm_a.iterations),
             ipopt_iter: ip.iterations,
             ours_cold_status: info_cold.status.as_str(),
             ipopt_status: format!("{:?}", ip.status),
-            runs: runs_c.min(runs_w).min(runs_i),
+            runs: runs_c.min(runs_w).min(runs_i).min(runs_iw),
             stages: n + 1,
             rows: (0..=n).fold((0, 0), |(a, b), k| (a + pa.dims(k).ng, b + pa.max_dims(k).ng)),
             ours_shift,
@@ -319,23 +350,26 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT µs | IPOPT / ours cold | IPOPT / ours warm | iterations ours cold / warm / IPOPT | cold status ours / IPOPT | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | rows (of all) | runs (min) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|\n");
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT cold µs | IPOPT warm µs | IPOPT / ours cold | IPOPT / ours warm (both warm) | iterations ours cold / warm, IPOPT cold / warm | status ours cold / IPOPT cold / IPOPT warm | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | rows (of all) | runs (min) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {} / {} | {} / {} | {} | {} | {:.2} | {} ({}) | {} |",
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {}, {} / {} | {} / {} / {} | {} | {} | {:.2} | {} ({}) | {} |",
             r.case,
             r.ours_cold_us,
             r.ours_warm_us,
             r.ipopt_us,
+            r.ipopt_warm.0,
             r.ipopt_us / r.ours_cold_us,
-            r.ipopt_us / r.ours_warm_us,
+            r.ipopt_warm.0 / r.ours_warm_us,
             r.ours_cold_iter,
             r.ours_warm_iter,
             r.ipopt_iter,
+            r.ipopt_warm.1,
             r.ours_cold_status,
             r.ipopt_status,
+            r.ipopt_warm.2,
             r.ours_shift.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_shift_paced.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,

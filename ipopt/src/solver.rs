@@ -49,11 +49,59 @@ pub struct IpoptResult {
 }
 
 /// The primal-dual point of the previous solve, for warm starts.
+#[derive(Clone)]
 struct Previous {
     v: Vec<f64>,
     mult_g: Vec<f64>,
     zl: Vec<f64>,
     zu: Vec<f64>,
+    /// its layout and row ids ([`StageProblem::row_id`]): a warm start after the row set
+    /// changed gives each row the multiplier of the stored row with its id, as `stageipm` does
+    layout: Layout,
+    ids: Vec<Vec<u64>>,
+}
+
+impl Previous {
+    /// This point in layout `l` with row ids `ids`: states, controls, their bound multipliers
+    /// and the dynamics multipliers as stored; each stage row's multiplier (and a soft row's
+    /// elastic variable with its bound multipliers) from the stored row of that stage with the
+    /// same id, zero for a new row. `None` when the states' or controls' shapes differ.
+    fn carried_to(&self, l: &Layout, ids: &[Vec<u64>]) -> Option<Previous> {
+        let p = &self.layout;
+        let same_stages = p.horizon == l.horizon && p.dims.iter().zip(&l.dims).all(|(a, b)| a.nx == b.nx && a.nu == b.nu);
+        if !same_stages {
+            return None;
+        }
+        if p == l && self.ids == ids {
+            return Some(self.clone());
+        }
+        // states and controls come first in both layouts, then the elastic variables; the
+        // dynamics rows come first among the constraints
+        let n_xu = l.u_off[l.horizon] + l.dims[l.horizon].nu;
+        let mut v = vec![0.0; l.n_vars];
+        let (mut zl, mut zu) = (vec![0.0; l.n_vars], vec![0.0; l.n_vars]);
+        v[..n_xu].copy_from_slice(&self.v[..n_xu]);
+        zl[..n_xu].copy_from_slice(&self.zl[..n_xu]);
+        zu[..n_xu].copy_from_slice(&self.zu[..n_xu]);
+        let mut mult_g = vec![0.0; l.n_cons];
+        let n_dyn = l.g_row[0];
+        mult_g[..n_dyn].copy_from_slice(&self.mult_g[..n_dyn]);
+        for k in 0..=l.horizon {
+            for (i, id) in ids[k].iter().enumerate() {
+                let Some(j) = self.ids[k].iter().position(|old| old == id) else { continue };
+                mult_g[l.g_row[k] + i] = self.mult_g[p.g_row[k] + j];
+                if let (Some(new), Some(old)) = (l.soft[k][i], p.soft[k][j]) {
+                    (v[new.var], zl[new.var], zu[new.var]) = (self.v[old.var], self.zl[old.var], self.zu[old.var]);
+                }
+            }
+        }
+        Some(Previous { v, mult_g, zl, zu, layout: l.clone(), ids: ids.to_vec() })
+    }
+}
+
+/// Every stage's row ids.
+fn row_ids(p: &dyn StageProblem, l: &Layout) -> Vec<Vec<u64>> {
+    (0..=l.horizon).map(|k| (0..l.dims[k].ng).map(|i| p.row_id(k, i)).collect()).collect()
 }
 
 /// Owns the C handle.
@@ -115,8 +163,9 @@ impl IpoptSolver {
     /// Solves `problem`. Start: `start_u` (N controls) and `start_x` (N+1 states, `x_0`
     /// entry ignored) when given; missing controls are 0 (projected into their bounds),
     /// missing states are rolled out through the dynamics from `x_0`. With
-    /// `warm_start` and a previous solve of the same shape, the multipliers (and, when
-    /// neither start is given, the primal point) of that solve are used.
+    /// `warm_start` and a previous solve with the same states and controls, the multipliers
+    /// (and, when neither start is given, the primal point) of that solve are used, each row's
+    /// from the stored row with the same [`StageProblem::row_id`] (zero for a new row).
     pub fn solve<P: StageProblem>(
         &mut self,
         problem: &P,
@@ -126,13 +175,15 @@ impl IpoptSolver {
         self.refresh(problem)?;
         let l = &self.layout;
         let x0 = initial_state(problem, l)?;
-        let warm = if self.opts.warm_start { self.prev.as_ref() } else { None };
-        let mut v = match (warm, start_u, start_x) {
+        let ids = row_ids(problem, l);
+        let warm = if self.opts.warm_start { self.prev.as_ref().and_then(|p| p.carried_to(l, &ids)) } else { None };
+        let mut v = match (&warm, start_u, start_x) {
             (Some(p), None, None) => p.v.clone(),
             _ => start_point(problem, l, &self.xl, &self.xu, &x0, start_u, start_x)?,
         };
+        let warm_start = warm.is_some();
         let (mut mult_g, mut zl, mut zu) = match warm {
-            Some(p) => (p.mult_g.clone(), p.zl.clone(), p.zu.clone()),
+            Some(p) => (p.mult_g, p.zl, p.zu),
             None => (vec![0.0; l.n_cons], vec![0.0; l.n_vars], vec![0.0; l.n_vars]),
         };
         let handle = match &self.handle {
@@ -142,7 +193,7 @@ impl IpoptSolver {
                 self.handle.as_ref().map(|h| h.0).unwrap_or(ptr::null_mut())
             }
         };
-        set_str(handle, "warm_start_init_point", if warm.is_some() { "yes" } else { "no" })?;
+        set_str(handle, "warm_start_init_point", if warm_start { "yes" } else { "no" })?;
 
         let mut g = vec![0.0; l.n_cons];
         let mut obj = 0.0;
@@ -178,7 +229,7 @@ impl IpoptSolver {
             return Err(msg);
         }
         let r = extract(l, &x0, &v, &mult_g, &zl, &zu, IpoptStatus::from_code(code), obj, iterations, solve_time);
-        self.prev = Some(Previous { v, mult_g, zl, zu });
+        self.prev = Some(Previous { v, mult_g, zl, zu, layout: l.clone(), ids });
         Ok(r)
     }
 
@@ -187,9 +238,7 @@ impl IpoptSolver {
         let layout = Layout::new(problem)?;
         let (xl, xu) = read_bounds(problem, &layout)?;
         if layout != self.layout || xl != self.xl || xu != self.xu {
-            if layout.n_vars != self.layout.n_vars || layout.n_cons != self.layout.n_cons {
-                self.prev = None;
-            }
+            // (a stored point keeps its own layout: `Previous::carried_to` maps it)
             self.scratch = Scratch::new(&layout);
             self.layout = layout;
             self.xl = xl;

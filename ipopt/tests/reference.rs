@@ -173,6 +173,78 @@ fn warm_start_from_the_previous_solve() {
     assert!(warm.iterations < first.iterations, "warm {} vs first {}", warm.iterations, first.iterations);
 }
 
+/// [`DiskAvoid`] without stage `drop`'s row (inactive there), so that every later stage's row
+/// sits one constraint earlier in IPOPT's vector.
+struct Thinned {
+    base: DiskAvoid,
+    drop: usize,
+}
+
+impl StageProblem for Thinned {
+    fn horizon(&self) -> usize {
+        self.base.horizon()
+    }
+    fn dims(&self, k: usize) -> StageDims {
+        StageDims { ng: if k == self.drop { 0 } else { 1 }, ..self.base.dims(k) }
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        self.base.initial_state(x0)
+    }
+    fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
+        self.base.cost(k, x, u)
+    }
+    fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
+        self.base.cost_gradient(k, x, u, grad)
+    }
+    fn dynamics(&self, k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
+        self.base.dynamics(k, x, u, next)
+    }
+    fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+        self.base.dynamics_jacobian(k, x, u, jac)
+    }
+    fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
+        if k != self.drop {
+            self.base.constraints(k, x, u, g)
+        }
+    }
+    fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+        if k != self.drop {
+            self.base.constraints_jacobian(k, x, u, jac)
+        }
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn lagrangian_hessian(&self, k: usize, x: &[f64], u: &[f64], sigma: f64, pi_next: &[f64], lambda: &[f64], hess: &mut [f64]) {
+        let lambda = if k == self.drop { &[0.0][..] } else { lambda };
+        self.base.lagrangian_hessian(k, x, u, sigma, pi_next, lambda, hess)
+    }
+    fn bounds(&self, k: usize, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
+        self.base.bounds(k, xlb, xub, ulb, uub)
+    }
+}
+
+/// A warm start after the row set changed: each row gets the multiplier of the stored row with
+/// its id (here the stage's only row, id 0), not of the row at its old position in IPOPT's
+/// vector. With stage 1's row gone (inactive: the start is 3 m from the disk) the warm start
+/// from the full problem's solution needs fewer iterations than a cold start of the thinned
+/// problem, and reaches its solution. (Before, a changed constraint count meant a cold start.)
+#[test]
+fn warm_start_carries_multipliers_by_row_id_when_rows_change() {
+    let thin = Thinned { base: DiskAvoid::example(), drop: 1 };
+    let cold = solve(&thin, None, None, &opts()).unwrap();
+    let mut s = IpoptSolver::new(&thin.base, &IpoptOptions { warm_start: true, mu_init: Some(1e-6), ..opts() }).unwrap();
+    let full = s.solve(&thin.base, None, None).unwrap();
+    assert!(full.lambda[1][0] < 1e-6, "stage 1's row must be inactive: {}", full.lambda[1][0]);
+    let warm = s.solve(&thin, None, None).unwrap();
+    assert!(cold.status.is_success() && warm.status.is_success());
+    for k in 0..thin.base.n {
+        for i in 0..2 {
+            assert!((warm.u[k][i] - cold.u[k][i]).abs() < 1e-6, "u[{k}][{i}]");
+        }
+    }
+    assert!(warm.iterations < cold.iterations, "warm {} vs cold {}", warm.iterations, cold.iterations);
+    assert!(warm.lambda[1].is_empty() && (warm.lambda[5][0] - full.lambda[5][0]).abs() <= 1e-3 * full.lambda[5][0].abs().max(1.0));
+}
+
 #[test]
 fn bad_input_is_an_error_naming_the_field() {
     let p = Lqr::example();
