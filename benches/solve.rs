@@ -23,8 +23,8 @@
 //! walking-on step instead of the last control repeated (the LIP-MPC planner's `pace_shift`),
 //! the last state its successor. Iterations and statuses go to stderr once per case. Besides criterion's
 //! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
-//! `target/bench-summary.md`, with both solvers' iterations and how their cold solves ended (a
-//! failed solve's time is not a solve time). Run: `cargo bench --bench solve` (about 6 min for the 21 cases).
+//! `target/bench-summary.md`, with both solvers' iterations and how their cold solves (and IPOPT's warm ones) ended (a
+//! failed solve's time is not a solve time). Run: `cargo bench --bench solve` (about 7 min for the 21 cases).
 
 use criterion::{BenchmarkId, Criterion};
 use lipmpc::lip::{Lip, Stance, NX};
