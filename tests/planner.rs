@@ -417,14 +417,15 @@ fn a_paced_shifted_start_needs_fewer_iterations() {
     assert!(paced.iterations < repeated.iterations, "paced {paced:?}, repeated {repeated:?}");
 }
 
-/// `bench_cold` with `settings` instead of the planner's.
-fn bench_cold_with(n: usize, obstacles: bool, settings: Settings) -> (MpcProblem, Solver, Scenario, [f64; 5], Stance) {
-    let (p, s, m, x, stance) = bench_cold(n, obstacles);
-    let mut s2 = Solver::new(&p, settings).unwrap();
+/// [`bench_cold`] with two solvers at the same guess: one with `settings`, one with the
+/// planner's.
+fn bench_cold_with(n: usize, obstacles: bool, settings: Settings) -> (MpcProblem, Solver, Solver, Scenario, [f64; 5], Stance) {
+    let (p, planners, m, x, stance) = bench_cold(n, obstacles);
+    let mut s = Solver::new(&p, settings).unwrap();
     for k in 0..n {
-        s2.set_u(k, s.u(k));
+        s.set_u(k, planners.u(k));
     }
-    (p, s2, m, x, stance)
+    (p, s, planners, m, x, stance)
 }
 
 /// `x` moved by about a centimetre (the bench's warm-start partner of a start).
@@ -440,8 +441,7 @@ fn moved_by_a_centimetre(x: [f64; 5]) -> [f64; 5] {
 /// [`moved_by_a_centimetre`], each with `settings` and with the planner's: `[cold, warm]`, each
 /// `(with settings, with the planner's)`.
 fn bench_cold_then_warm(n: usize, settings: Settings) -> [(stageipm::Info, stageipm::Info); 2] {
-    let (mut p, mut a, m, x, stance) = bench_cold_with(n, true, settings);
-    let (_, mut b, ..) = bench_cold(n, true);
+    let (mut p, mut a, mut b, m, x, stance) = bench_cold_with(n, true, settings);
     let cold = (a.solve(&p), b.solve(&p));
     p.set(&moved_by_a_centimetre(x), stance, m.goal, &m.obstacles);
     [cold, (a.solve_warm(&p), b.solve_warm(&p))]
@@ -456,8 +456,7 @@ fn bench_cold_then_warm(n: usize, settings: Settings) -> [(stageipm::Info, stage
 fn the_corrector_safeguard_keeps_cold_steps_long() {
     for n in [5, 20] {
         let off = Settings { corrector_safeguard: 0.0, ..Planner::default_settings() };
-        let (p, mut without, ..) = bench_cold_with(n, false, off);
-        let (_, mut with, ..) = bench_cold(n, false);
+        let (p, mut without, mut with, ..) = bench_cold_with(n, false, off);
         let (a, b) = (without.solve(&p), with.solve(&p));
         // (without the safeguard the N = 20 solve ends at the acceptable level)
         assert!(matches!(a.status, Status::Optimal | Status::Acceptable) && b.status == Status::Optimal, "N = {n}: {a:?} {b:?}");

@@ -48,54 +48,59 @@ pub struct IpoptResult {
     pub solve_time: f64,
 }
 
-/// The primal-dual point of the previous solve, for warm starts.
+/// A primal-dual point in IPOPT's vectors.
 #[derive(Clone)]
-struct Previous {
+struct Point {
     v: Vec<f64>,
     mult_g: Vec<f64>,
     zl: Vec<f64>,
     zu: Vec<f64>,
-    /// its layout and row ids ([`StageProblem::row_id`]): a warm start after the row set
-    /// changed gives each row the multiplier of the stored row with its id, as `stageipm` does
+}
+
+/// The primal-dual point of the previous solve, for warm starts, with its layout and row ids
+/// ([`StageProblem::row_id`]): a warm start after the row set changed gives each row the
+/// multiplier of the stored row with its id, as `stageipm` does.
+struct Previous {
+    point: Point,
     layout: Layout,
     ids: Vec<Vec<u64>>,
 }
 
 impl Previous {
-    /// This point in layout `l` with row ids `ids`: states, controls, their bound multipliers
-    /// and the dynamics multipliers as stored; each stage row's multiplier (and a soft row's
-    /// elastic variable with its bound multipliers) from the stored row of that stage with the
-    /// same id, zero for a new row. `None` when the states' or controls' shapes differ.
-    fn carried_to(&self, l: &Layout, ids: &[Vec<u64>]) -> Option<Previous> {
-        let p = &self.layout;
+    /// The stored point in layout `l` with row ids `ids`: states, controls, their bound
+    /// multipliers and the dynamics multipliers as stored; each stage row's multiplier (and a
+    /// soft row's elastic variable with its bound multipliers) from the stored row of that stage
+    /// with the same id, zero for a new row. `None` when the states' or controls' shapes differ.
+    fn carried_to(&self, l: &Layout, ids: &[Vec<u64>]) -> Option<Point> {
+        let (p, old) = (&self.layout, &self.point);
         let same_stages = p.horizon == l.horizon && p.dims.iter().zip(&l.dims).all(|(a, b)| a.nx == b.nx && a.nu == b.nu);
         if !same_stages {
             return None;
         }
         if p == l && self.ids == ids {
-            return Some(self.clone());
+            return Some(old.clone());
         }
         // states and controls come first in both layouts, then the elastic variables; the
         // dynamics rows come first among the constraints
         let n_xu = l.u_off[l.horizon] + l.dims[l.horizon].nu;
         let mut v = vec![0.0; l.n_vars];
         let (mut zl, mut zu) = (vec![0.0; l.n_vars], vec![0.0; l.n_vars]);
-        v[..n_xu].copy_from_slice(&self.v[..n_xu]);
-        zl[..n_xu].copy_from_slice(&self.zl[..n_xu]);
-        zu[..n_xu].copy_from_slice(&self.zu[..n_xu]);
+        v[..n_xu].copy_from_slice(&old.v[..n_xu]);
+        zl[..n_xu].copy_from_slice(&old.zl[..n_xu]);
+        zu[..n_xu].copy_from_slice(&old.zu[..n_xu]);
         let mut mult_g = vec![0.0; l.n_cons];
         let n_dyn = l.g_row[0];
-        mult_g[..n_dyn].copy_from_slice(&self.mult_g[..n_dyn]);
+        mult_g[..n_dyn].copy_from_slice(&old.mult_g[..n_dyn]);
         for k in 0..=l.horizon {
             for (i, id) in ids[k].iter().enumerate() {
-                let Some(j) = self.ids[k].iter().position(|old| old == id) else { continue };
-                mult_g[l.g_row[k] + i] = self.mult_g[p.g_row[k] + j];
-                if let (Some(new), Some(old)) = (l.soft[k][i], p.soft[k][j]) {
-                    (v[new.var], zl[new.var], zu[new.var]) = (self.v[old.var], self.zl[old.var], self.zu[old.var]);
+                let Some(j) = self.ids[k].iter().position(|o| o == id) else { continue };
+                mult_g[l.g_row[k] + i] = old.mult_g[p.g_row[k] + j];
+                if let (Some(new), Some(was)) = (l.soft[k][i], p.soft[k][j]) {
+                    (v[new.var], zl[new.var], zu[new.var]) = (old.v[was.var], old.zl[was.var], old.zu[was.var]);
                 }
             }
         }
-        Some(Previous { v, mult_g, zl, zu, layout: l.clone(), ids: ids.to_vec() })
+        Some(Point { v, mult_g, zl, zu })
     }
 }
 
@@ -177,14 +182,16 @@ impl IpoptSolver {
         let x0 = initial_state(problem, l)?;
         let ids = row_ids(problem, l);
         let warm = if self.opts.warm_start { self.prev.as_ref().and_then(|p| p.carried_to(l, &ids)) } else { None };
-        let mut v = match (&warm, start_u, start_x) {
-            (Some(p), None, None) => p.v.clone(),
-            _ => start_point(problem, l, &self.xl, &self.xu, &x0, start_u, start_x)?,
-        };
         let warm_start = warm.is_some();
-        let (mut mult_g, mut zl, mut zu) = match warm {
-            Some(p) => (p.mult_g, p.zl, p.zu),
-            None => (vec![0.0; l.n_cons], vec![0.0; l.n_vars], vec![0.0; l.n_vars]),
+        let Point { mut v, mut mult_g, mut zl, mut zu } = match warm {
+            Some(w) if start_u.is_none() && start_x.is_none() => w,
+            Some(w) => Point { v: start_point(problem, l, &self.xl, &self.xu, &x0, start_u, start_x)?, ..w },
+            None => Point {
+                v: start_point(problem, l, &self.xl, &self.xu, &x0, start_u, start_x)?,
+                mult_g: vec![0.0; l.n_cons],
+                zl: vec![0.0; l.n_vars],
+                zu: vec![0.0; l.n_vars],
+            },
         };
         let handle = match &self.handle {
             Some(h) => h.0,
@@ -229,7 +236,7 @@ impl IpoptSolver {
             return Err(msg);
         }
         let r = extract(l, &x0, &v, &mult_g, &zl, &zu, IpoptStatus::from_code(code), obj, iterations, solve_time);
-        self.prev = Some(Previous { v, mult_g, zl, zu, layout: l.clone(), ids });
+        self.prev = Some(Previous { point: Point { v, mult_g, zl, zu }, layout: l.clone(), ids });
         Ok(r)
     }
 

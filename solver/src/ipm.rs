@@ -328,9 +328,7 @@ impl Solver {
                 }
                 self.mu = mu_new;
                 // the corrector: same factorisation, new right-hand side
-                condense_rows(&mut self.ws.stages, self.mu, set.slack_floor);
-                build_rhs(&mut self.ws.stages);
-                riccati::solve(&mut self.ws.stages);
+                resolve(&mut self.ws.stages, self.mu, set.slack_floor);
             }
             let mu = self.mu;
             let tau = set.tau_min.max(1.0 - mu);
@@ -342,9 +340,7 @@ impl Solver {
             let f = set.corrector_safeguard;
             if pc && (lengths.0 < f * affine.0 || lengths.1 < f * affine.1) {
                 clear_corrections(&mut self.ws.stages);
-                condense_rows(&mut self.ws.stages, mu, set.slack_floor);
-                build_rhs(&mut self.ws.stages);
-                riccati::solve(&mut self.ws.stages);
+                resolve(&mut self.ws.stages, mu, set.slack_floor);
                 let Some(centred) = self.refined_row_steps(mu, tau) else {
                     return Outcome::Done(Status::NumericalError);
                 };
@@ -725,6 +721,15 @@ fn init_row(r: &mut crate::workspace::Rows, i: usize, push: f64, mu: f64) {
         r.zeta[i] = 0.0;
     }
     r.lam[i] = mu / r.s[i];
+}
+
+/// The Newton step for a new barrier parameter `mu` on the factorisation already made: the
+/// rows condensed again (with the stored second-order corrections), the right-hand side, the
+/// back-substitution.
+fn resolve(stages: &mut [Stage], mu: f64, slack_floor: f64) {
+    condense_rows(stages, mu, slack_floor);
+    build_rhs(stages);
+    riccati::solve(stages);
 }
 
 /// Iterative refinement of the Newton step (`refinement_steps`) once the barrier parameter is at
