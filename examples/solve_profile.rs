@@ -10,7 +10,8 @@
 //! `KEEP_ALL=1`: every obstacle's rows on every stage; `SLACK_FLOOR=..`: `slack_floor`,
 //! `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
 //! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`, `ACC_STALL=..`:
-//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`: `refine_mu_max`; `DUMP=1`: the solution;
+//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`: `refine_mu_max`, `SOC_MIN=..`:
+//! `soc_min_step`, `AT_FLOOR=true|false`: `newton_at_floor`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
@@ -78,6 +79,8 @@ fn main() {
     knob("ACC_STALL", &mut settings.acceptable_stall_iter);
     knob("SAFEGUARD", &mut settings.corrector_safeguard);
     knob("REFINE_MU", &mut settings.refine_mu_max);
+    knob("SOC_MIN", &mut settings.soc_min_step);
+    knob("AT_FLOOR", &mut settings.newton_at_floor);
     if std::env::var("NOPOLISH").is_ok() {
         settings.polish = false;
     }

@@ -506,3 +506,47 @@ fn refining_only_late_steps_keeps_the_bench_solves() {
         }
     }
 }
+
+/// The planner tries the second-order correction only of steps the boundary left at least half
+/// of (`Settings::soc_min_step`). On the bench's cold N = 50 solve from the straight guess, most
+/// corrections were of steps cut to 0.01-0.4, and nearly all of them failed: 52 corrections and
+/// 211 trial points before, 13 and 167 with the threshold, 77 -> 75 iterations. Every bench solve
+/// keeps its optimum and takes no more iterations.
+#[test]
+fn correcting_only_long_steps_keeps_the_bench_solves() {
+    let every = Settings { soc_min_step: 0.0, ..Planner::default_settings() };
+    for n in [3, 5, 10, 20, 50] {
+        for ((a, b), warm) in bench_cold_then_warm(n, every.clone()).into_iter().zip([false, true]) {
+            assert_eq!(a.status, b.status, "N = {n}, warm {warm}: {a:?} {b:?}");
+            assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "N = {n}, warm {warm}: {a:?} {b:?}");
+            assert!(b.iterations <= a.iterations, "N = {n}, warm {warm}: {a:?} {b:?}");
+            assert!(b.work.second_order_corrections <= a.work.second_order_corrections, "N = {n}, warm {warm}: {a:?} {b:?}");
+            if n == 50 && !warm {
+                assert!(2 * b.work.second_order_corrections < a.work.second_order_corrections, "{a:?} {b:?}");
+                assert!(b.work.trial_points < a.work.trial_points, "{a:?} {b:?}");
+            }
+        }
+    }
+}
+
+/// At the barrier's floor after a full step the planner takes the plain Newton step
+/// (`Settings::newton_at_floor`): one back-substitution there instead of the predictor's and the
+/// corrector's. The bench's warm N = 3 solve: 6 -> 5 back-substitutions in the same 3
+/// iterations; every bench solve keeps its optimum, and its iterations up to one (N = 50 warm:
+/// 9 iterations to the optimum with 19 back-substitutions, 10 to the acceptable level with 16).
+#[test]
+fn the_newton_step_at_the_floor_saves_back_substitutions() {
+    let predicting = Settings { newton_at_floor: false, ..Planner::default_settings() };
+    for n in [3, 5, 10, 20, 50] {
+        for ((a, b), warm) in bench_cold_then_warm(n, predicting.clone()).into_iter().zip([false, true]) {
+            assert!(matches!(b.status, Status::Optimal | Status::Acceptable), "N = {n}, warm {warm}: {b:?}");
+            assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "N = {n}, warm {warm}: {a:?} {b:?}");
+            assert!(b.iterations <= a.iterations + 1, "N = {n}, warm {warm}: {a:?} {b:?}");
+            // (the cold N = 50 solve reaches the floor on the monotone rule, where nothing changes)
+            assert!(b.work.back_substitutions <= a.work.back_substitutions, "N = {n}, warm {warm}: {a:?} {b:?}");
+            if warm || n < 50 {
+                assert!(b.work.back_substitutions < a.work.back_substitutions, "N = {n}, warm {warm}: {a:?} {b:?}");
+            }
+        }
+    }
+}

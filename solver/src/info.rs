@@ -57,6 +57,20 @@ pub struct Info {
     pub solve_time: f64,
     /// Whether the elastic fallback ran.
     pub elastic: bool,
+    /// The solve's work beyond iterations (what IPOPT's function-evaluation counts tell).
+    pub work: Work,
+}
+
+/// Counts of a solve's expensive steps, comparable between settings where wall time is noise.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Work {
+    /// Points the line search evaluated (cost, dynamics and rows), corrected ones included.
+    pub trial_points: usize,
+    /// Second-order corrections tried.
+    pub second_order_corrections: usize,
+    /// Back-substitutions of the factorised Newton system: the predictor's, the corrector's, a
+    /// safeguard's or a correction's (iterative refinement's are not counted).
+    pub back_substitutions: usize,
 }
 
 impl Default for Info {
@@ -71,6 +85,7 @@ impl Default for Info {
             mu: 0.0,
             solve_time: 0.0,
             elastic: false,
+            work: Work::default(),
         }
     }
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use crate::dense::*;
 use crate::fold::{copy_by_rows, fold_hessian, rows_times, rows_transposed_times};
-use crate::info::{Info, Status};
+use crate::info::{Info, Status, Work};
 use crate::problem::StageProblem;
 use crate::riccati;
 use crate::settings::{LineSearch, MuStrategy, Settings};
@@ -90,6 +90,7 @@ impl Solver {
     fn run<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool) -> Info {
         let start = Instant::now();
         let mut info = Info::default();
+        self.work = Work::default();
         let elastic_start = self.settings.elastic_start && self.settings.elastic_fallback;
         let outcome = self.prepare(p, warm, elastic_start).and_then(|_| {
             let mu0 = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
@@ -287,9 +288,14 @@ impl Solver {
                 return Outcome::Done(Status::NumericalError);
             }
             let pc = strategy == MuStrategy::PredictorCorrector;
+            // at the barrier's floor after a full step, Mehrotra's centring has nothing left to
+            // choose (it would pick the floor again): the plain Newton step at the floor, one
+            // back-substitution instead of the predictor's and the corrector's
+            let at_floor = pc && set.newton_at_floor && last_full && self.mu <= mu_floor;
+            let predict = pc && !at_floor;
             clear_corrections(&mut self.ws.stages);
             // the predictor: the affine-scaling direction (mu = 0)
-            condense_rows(&mut self.ws.stages, if pc { 0.0 } else { self.mu }, set.slack_floor);
+            condense_rows(&mut self.ws.stages, if predict { 0.0 } else { self.mu }, set.slack_floor);
             // inertia correction: IPOPT's delta_w schedule
             let mut delta = 0.0_f64;
             build_reduced(&mut self.ws.stages, delta);
@@ -315,9 +321,10 @@ impl Solver {
                 delta_last = delta;
             }
             riccati::solve(&mut self.ws.stages);
+            self.work.back_substitutions += 1;
             // the affine step's longest lengths (`tau = 1`), which set the centring
             let mut affine = (0.0, 0.0);
-            if pc {
+            if predict {
                 let Some(lengths) = recover_row_steps(&mut self.ws.stages, 0.0, 1.0) else {
                     return Outcome::Done(Status::NumericalError);
                 };
@@ -329,6 +336,7 @@ impl Solver {
                 self.mu = mu_new;
                 // the corrector: same factorisation, new right-hand side
                 resolve(&mut self.ws.stages, self.mu, set.slack_floor);
+                self.work.back_substitutions += 1;
             }
             let mu = self.mu;
             let tau = set.tau_min.max(1.0 - mu);
@@ -338,9 +346,10 @@ impl Solver {
             // the corrector's safeguard: a second-order term that cuts the affine step short is
             // dropped (the centred Newton step with the same mu)
             let f = set.corrector_safeguard;
-            if pc && (lengths.0 < f * affine.0 || lengths.1 < f * affine.1) {
+            if predict && (lengths.0 < f * affine.0 || lengths.1 < f * affine.1) {
                 clear_corrections(&mut self.ws.stages);
                 resolve(&mut self.ws.stages, mu, set.slack_floor);
+                self.work.back_substitutions += 1;
                 let Some(centred) = self.refined_row_steps(mu, tau) else {
                     return Outcome::Done(Status::NumericalError);
                 };
@@ -385,6 +394,7 @@ impl Solver {
             let mut soc_tried = !set.second_order_correction;
             let mut trial = (parts0, theta0);
             let accepted = loop {
+                self.work.trial_points += 1;
                 let theta = if let Some(point) = trial_point(p, &mut self.ws.stages, alpha) {
                     trial = point;
                     if self.acceptable_trial(&reference, alpha, trial.1, trial.0.phi(mu)) {
@@ -399,9 +409,14 @@ impl Solver {
                 // and test the corrected point. IPOPT tries this only when the infeasibility
                 // did not fall; a step that lowers it can still be refused by the merit for
                 // its curvature (straight walks at N = 10: 29 iterations that way, 15 this way).
-                if !soc_tried && alpha == alpha_p_max && theta.is_finite() {
+                // Not for a step the boundary already cut short (`soc_min_step`): it was refused
+                // for the barrier, not for the rows' curvature.
+                if !soc_tried && alpha == alpha_p_max && alpha >= set.soc_min_step && theta.is_finite() {
                     soc_tried = true;
+                    self.work.second_order_corrections += 1;
+                    self.work.back_substitutions += 1;
                     if let Some((alpha_soc, alpha_d_soc)) = self.second_order_step(alpha, mu, tau) {
+                        self.work.trial_points += 1;
                         if let Some(point) = trial_point(p, &mut self.ws.stages, alpha_soc) {
                             trial = point;
                             // judged with the original step's length, as IPOPT does
@@ -572,6 +587,7 @@ impl Solver {
             ok = riccati::factor(stages).is_ok();
             if ok {
                 riccati::solve(stages);
+                self.work.back_substitutions += 1;
                 refine_step(stages, &self.settings, 0.0);
                 ok = recover_row_steps(stages, 0.0, 1.0).is_some();
             }
@@ -701,6 +717,7 @@ impl Solver {
         info.dual_infeasibility = e.dual / e.s_d;
         info.complementarity = e.compl0;
         info.mu = self.mu;
+        info.work = self.work;
         info.solve_time = start.elapsed().as_secs_f64();
         if !info.objective.is_finite() || !info.primal_infeasibility.is_finite() {
             info.status = Status::NumericalError;

@@ -14,7 +14,7 @@ pub mod info;
 pub mod problem;
 pub mod settings;
 
-pub use info::{Info, Status};
+pub use info::{Info, Status, Work};
 pub use problem::{RowKind, StageDims, StageProblem};
 pub use settings::{LineSearch, MuStrategy, Settings};
 

@@ -109,12 +109,25 @@ pub struct Settings {
     /// fall): against the Maratos effect, where curved rows turn full Newton steps into tiny
     /// ones near the solution. Default true.
     pub second_order_correction: bool,
+    /// The second-order correction only when the fraction to the boundary leaves at least this
+    /// much of the step (`alpha_max >= soc_min_step`): a step the boundary already cut short is
+    /// refused for the barrier, and correcting the rows' curvature seldom saves it. LIP-MPC at
+    /// N = 50 from a straight guess through the obstacles: of the corrections of steps below
+    /// 0.5, 1 in 42 was accepted; at full length, 11 in 12. Default 0 (every length, as IPOPT;
+    /// the LIP-MPC planner's 0.5: 13 % of that solve's instructions).
+    pub soc_min_step: f64,
     /// Safeguard of the predictor-corrector: when the corrected step is shorter than this
     /// fraction of the affine step (primal or dual length), the second-order term is dropped and
     /// the step solved again (one more back-substitution): far from the central path
     /// Mehrotra's correction can turn a long affine step into a very short one (a LIP-MPC start
     /// without obstacles: affine 0.84, corrected 0.04). 0 turns it off. Default 0.3.
     pub corrector_safeguard: f64,
+    /// With the predictor-corrector: once the barrier parameter sits at its floor and the last
+    /// step was a full one, take the plain Newton step at the floor (one back-substitution)
+    /// instead of the affine predictor and the corrector (two or three). Mehrotra's rule would
+    /// choose the floor again. Default false (the LIP-MPC planner's true: 4 % of a warm N = 3
+    /// solve's instructions, 8 % of a warm N = 50 one's).
+    pub newton_at_floor: bool,
     /// Iterative-refinement steps of each Newton step against the unfactorised reduced
     /// system. Default 1 (recovers the digits the recursion loses when `Sigma` is large).
     pub refinement_steps: usize,
@@ -190,6 +203,9 @@ impl Settings {
         if !(self.corrector_safeguard >= 0.0 && self.corrector_safeguard <= 1.0) {
             return Err("corrector_safeguard must be in [0, 1]");
         }
+        if !(self.soc_min_step >= 0.0 && self.soc_min_step <= 1.0) {
+            return Err("soc_min_step must be in [0, 1]");
+        }
         if !frac(self.bound_push) {
             return Err("bound_push must be in (0, 1)");
         }
@@ -231,6 +247,8 @@ impl Default for Settings {
             stall_iter: 0,
             second_order_correction: true,
             corrector_safeguard: 0.3,
+            newton_at_floor: false,
+            soc_min_step: 0.0,
             refinement_steps: 1,
             refine_mu_max: f64::INFINITY,
             slack_floor: 0.0,
@@ -265,12 +283,24 @@ mod tests {
     }
 
     #[test]
-    fn corrector_safeguard_is_a_fraction() {
-        for ok in [0.0, 0.3, 1.0] {
-            assert!(Settings { corrector_safeguard: ok, ..Settings::default() }.validate().is_ok());
-        }
-        for bad in [-0.1, 1.5, f64::NAN] {
-            assert_eq!(Settings { corrector_safeguard: bad, ..Settings::default() }.validate(), Err("corrector_safeguard must be in [0, 1]"));
+    fn the_fractions_are_checked() {
+        type Set = fn(&mut Settings, f64);
+        let fields: [(Set, &str); 2] = [
+            (|s, v| s.corrector_safeguard = v, "corrector_safeguard must be in [0, 1]"),
+            (|s, v| s.soc_min_step = v, "soc_min_step must be in [0, 1]"),
+        ];
+        for (set, message) in fields {
+            let with = |v| {
+                let mut s = Settings::default();
+                set(&mut s, v);
+                s.validate()
+            };
+            for ok in [0.0, 0.3, 1.0] {
+                assert!(with(ok).is_ok(), "{message}: {ok}");
+            }
+            for bad in [-0.1, 1.5, f64::NAN] {
+                assert_eq!(with(bad), Err(message));
+            }
         }
     }
 }

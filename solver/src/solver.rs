@@ -1,6 +1,6 @@
 //! The public solver object: settings, workspace and the last solve's info.
 
-use crate::info::Info;
+use crate::info::{Info, Work};
 use crate::problem::StageProblem;
 use crate::settings::Settings;
 use crate::workspace::{ShapeError, Workspace};
@@ -55,6 +55,8 @@ pub struct Solver {
     pub(crate) filter: Filter,
     /// an iterate from a previous solve exists (duals meaningful)
     pub(crate) has_iterate: bool,
+    /// the current solve's counts, reported in [`Info::work`]
+    pub(crate) work: Work,
 }
 
 impl Solver {
@@ -68,6 +70,7 @@ impl Solver {
             nu: 1.0,
             filter: Filter::with_capacity(FILTER_CAPACITY),
             has_iterate: false,
+            work: Work::default(),
         })
     }
 

@@ -292,7 +292,8 @@ impl StageProblem for FuzzProblem {
 /// elastic fallback, second-order correction, elastic start, progress test, slack floor, the
 /// barrier's floor at a fraction of the infeasibility (the iteration byte's high bit), the
 /// round-off stop at the acceptable level (its next bit), refinement only at small barrier
-/// parameters (the next).
+/// parameters (the next), the second-order correction only of long steps (the next) and the
+/// plain Newton step at the barrier's floor (the next).
 fn settings(b: &mut Bytes) -> Settings {
     let flags = b.byte();
     let iterations = b.byte();
@@ -301,6 +302,8 @@ fn settings(b: &mut Bytes) -> Settings {
         mu_primal_floor: if iterations >= 128 { 0.1 } else { 0.0 },
         acceptable_stall_iter: if iterations & 64 != 0 { 2 } else { 0 },
         refine_mu_max: if iterations & 32 != 0 { 1e-4 } else { f64::INFINITY },
+        soc_min_step: if iterations & 16 != 0 { 0.5 } else { 0.0 },
+        newton_at_floor: iterations & 8 != 0,
         line_search: if flags & 1 == 0 { LineSearch::Filter } else { LineSearch::Merit },
         mu_strategy: match (flags & 2 == 0, flags & 64 == 0) {
             (true, _) => MuStrategy::Monotone,

@@ -195,6 +195,11 @@ impl Planner {
         // above `tol`, and a warm solve took 16 iterations instead of 10 waiting for
         // `acceptable_iter` (tests/planner.rs). Newton steps are refined once `mu <= 1e-4`
         // (`refine_mu_max`): the same iterations, 4.6 % fewer instructions at N = 3 (cold).
+        // The second-order correction is tried only for steps the boundary left at least half of
+        // (`soc_min_step`): at N = 50 from the straight guess 41 of 42 corrections of shorter
+        // steps failed; 11 % fewer instructions there, 75 instead of 77 iterations. At the
+        // barrier's floor after a full step, the plain Newton step (`newton_at_floor`): one
+        // back-substitution instead of two, 4 % of a warm N = 3 solve's instructions.
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
@@ -205,6 +210,8 @@ impl Planner {
             mu_primal_floor: 0.1,
             acceptable_stall_iter: 2,
             refine_mu_max: 1e-4,
+            soc_min_step: 0.5,
+            newton_at_floor: true,
             ..Settings::default()
         }
     }
