@@ -95,6 +95,14 @@ proptest! {
         p.cost_gradient(k, &x, &u, &mut grad);
         let mut jac = vec![0.0; ng * nz];
         p.constraints_jacobian(k, &x, &u, &mut jac);
+        // the solver's copy by rows is the same Jacobian, bitwise
+        let mut rows = vec![f64::NAN; ng * nz];
+        prop_assert!(p.constraints_jacobian_by_rows(k, &x, &u, &mut rows));
+        for i in 0..ng {
+            for j in 0..nz {
+                prop_assert!(rows[i * nz + j].to_bits() == jac[j * ng + i].to_bits(), "row {i} d/dz{j}: {} by rows, {} by columns", rows[i * nz + j], jac[j * ng + i]);
+            }
+        }
         let lambda: Vec<f64> = c.lambda_seed[..ng].to_vec();
         let sigma = 0.7;
         let mut hess = vec![0.0; nz * nz];

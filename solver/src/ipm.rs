@@ -852,20 +852,25 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
         if k < n {
             p.dynamics_jacobian(k, x, u, &mut st.fjac);
         }
-        let gjac = &mut st.gjac[..st.dims.ng * st.dims.nz()];
-        p.constraints_jacobian(k, x, u, gjac);
-        ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(gjac);
         let (nz, ng) = (st.dims.nz(), st.dims.ng);
+        let grow = &mut st.grow[..ng * nz];
+        if !p.constraints_jacobian_by_rows(k, x, u, grow) {
+            let gjac = &mut st.gjac[..ng * nz];
+            p.constraints_jacobian(k, x, u, gjac);
+            with_width!(nz, |w| copy_by_rows(w, gjac, ng, grow));
+        }
+        ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(grow);
         if st.any_fixed {
             // a fixed control is a parameter: no gradient, no coupling in the Newton step
             let nx1 = st.nx_next;
             for a in (0..nz).filter(|&a| st.fixed[a]) {
                 st.grad[a] = 0.0;
                 st.fjac[a * nx1..(a + 1) * nx1].fill(0.0);
-                st.gjac[a * ng..(a + 1) * ng].fill(0.0);
+                for row in grow.chunks_exact_mut(nz) {
+                    row[a] = 0.0;
+                }
             }
         }
-        with_width!(nz, |w| copy_by_rows(w, &st.gjac, ng, &mut st.grow));
     }
     ok
 }

@@ -92,6 +92,14 @@ pub trait StageProblem {
     /// Jacobian of `g_k` with respect to `z`, `ng x nz`, column-major.
     fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]);
 
+    /// The same Jacobian by rows (row `i`, `dg_i/dz`, at `i nz..(i + 1) nz`), as the solver's
+    /// row kernels read it: a problem that builds it row by row saves the solver a transposed
+    /// copy. Returns whether it wrote `rows`; the default writes nothing and returns `false`,
+    /// and the solver then calls [`StageProblem::constraints_jacobian`].
+    fn constraints_jacobian_by_rows(&self, _k: usize, _x: &[f64], _u: &[f64], _rows: &mut [f64]) -> bool {
+        false
+    }
+
     /// Exact Hessian with respect to `z` of
     /// `sigma * l_k + pi_next^T f_k + lambda^T g_k`, dense `nz x nz` column-major (both
     /// triangles). `pi_next` is empty at `k == N`. The solver adds, it never reads old content:

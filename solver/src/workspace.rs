@@ -217,7 +217,8 @@ pub struct Stage {
     pub fval: Vec<f64>,
     pub fjac: Vec<f64>,
     pub gjac: Vec<f64>,
-    /// `gjac` by rows, as the row kernels read it ([`crate::fold`])
+    /// `gjac` by rows, as the row kernels read it ([`crate::fold`]); written by the problem directly
+    /// when it can ([`crate::StageProblem::constraints_jacobian_by_rows`])
     pub grow: Vec<f64>,
     /// the KKT error's scratch: `G^T lam`, then the stage's stationarity residual
     pub gty: Vec<f64>,
