@@ -45,7 +45,7 @@ enum Outcome {
 
 /// Residual norms of the current iterate.
 #[derive(Clone, Copy, Debug, Default)]
-struct Errors {
+pub(crate) struct Errors {
     primal: f64,
     dual: f64,
     /// complementarity against 0 and against mu
@@ -91,6 +91,7 @@ impl Solver {
         let start = Instant::now();
         let mut info = Info::default();
         self.work = Work::default();
+        self.settled = None;
         let elastic_start = self.settings.elastic_start && self.settings.elastic_fallback;
         let outcome = self.prepare(p, warm, elastic_start).and_then(|_| {
             let mu0 = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
@@ -106,6 +107,8 @@ impl Solver {
         if outcome == Ok(Outcome::LooksInfeasible) && self.settings.elastic_fallback {
             info.elastic = true;
             status = self.elastic_resolve(p, start, &mut info.iterations, elastic_start);
+            // (its errors were of the elastic problem)
+            self.settled = None;
         }
         self.has_iterate = !matches!(outcome, Err(_));
         self.fill_info(p, &mut info, status, start);
@@ -220,6 +223,8 @@ impl Solver {
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
                 if set.polish {
                     self.polish(p, err);
+                } else {
+                    self.settled = Some(err);
                 }
                 return Outcome::Done(Status::Optimal);
             }
@@ -232,6 +237,8 @@ impl Solver {
                 if flat_stop || (set.acceptable_iter > 0 && acceptable >= set.acceptable_iter) {
                     if set.polish {
                         self.polish(p, err);
+                    } else {
+                        self.settled = Some(err);
                     }
                     return Outcome::Done(Status::Acceptable);
                 }
@@ -709,11 +716,15 @@ impl Solver {
 
     fn fill_info<P: StageProblem + ?Sized>(&mut self, p: &P, info: &mut Info, status: Status, start: Instant) {
         let stages = &mut self.ws.stages;
-        let ok = eval_values(p, stages);
+        // the iterate the convergence test just measured: its values and errors are at hand
+        // (the errors used here do not depend on mu)
+        let (ok, e) = match self.settled.take() {
+            Some(e) => (true, e),
+            None => (eval_values(p, stages), errors(stages, 0.0)),
+        };
         info.status = if ok { status } else { Status::NumericalError };
         info.objective = stages.iter().map(|s| s.cost).sum();
         info.primal_infeasibility = violation(stages);
-        let e = errors(stages, 0.0);
         info.dual_infeasibility = e.dual / e.s_d;
         info.complementarity = e.compl0;
         info.mu = self.mu;

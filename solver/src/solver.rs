@@ -57,6 +57,9 @@ pub struct Solver {
     pub(crate) has_iterate: bool,
     /// the current solve's counts, reported in [`Info::work`]
     pub(crate) work: Work,
+    /// the KKT errors of the iterate a solve ends at, when the convergence test measured them
+    /// there (the report reuses them)
+    pub(crate) settled: Option<crate::ipm::Errors>,
 }
 
 impl Solver {
@@ -71,6 +74,7 @@ impl Solver {
             filter: Filter::with_capacity(FILTER_CAPACITY),
             has_iterate: false,
             work: Work::default(),
+            settled: None,
         })
     }
 

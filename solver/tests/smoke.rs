@@ -50,3 +50,30 @@ fn work_counts_follow_the_barrier_rule() {
     // (a solve that converges before a full step at the floor saves nothing)
     assert!(saved >= 5, "{saved} of {total} back-substitutions saved");
 }
+
+/// The report is of the returned point: its objective, violation and complementarity agree with
+/// an independent evaluation there, whether the solve polished (and evaluated again) or reused the
+/// convergence test's numbers.
+#[test]
+fn the_report_is_of_the_returned_point() {
+    use common::check::{hard_violation, kkt, objective, rows, Trajectory};
+    for seed in 300..306u64 {
+        let p = common::random::RandomProblem::new(seed, common::random::RandomOptions { horizon: 3 + seed as usize % 5, ..Default::default() });
+        for polish in [false, true] {
+            let mut s = Solver::new(&p, Settings { polish, ..Settings::default() }).unwrap();
+            let info = s.solve(&p);
+            assert_eq!(info.status, Status::Optimal, "seed {seed}: {info:?}");
+            let t = Trajectory::of(&s);
+            let f = objective(&p, &t);
+            assert!((info.objective - f).abs() <= 1e-12 * (1.0 + f.abs()), "seed {seed}, polish {polish}: {} vs {f}", info.objective);
+            // (the report counts the elastic rows' violation too)
+            let soft = rows(&p, &t).iter().flatten().fold(0.0_f64, |v, g| v.max(*g));
+            let v = hard_violation(&p, &t).max(soft);
+            assert!((info.primal_infeasibility - v).abs() <= 1e-12, "seed {seed}, polish {polish}: {} vs {v}", info.primal_infeasibility);
+            // (the independent stationarity leaves the bound multipliers out, the solver's has them)
+            let e = kkt(&p, &s);
+            assert!(info.dual_infeasibility <= 1e-6 && e.stationarity <= 1e-6, "seed {seed}, polish {polish}: {info:?} {e:?}");
+            assert!((info.complementarity - e.complementarity).abs() <= 1e-9, "seed {seed}, polish {polish}: {info:?} {e:?}");
+        }
+    }
+}
