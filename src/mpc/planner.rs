@@ -196,10 +196,12 @@ impl Planner {
         // `acceptable_iter` (tests/planner.rs). Newton steps are refined once `mu <= 1e-4`
         // (`refine_mu_max`): the same iterations, 4.6 % fewer instructions at N = 3 (cold).
         // The second-order correction is tried only for steps the boundary left at least half of
-        // (`soc_min_step`): at N = 50 from the straight guess 41 of 42 corrections of shorter
-        // steps failed; 11 % fewer instructions there, 75 instead of 77 iterations. At the
-        // barrier's floor after a full step, the plain Newton step (`newton_at_floor`): one
-        // back-substitution instead of two, 4 % of a warm N = 3 solve's instructions.
+        // (`soc_min_step`): at N = 50 from the straight guess (every obstacle's rows) 41 of 42
+        // corrections of shorter steps failed; 14 % fewer instructions there, 75 instead of 77
+        // iterations. At the barrier's floor after a full step, the plain Newton step
+        // (`newton_at_floor`): one back-substitution instead of two, 4 % of a warm N = 3 solve's
+        // instructions, 1.2-3.3 % of a closed-loop cycle's; on the README's N = 30 straight walks
+        // it costs two of eleven warm starts a stall.
         Settings {
             tol: 1e-9,
             line_search: stageipm::LineSearch::Merit,
