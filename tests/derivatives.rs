@@ -95,12 +95,18 @@ proptest! {
         p.cost_gradient(k, &x, &u, &mut grad);
         let mut jac = vec![0.0; ng * nz];
         p.constraints_jacobian(k, &x, &u, &mut jac);
-        // the solver's copy by rows is the same Jacobian, bitwise
+        // the solver's copies by rows are the same Jacobian, bitwise, and the rows evaluated
+        // with it the same rows
         let mut rows = vec![f64::NAN; ng * nz];
         prop_assert!(p.constraints_jacobian_by_rows(k, &x, &u, &mut rows));
+        let (mut rows_with, mut g_with, mut g) = (vec![f64::NAN; ng * nz], vec![f64::NAN; ng], vec![f64::NAN; ng]);
+        prop_assert!(p.constraints_and_jacobian_by_rows(k, &x, &u, &mut g_with, &mut rows_with));
+        p.constraints(k, &x, &u, &mut g);
         for i in 0..ng {
+            prop_assert!(g_with[i].to_bits() == g[i].to_bits(), "row {i}: {} with the Jacobian, {} alone", g_with[i], g[i]);
             for j in 0..nz {
                 prop_assert!(rows[i * nz + j].to_bits() == jac[j * ng + i].to_bits(), "row {i} d/dz{j}: {} by rows, {} by columns", rows[i * nz + j], jac[j * ng + i]);
+                prop_assert!(rows_with[i * nz + j].to_bits() == rows[i * nz + j].to_bits(), "row {i} d/dz{j}: {} with the rows, {} alone", rows_with[i * nz + j], rows[i * nz + j]);
             }
         }
         let lambda: Vec<f64> = c.lambda_seed[..ng].to_vec();

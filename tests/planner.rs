@@ -550,3 +550,79 @@ fn the_newton_step_at_the_floor_saves_back_substitutions() {
         }
     }
 }
+
+/// The LIP-MPC without its by-rows Jacobians (`StageProblem::constraints_jacobian_by_rows`,
+/// `constraints_and_jacobian_by_rows`): what a problem that writes only the column-major
+/// Jacobian gives the solver.
+struct ColumnsOnly<'a>(&'a MpcProblem);
+
+impl StageProblem for ColumnsOnly<'_> {
+    fn horizon(&self) -> usize {
+        self.0.horizon()
+    }
+    fn dims(&self, k: usize) -> stageipm::StageDims {
+        self.0.dims(k)
+    }
+    fn max_dims(&self, k: usize) -> stageipm::StageDims {
+        self.0.max_dims(k)
+    }
+    fn row_id(&self, k: usize, i: usize) -> u64 {
+        self.0.row_id(k, i)
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        self.0.initial_state(x0)
+    }
+    fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
+        self.0.cost(k, x, u)
+    }
+    fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
+        self.0.cost_gradient(k, x, u, grad)
+    }
+    fn dynamics(&self, k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
+        self.0.dynamics(k, x, u, next)
+    }
+    fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+        self.0.dynamics_jacobian(k, x, u, jac)
+    }
+    fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
+        self.0.constraints(k, x, u, g)
+    }
+    fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+        self.0.constraints_jacobian(k, x, u, jac)
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn lagrangian_hessian(&self, k: usize, x: &[f64], u: &[f64], sigma: f64, pi_next: &[f64], lambda: &[f64], hess: &mut [f64]) {
+        self.0.lagrangian_hessian(k, x, u, sigma, pi_next, lambda, hess)
+    }
+    fn bounds(&self, k: usize, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
+        self.0.bounds(k, xlb, xub, ulb, uub)
+    }
+    fn row_kind(&self, k: usize, i: usize) -> stageipm::RowKind {
+        self.0.row_kind(k, i)
+    }
+}
+
+/// The solver's paths for a problem that writes its rows' Jacobian by rows (with the rows at
+/// the line search's first point, or alone) and for one that writes it by columns only are the
+/// same computation: the bench's solves, cold and warm, give bitwise the same iterates, and the
+/// same iterations and work counts.
+#[test]
+fn jacobians_by_rows_or_by_columns_give_the_same_solves() {
+    for n in [3, 10, 50] {
+        let (mut p, mut fast, mut slow, m, x, stance) = bench_cold_with(n, true, Planner::default_settings());
+        let mut starts = vec![x];
+        starts.push(moved_by_a_centimetre(x));
+        for (i, xs) in starts.into_iter().enumerate() {
+            p.set(&xs, stance, m.goal, &m.obstacles);
+            let (a, b) = if i == 0 { (fast.solve(&p), slow.solve(&ColumnsOnly(&p))) } else { (fast.solve_warm(&p), slow.solve_warm(&ColumnsOnly(&p))) };
+            assert_eq!((a.status, a.iterations, a.work), (b.status, b.iterations, b.work), "N = {n}, start {i}");
+            assert_eq!(a.objective.to_bits(), b.objective.to_bits(), "N = {n}, start {i}");
+            for k in 0..=n {
+                assert!(fast.x(k).iter().zip(slow.x(k)).all(|(u, v)| u.to_bits() == v.to_bits()), "N = {n}, start {i}, x_{k}");
+                if k < n {
+                    assert!(fast.u(k).iter().zip(slow.u(k)).all(|(u, v)| u.to_bits() == v.to_bits()), "N = {n}, start {i}, u_{k}");
+                }
+            }
+        }
+    }
+}

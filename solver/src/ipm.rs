@@ -191,6 +191,9 @@ impl Solver {
     /// The main loop on the current row kinds. `iters` counts across calls.
     fn iterate<P: StageProblem + ?Sized>(&mut self, p: &P, start: Instant, iters: &mut usize) -> Outcome {
         let set = self.settings.clone();
+        // the last line search took its first point: the next one asks for the rows' Jacobian
+        // with its first point (wasted when that point is refused, as in long crawls)
+        let mut first_taken = true;
         if !eval_derivatives(p, &mut self.ws.stages) {
             return Outcome::Done(Status::NumericalError);
         }
@@ -402,7 +405,9 @@ impl Solver {
             let mut trial = (parts0, theta0);
             let accepted = loop {
                 self.work.trial_points += 1;
-                let theta = if let Some(point) = trial_point(p, &mut self.ws.stages, alpha) {
+                // the first point, mostly the accepted one, with the rows' Jacobian
+                let with_jacobian = first_taken && alpha == alpha_p_max;
+                let theta = if let Some(point) = trial_point(p, &mut self.ws.stages, alpha, with_jacobian) {
                     trial = point;
                     if self.acceptable_trial(&reference, alpha, trial.1, trial.0.phi(mu)) {
                         break true;
@@ -424,7 +429,7 @@ impl Solver {
                     self.work.back_substitutions += 1;
                     if let Some((alpha_soc, alpha_d_soc)) = self.second_order_step(alpha, mu, tau) {
                         self.work.trial_points += 1;
-                        if let Some(point) = trial_point(p, &mut self.ws.stages, alpha_soc) {
+                        if let Some(point) = trial_point(p, &mut self.ws.stages, alpha_soc, false) {
                             trial = point;
                             // judged with the original step's length, as IPOPT does
                             if self.acceptable_trial(&reference, alpha, trial.1, trial.0.phi(mu)) {
@@ -467,6 +472,7 @@ impl Solver {
                     Outcome::Done(Status::NumericalError)
                 };
             }
+            first_taken = alpha == alpha_p_max;
             nu_relax = set.line_search == LineSearch::Merit && alpha < NU_RELAX_ALPHA;
             accept_trial(&mut self.ws.stages, alpha, alpha_d, mu);
             last_full = alpha >= FULL_STEP && alpha_d >= FULL_STEP;
@@ -775,15 +781,17 @@ fn eval_values<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
     let n = stages.len() - 1;
     let mut ok = true;
     for (k, st) in stages.iter_mut().enumerate() {
-        ok &= eval_stage_values(p, k, n, st, false);
+        ok &= eval_stage_values(p, k, n, st, false, false);
+        st.grow_ready = false;
     }
     update_defects(stages);
     ok
 }
 
-/// Cost, dynamics and rows of stage `k` at the current or the trial point.
+/// Cost, dynamics and rows of stage `k` at the current or the trial point; at a trial point
+/// with `jacobian`, the rows' Jacobian too when the problem provides it with the rows.
 #[inline]
-fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &mut Stage, trial: bool) -> bool {
+fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &mut Stage, trial: bool, jacobian: bool) -> bool {
     let mut ok = true;
     let nx = st.dims.nx;
     let ng = st.dims.ng;
@@ -799,7 +807,11 @@ fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &m
     }
     let r = &mut st.rows;
     let g = if trial { &mut r.g_trial } else { &mut r.g };
-    p.constraints(k, x, u, &mut g[..ng]);
+    let nz = st.dims.nz();
+    st.grow_at_trial = trial && jacobian && p.constraints_and_jacobian_by_rows(k, x, u, &mut g[..ng], &mut st.grow_trial[..ng * nz]);
+    if !st.grow_at_trial {
+        p.constraints(k, x, u, &mut g[..ng]);
+    }
     for j in ng..r.m {
         let b = j - ng;
         g[j] = r.bsign[b] * (z[r.bidx[b]] - r.bval[b]);
@@ -817,7 +829,7 @@ fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &m
 /// infeasibility `theta`; `None` when an evaluation is not finite. One pass over the stages:
 /// each stage is stepped, evaluated and measured while its data is in cache (a long horizon's
 /// workspace does not fit in L1, and the line search visits two or three points per iteration).
-fn trial_point<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], alpha: f64) -> Option<(BarrierParts, f64)> {
+fn trial_point<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], alpha: f64, jacobian: bool) -> Option<(BarrierParts, f64)> {
     let n = stages.len() - 1;
     let (mut ok, mut theta) = (true, 0.0);
     let mut parts = BarrierParts::default();
@@ -826,7 +838,7 @@ fn trial_point<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], alpha: f64
         let (done, rest) = stages.split_at_mut(k);
         let st = &mut rest[0];
         set_stage_trial(st, alpha);
-        ok &= eval_stage_values(p, k, n, st, true);
+        ok &= eval_stage_values(p, k, n, st, true, jacobian);
         // the sum in `primal_l1`'s order: stage k - 1's defect needs x_k, then its rows
         if let Some(prev) = done.last() {
             for (f, x) in prev.fval_trial[..prev.nx_next].iter().zip(&st.z_trial) {
@@ -865,7 +877,9 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
         }
         let (nz, ng) = (st.dims.nz(), st.dims.ng);
         let grow = &mut st.grow[..ng * nz];
-        if !p.constraints_jacobian_by_rows(k, x, u, grow) {
+        // (written with the accepted trial point's rows, or here)
+        let ready = std::mem::take(&mut st.grow_ready);
+        if !ready && !p.constraints_jacobian_by_rows(k, x, u, grow) {
             let gjac = &mut st.gjac[..ng * nz];
             p.constraints_jacobian(k, x, u, gjac);
             with_width!(nz, |w| copy_by_rows(w, gjac, ng, grow));
@@ -1165,6 +1179,10 @@ fn accept_trial(stages: &mut [Stage], alpha: f64, alpha_d: f64, mu: f64) {
         std::mem::swap(&mut st.z, &mut st.z_trial);
         std::mem::swap(&mut st.fval, &mut st.fval_trial);
         st.cost = st.cost_trial;
+        st.grow_ready = st.grow_at_trial;
+        if st.grow_ready {
+            std::mem::swap(&mut st.grow, &mut st.grow_trial);
+        }
         if k > 0 {
             for (pi, pi_new) in st.pi.iter_mut().zip(&st.pi_new) {
                 *pi += alpha * (pi_new - *pi);

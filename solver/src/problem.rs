@@ -100,6 +100,15 @@ pub trait StageProblem {
         false
     }
 
+    /// The rows `g` and their Jacobian by rows at once. The solver asks for this at the first
+    /// point of each line search (mostly the one it accepts), so that the Jacobian there does
+    /// not evaluate the rows again. Returns whether it wrote both; the default writes nothing and
+    /// returns `false`, and the solver then calls [`StageProblem::constraints`] (and the
+    /// Jacobian once the point is accepted).
+    fn constraints_and_jacobian_by_rows(&self, _k: usize, _x: &[f64], _u: &[f64], _g: &mut [f64], _rows: &mut [f64]) -> bool {
+        false
+    }
+
     /// Exact Hessian with respect to `z` of
     /// `sigma * l_k + pi_next^T f_k + lambda^T g_k`, dense `nz x nz` column-major (both
     /// triangles). `pi_next` is empty at `k == N`. The solver adds, it never reads old content:

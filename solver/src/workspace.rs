@@ -228,6 +228,12 @@ pub struct Stage {
     // at the trial point
     pub cost_trial: f64,
     pub fval_trial: Vec<f64>,
+    /// the rows' Jacobian by rows at the trial point, when the problem wrote it with the values
+    /// ([`crate::StageProblem::constraints_and_jacobian_by_rows`]; `grow_at_trial`)
+    pub grow_trial: Vec<f64>,
+    pub grow_at_trial: bool,
+    /// `grow` already holds the Jacobian at the current point (from the accepted trial point)
+    pub grow_ready: bool,
     // Newton step and Riccati blocks
     pub dz: Vec<f64>,
     /// reduced Hessian `H + G^T Sigma G + delta_w I` and gradient
@@ -297,6 +303,9 @@ impl Stage {
             rowy: vec![0.0; dims.ng + 2 * nz],
             cost_trial: 0.0,
             fval_trial: vec![0.0; nx_next],
+            grow_trial: vec![0.0; dims.ng * nz],
+            grow_at_trial: false,
+            grow_ready: false,
             dz: z(),
             hred: vec![0.0; nz * nz],
             qred: z(),

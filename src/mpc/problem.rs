@@ -681,6 +681,17 @@ impl StageProblem for MpcProblem {
         }
     }
 
+    fn constraints_and_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64], rows: &mut [f64]) -> bool {
+        let sp = self.stage_point(x, u);
+        let nz = x.len() + u.len();
+        for ((gi, row), &kind) in g.iter_mut().zip(rows.chunks_exact_mut(nz)).zip(self.rows(k)) {
+            let mut grad = [0.0; NZ];
+            *gi = self.row_value(k, kind, &sp, Some(&mut grad));
+            row.copy_from_slice(&grad[..nz]);
+        }
+        true
+    }
+
     fn constraints_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], rows: &mut [f64]) -> bool {
         let sp = self.stage_point(x, u);
         let nz = x.len() + u.len();
