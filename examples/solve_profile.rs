@@ -10,8 +10,9 @@
 //! `KEEP_ALL=1`: every obstacle's rows on every stage; `SLACK_FLOOR=..`: `slack_floor`,
 //! `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
 //! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`, `ACC_STALL=..`:
-//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`: `refine_mu_max`, `SOC_MIN=..`:
-//! `soc_min_step`, `AT_FLOOR=true|false`: `newton_at_floor`; `DUMP=1`: the solution;
+//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`:
+//! `refine_mu_max`, `SOC_MIN=..`: `soc_min_step`, `AT_FLOOR=true|false`: `newton_at_floor`;
+//! `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};

@@ -113,8 +113,9 @@ pub struct Settings {
     /// much of the step (`alpha_max >= soc_min_step`): a step the boundary already cut short is
     /// refused for the barrier, and correcting the rows' curvature seldom saves it. LIP-MPC at
     /// N = 50 from a straight guess through the obstacles, with every obstacle's rows: of the
-    /// corrections of steps below 0.5, 1 in 42 was accepted; at full length, 11 in 12. Default 0 (every length, as IPOPT;
-    /// the LIP-MPC planner's 0.5: 14 % of that solve's instructions, 90.0 -> 77.5 M).
+    /// corrections of steps below 0.5, 1 in 42 was accepted; at full length, 11 in 12. Default
+    /// 0 (every length, as IPOPT; the LIP-MPC planner's 0.5: 14 % of that solve's instructions
+    /// with the planner's rows, 90.0 -> 77.5 M).
     pub soc_min_step: f64,
     /// Safeguard of the predictor-corrector: when the corrected step is shorter than this
     /// fraction of the affine step (primal or dual length), the second-order term is dropped and
