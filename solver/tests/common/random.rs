@@ -95,6 +95,9 @@ pub struct RandomProblem {
     pub x0: Vec<f64>,
     /// the strictly feasible reference trajectory the rows and bounds were built around
     pub z_ref: Vec<Vec<f64>>,
+    /// also offer the rows' Jacobian by rows (`constraints_jacobian_by_rows`,
+    /// `constraints_and_jacobian_by_rows`), the same numbers as by columns
+    pub by_rows: bool,
 }
 
 impl RandomProblem {
@@ -167,7 +170,7 @@ impl RandomProblem {
             });
         }
         let x0: Vec<f64> = (0..dims[0].nx).map(|_| rng.range(-1.0, 1.0)).collect();
-        let mut p = RandomProblem { stages, x0: x0.clone(), z_ref: Vec::new() };
+        let mut p = RandomProblem { stages, x0: x0.clone(), z_ref: Vec::new(), by_rows: false };
         // reference trajectory from random controls
         let mut z_ref = Vec::with_capacity(n + 1);
         let mut x = x0;
@@ -260,6 +263,25 @@ fn zat(x: &[f64], u: &[f64], a: usize) -> f64 {
     if a < x.len() { x[a] } else { u[a - x.len()] }
 }
 
+impl RandomProblem {
+    /// The rows' Jacobian, entry `(j, a)` at `at(j, a)` (by columns or by rows).
+    fn write_jacobian(&self, k: usize, x: &[f64], u: &[f64], at: impl Fn(usize, usize) -> usize, jac: &mut [f64]) {
+        let s = self.st(k);
+        let (nz, ng) = (s.dims.nz(), s.dims.ng);
+        for j in 0..ng {
+            let mut ez = 0.0;
+            for a in 0..nz {
+                ez += s.e[j + a * ng] * zat(x, u, a);
+            }
+            for a in 0..nz {
+                jac[at(j, a)] = s.d[j + a * ng] + s.h[j] * ez * s.e[j + a * ng];
+            }
+            let r = s.ridx[j];
+            jac[at(j, r)] += s.rsin[j] * zat(x, u, r).cos();
+        }
+    }
+}
+
 impl StageProblem for RandomProblem {
     fn horizon(&self) -> usize {
         self.stages.len() - 1
@@ -333,18 +355,20 @@ impl StageProblem for RandomProblem {
         }
     }
     fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
-        let s = self.st(k);
-        let (nz, ng) = (s.dims.nz(), s.dims.ng);
-        for j in 0..ng {
-            let mut ez = 0.0;
-            for a in 0..nz {
-                ez += s.e[j + a * ng] * zat(x, u, a);
-            }
-            for a in 0..nz {
-                jac[j + a * ng] = s.d[j + a * ng] + s.h[j] * ez * s.e[j + a * ng];
-            }
-            let r = s.ridx[j];
-            jac[j + r * ng] += s.rsin[j] * zat(x, u, r).cos();
+        let ng = self.st(k).dims.ng;
+        self.write_jacobian(k, x, u, |j, a| j + a * ng, jac);
+    }
+    fn constraints_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], rows: &mut [f64]) -> bool {
+        let nz = self.st(k).dims.nz();
+        self.by_rows && {
+            self.write_jacobian(k, x, u, |j, a| j * nz + a, rows);
+            true
+        }
+    }
+    fn constraints_and_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64], rows: &mut [f64]) -> bool {
+        self.by_rows && {
+            self.constraints(k, x, u, g);
+            self.constraints_jacobian_by_rows(k, x, u, rows)
         }
     }
     fn lagrangian_hessian(&self, k: usize, x: &[f64], u: &[f64], sigma: f64, pi: &[f64], lam: &[f64], h: &mut [f64]) {
