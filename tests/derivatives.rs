@@ -93,6 +93,13 @@ proptest! {
 
         let mut grad = vec![0.0; nz];
         p.cost_gradient(k, &x, &u, &mut grad);
+        // the cost with its gradient (the line search's first point) is the same, bitwise
+        let mut grad_with = vec![f64::NAN; nz];
+        let cost_with = p.cost_and_gradient(k, &x, &u, &mut grad_with);
+        prop_assert!(cost_with.map(f64::to_bits) == Some(p.cost(k, &x, &u).to_bits()), "cost {cost_with:?} with the gradient, {} alone", p.cost(k, &x, &u));
+        for j in 0..nz {
+            prop_assert!(grad_with[j].to_bits() == grad[j].to_bits(), "d/dz{j}: {} with the cost, {} alone", grad_with[j], grad[j]);
+        }
         let mut jac = vec![0.0; ng * nz];
         p.constraints_jacobian(k, &x, &u, &mut jac);
         // the solver's copies by rows are the same Jacobian, bitwise, and the rows evaluated

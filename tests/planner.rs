@@ -551,12 +551,12 @@ fn the_newton_step_at_the_floor_saves_back_substitutions() {
     }
 }
 
-/// The LIP-MPC without its by-rows Jacobians (`StageProblem::constraints_jacobian_by_rows`,
-/// `constraints_and_jacobian_by_rows`): what a problem that writes only the column-major
-/// Jacobian gives the solver.
-struct ColumnsOnly<'a>(&'a MpcProblem);
+/// The LIP-MPC without its fused evaluations (`StageProblem::constraints_jacobian_by_rows`,
+/// `constraints_and_jacobian_by_rows`, `cost_and_gradient`): what a problem that writes only the
+/// column-major Jacobian, and its cost and gradient apart, gives the solver.
+struct PlainOnly<'a>(&'a MpcProblem);
 
-impl StageProblem for ColumnsOnly<'_> {
+impl StageProblem for PlainOnly<'_> {
     fn horizon(&self) -> usize {
         self.0.horizon()
     }
@@ -602,19 +602,19 @@ impl StageProblem for ColumnsOnly<'_> {
     }
 }
 
-/// The solver's paths for a problem that writes its rows' Jacobian by rows (with the rows at
-/// the line search's first point, or alone) and for one that writes it by columns only are the
-/// same computation: the bench's solves, cold and warm, give bitwise the same iterates, and the
-/// same iterations and work counts.
+/// The solver's paths for a problem with the fused evaluations (its rows' Jacobian by rows, with
+/// the rows at the line search's first point or alone; its cost with the gradient there) and for
+/// one with the plain ones only are the same computation: the bench's solves, cold and warm,
+/// give bitwise the same iterates, and the same iterations and work counts.
 #[test]
-fn jacobians_by_rows_or_by_columns_give_the_same_solves() {
+fn fused_or_plain_evaluations_give_the_same_solves() {
     for n in [3, 10, 50] {
         let (mut p, mut fast, mut slow, m, x, stance) = bench_cold_with(n, true, Planner::default_settings());
         let mut starts = vec![x];
         starts.push(moved_by_a_centimetre(x));
         for (i, xs) in starts.into_iter().enumerate() {
             p.set(&xs, stance, m.goal, &m.obstacles);
-            let (a, b) = if i == 0 { (fast.solve(&p), slow.solve(&ColumnsOnly(&p))) } else { (fast.solve_warm(&p), slow.solve_warm(&ColumnsOnly(&p))) };
+            let (a, b) = if i == 0 { (fast.solve(&p), slow.solve(&PlainOnly(&p))) } else { (fast.solve_warm(&p), slow.solve_warm(&PlainOnly(&p))) };
             assert_eq!((a.status, a.iterations, a.work), (b.status, b.iterations, b.work), "N = {n}, start {i}");
             assert_eq!(a.objective.to_bits(), b.objective.to_bits(), "N = {n}, start {i}");
             for k in 0..=n {

@@ -55,6 +55,40 @@ pub fn gemm_tn_sym_acc(a: &[f64], b: &[f64], p: usize, n: usize, c: &mut [f64]) 
     }
 }
 
+/// [`gemm_tn_sym_acc`] for an `a` with structural zeros, as a dynamics Jacobian `[A B]` mostly
+/// is: each column of `a` is read once and its zeros are skipped (the LIP's `F^T P F`: 59
+/// products instead of 180). The same sums in the same order as the dense kernel, so the same
+/// bits for a finite `b`.
+#[inline(always)]
+pub fn gemm_tn_sym_acc_sparse(a: &[f64], b: &[f64], p: usize, n: usize, c: &mut [f64]) {
+    const MAX: usize = 16;
+    if n > MAX {
+        return gemm_tn_sym_acc(a, b, p, n, c);
+    }
+    if p == 0 || n == 0 {
+        return;
+    }
+    let (b, c) = (&b[..p * n], &mut c[..n * n]);
+    for (i, ai) in a[..p * n].chunks_exact(p).enumerate() {
+        // row i of the lower triangle, (i, 0..=i)
+        let mut row = [0.0; MAX];
+        let row = &mut row[..=i];
+        for (l, &al) in ai.iter().enumerate() {
+            if al != 0.0 {
+                for (j, s) in row.iter_mut().enumerate() {
+                    *s += al * b[l + j * p];
+                }
+            }
+        }
+        for (j, &s) in row.iter().enumerate() {
+            c[i + j * n] += s;
+            if j < i {
+                c[j + i * n] += s;
+            }
+        }
+    }
+}
+
 /// `c = a b` where `a` is `m x p` and `b` is `p x n` (sub-block of columns of a larger
 /// matrix is allowed through `b`'s slice). With `acc`, adds to `c`.
 #[inline(always)]
@@ -182,6 +216,19 @@ pub fn cholesky_solve_mat_in_place(l: &[f64], n: usize, b: &mut [f64], ncols: us
     }
 }
 
+/// `a.max(b)` for an accumulator `a` that is never NaN: one `maxsd` where `f64::max` spends
+/// three more instructions on NaN rules. A NaN `b` is ignored, as `f64::max` ignores it.
+#[inline(always)]
+pub fn max_of(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
+}
+
+/// `a.min(b)` for an accumulator `a` that is never NaN (see [`max_of`]).
+#[inline(always)]
+pub fn min_of(a: f64, b: f64) -> f64 {
+    if b < a { b } else { a }
+}
+
 /// Largest absolute value, treating NaN as infinite (so it fails every tolerance test).
 pub fn norm_inf(v: &[f64]) -> f64 {
     let mut m: f64 = 0.0;
@@ -199,6 +246,7 @@ pub fn norm_inf(v: &[f64]) -> f64 {
 
 /// Every entry finite? `x * 0` is zero for a finite `x` and NaN otherwise; four independent lanes
 /// of those sums vectorise (no early exit, no reassociation needed).
+#[inline(always)]
 pub fn all_finite(v: &[f64]) -> bool {
     let mut lanes = [0.0f64; 4];
     let chunks = v.chunks_exact(4);
@@ -227,6 +275,25 @@ mod tests {
                     v[i] = bad;
                     assert!(!all_finite(&v), "n {n}, entry {i}: {bad}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn the_sparse_symmetric_product_is_the_dense_one_bitwise() {
+        // a with zero columns, zero rows and scattered zeros; b dense; both sizes of the
+        // stack row and the dense fallback above it
+        for (p, n) in [(1, 1), (5, 8), (3, 5), (6, 16), (4, 17), (0, 3), (3, 0)] {
+            let a: Vec<f64> = (0..p * n).map(|i| if i % 3 == 1 || i % 7 == 0 { 0.0 } else { (i as f64 * 0.37).sin() }).collect();
+            let b: Vec<f64> = (0..p * n).map(|i| (i as f64 * 0.91).cos() * 1e3).collect();
+            let c0: Vec<f64> = (0..n * n).map(|i| i as f64 * 0.5).collect();
+            let (mut dense, mut sparse) = (c0.clone(), c0.clone());
+            gemm_tn_sym_acc(&a, &b, p, n, &mut dense);
+            gemm_tn_sym_acc_sparse(&a, &b, p, n, &mut sparse);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&dense), bits(&sparse), "p {p}, n {n}");
+            if p > 0 && n > 1 {
+                assert_ne!(dense, c0, "p {p}, n {n}: the product added nothing");
             }
         }
     }

@@ -28,8 +28,9 @@ pub(crate) fn copy_by_rows<W: Width>(w: W, gjac: &[f64], ng: usize, grow: &mut [
 }
 
 /// `hbase = hess + G^T diag(sigma) G` over the first `ng` rows of `grow`. The rows' rank-one
-/// terms are summed by whole columns in `acc` (`nz x nz` scratch: the vectorised part); its
-/// lower triangle is then added to both triangles of `hess`, so they stay bitwise equal.
+/// terms are summed by columns in `acc` (`nz x nz` scratch: the vectorised part), only on
+/// and below the diagonal; that lower triangle is then added to both triangles of `hess`, so
+/// they stay bitwise equal.
 #[inline(always)]
 pub(crate) fn fold_hessian<W: Width>(
     w: W,
@@ -47,9 +48,10 @@ pub(crate) fn fold_hessian<W: Width>(
         return;
     }
     let acc = &mut acc[..nz * nz];
-    // column by column, in blocks of a local array (which the compiler keeps in registers)
+    // column by column from the diagonal down (the lower triangle, all that is read below), in
+    // blocks of a local array (which the compiler keeps in registers)
     for (b, col) in acc.chunks_exact_mut(nz).enumerate() {
-        for a0 in (0..nz).step_by(BLOCK) {
+        for a0 in (b..nz).step_by(BLOCK) {
             let len = BLOCK.min(nz - a0);
             let mut sum = [0.0; BLOCK];
             for (g, &s) in grow[..ng * nz].chunks_exact(nz).zip(&sigma[..ng]) {

@@ -783,13 +783,15 @@ fn eval_values<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
     for (k, st) in stages.iter_mut().enumerate() {
         ok &= eval_stage_values(p, k, n, st, false, false);
         st.grow_ready = false;
+        st.grad_ready = false;
     }
     update_defects(stages);
     ok
 }
 
 /// Cost, dynamics and rows of stage `k` at the current or the trial point; at a trial point
-/// with `jacobian`, the rows' Jacobian too when the problem provides it with the rows.
+/// with `jacobian`, the rows' Jacobian and the cost's gradient too when the problem provides
+/// them with the values.
 #[inline]
 fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &mut Stage, trial: bool, jacobian: bool) -> bool {
     let mut ok = true;
@@ -797,7 +799,11 @@ fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &m
     let ng = st.dims.ng;
     let z = if trial { &st.z_trial } else { &st.z };
     let (x, u) = z.split_at(nx);
-    let c = p.cost(k, x, u);
+    let fused = if trial && jacobian { p.cost_and_gradient(k, x, u, &mut st.grad_trial) } else { None };
+    if trial {
+        st.grad_at_trial = fused.is_some();
+    }
+    let c = fused.unwrap_or_else(|| p.cost(k, x, u));
     // at a trial point, a value that is not finite makes the infeasibility `theta` so, which
     // `trial_point` tests once (the dynamics' defects and every row enter it)
     if k < n {
@@ -871,7 +877,10 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
     for (k, st) in stages.iter_mut().enumerate() {
         let nx = st.dims.nx;
         let (x, u) = st.z.split_at(nx);
-        p.cost_gradient(k, x, u, &mut st.grad);
+        // (written with the accepted trial point's cost, or here)
+        if !std::mem::take(&mut st.grad_ready) {
+            p.cost_gradient(k, x, u, &mut st.grad);
+        }
         if k < n {
             p.dynamics_jacobian(k, x, u, &mut st.fjac);
         }
@@ -957,7 +966,7 @@ fn condense_stage_rows<const SOFT: bool>(r: &mut crate::workspace::Rows, mu: f64
         } else {
             (0.0, 0.0)
         };
-        sigma[i] = 1.0 / (s.max(slack_floor) / lam + inv_dt);
+        sigma[i] = 1.0 / (max_of(s, slack_floor) / lam + inv_dt);
         c[i] = res + (mu - corr_s[i]) / lam - s - e;
     }
 }
@@ -1092,7 +1101,7 @@ fn recover_row_steps(stages: &mut [Stage], mu: f64, tau: f64) -> Option<(f64, f6
 fn stage_row_steps<const SOFT: bool>(r: &mut crate::workspace::Rows, gdz: &[f64], mu: f64, tau: f64, ap: &mut f64, ad: &mut f64) -> bool {
     let lim = |v: f64, d: f64, a: &mut f64| {
         if d < 0.0 {
-            *a = a.min(-tau * v / d);
+            *a = min_of(*a, -tau * v / d);
         }
     };
     let m = r.m;
@@ -1182,6 +1191,10 @@ fn accept_trial(stages: &mut [Stage], alpha: f64, alpha_d: f64, mu: f64) {
         st.grow_ready = st.grow_at_trial;
         if st.grow_ready {
             std::mem::swap(&mut st.grow, &mut st.grow_trial);
+        }
+        st.grad_ready = st.grad_at_trial;
+        if st.grad_ready {
+            std::mem::swap(&mut st.grad, &mut st.grad_trial);
         }
         if k > 0 {
             for (pi, pi_new) in st.pi.iter_mut().zip(&st.pi_new) {
@@ -1408,7 +1421,7 @@ fn errors(stages: &mut [Stage], mu: f64) -> Errors {
         let first = if k == 0 { nx } else { 0 };
         for (d, &fixed) in st.gty[first..nz].iter().zip(&st.fixed[first..nz]) {
             if !fixed {
-                e.dual = e.dual.max(d.abs());
+                e.dual = max_of(e.dual, d.abs());
             }
         }
         let st = &head[k];
@@ -1456,18 +1469,18 @@ fn add_row_errors<const SOFT: bool>(
     let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
     let (soft, l1, l2) = (&r.soft[..m], &r.l1[..m], &r.l2[..m]);
     for i in 0..m {
-        e.primal = e.primal.max((g[i] + s[i] - t[i]).abs());
+        e.primal = max_of(e.primal, (g[i] + s[i] - t[i]).abs());
         let c = s[i] * lam[i];
-        e.compl0 = e.compl0.max(c);
-        e.compl_mu = e.compl_mu.max((c - mu).abs());
+        e.compl0 = max_of(e.compl0, c);
+        e.compl_mu = max_of(e.compl_mu, (c - mu).abs());
         *mult_sum += lam[i].abs();
         *ineq_sum += lam[i].abs();
         if SOFT && soft[i] {
             let rt = l1[i] + l2[i] * t[i] - lam[i] - zeta[i];
-            e.dual = e.dual.max(rt.abs());
+            e.dual = max_of(e.dual, rt.abs());
             let c = t[i] * zeta[i];
-            e.compl0 = e.compl0.max(c);
-            e.compl_mu = e.compl_mu.max((c - mu).abs());
+            e.compl0 = max_of(e.compl0, c);
+            e.compl_mu = max_of(e.compl_mu, (c - mu).abs());
             *ineq_sum += zeta[i].abs();
             *ineq_cnt += 1;
         }

@@ -80,6 +80,16 @@ pub trait StageProblem {
     /// Gradient of `l_k` with respect to `z = [x; u]` (length `nz`).
     fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]);
 
+    /// The cost and its gradient at once, for a cost whose value and gradient share work (the
+    /// LIP-MPC's bearing to the goal is one `atan2`). Asked for where the rows' Jacobian is
+    /// ([`StageProblem::constraints_and_jacobian_by_rows`]): at the first point of each line
+    /// search. Returns the cost having written `grad`; the default writes nothing and returns
+    /// `None`, and the solver calls [`StageProblem::cost`] (and the gradient once the point is
+    /// accepted).
+    fn cost_and_gradient(&self, _k: usize, _x: &[f64], _u: &[f64], _grad: &mut [f64]) -> Option<f64> {
+        None
+    }
+
     /// `f_k(x, u)` (length `nx_{k+1}`). Only called for `k < N`.
     fn dynamics(&self, k: usize, x: &[f64], u: &[f64], next: &mut [f64]);
 

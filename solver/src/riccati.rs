@@ -47,7 +47,7 @@ fn factor_stage<S: Shape>(shape: S, st: &mut Stage, pnext: &[f64]) -> bool {
     let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
     // pf = P_{k+1} F_k ; hred += F^T pf
     gemm_nn(pnext, &st.fjac, nx1, nx1, nz, &mut st.pf, false);
-    gemm_tn_sym_acc(&st.fjac, &st.pf, nx1, nz, &mut st.hred);
+    gemm_tn_sym_acc_sparse(&st.fjac, &st.pf, nx1, nz, &mut st.hred);
     // Ruu = hred[u,u], Sux = hred[u,x]
     for j in 0..nu {
         for i in 0..nu {
@@ -196,8 +196,8 @@ pub fn refine(stages: &mut [Stage]) -> f64 {
             st.tmp[..nx].fill(0.0); // x_0 is fixed
         }
         for i in 0..nz {
-            worst = worst.max(st.tmp[i].abs());
-            scale = scale.max(st.qred[i].abs());
+            worst = max_of(worst, st.tmp[i].abs());
+            scale = max_of(scale, st.qred[i].abs());
         }
     }
     if !(worst > REFINE_REL * scale) {

@@ -234,6 +234,12 @@ pub struct Stage {
     pub grow_at_trial: bool,
     /// `grow` already holds the Jacobian at the current point (from the accepted trial point)
     pub grow_ready: bool,
+    /// the cost's gradient at the trial point, when the problem wrote it with the cost
+    /// ([`crate::StageProblem::cost_and_gradient`]; `grad_at_trial`), and whether `grad` holds
+    /// the accepted point's already (`grad_ready`)
+    pub grad_trial: Vec<f64>,
+    pub grad_at_trial: bool,
+    pub grad_ready: bool,
     // Newton step and Riccati blocks
     pub dz: Vec<f64>,
     /// reduced Hessian `H + G^T Sigma G + delta_w I` and gradient
@@ -306,6 +312,9 @@ impl Stage {
             grow_trial: vec![0.0; dims.ng * nz],
             grow_at_trial: false,
             grow_ready: false,
+            grad_trial: z(),
+            grad_at_trial: false,
+            grad_ready: false,
             dz: z(),
             hred: vec![0.0; nz * nz],
             qred: z(),

@@ -78,19 +78,20 @@ fn the_report_is_of_the_returned_point() {
     }
 }
 
-/// The solver's paths for a problem that offers its rows' Jacobian by rows (alone, and with the
-/// rows at the line search's first point) and for one that writes it by columns only are the
-/// same computation: on random problems with elastic rows, bounds and either barrier rule, cold
-/// and then warm, bitwise the same iterates, multipliers and counts.
+/// The solver's paths for a problem that offers the fused evaluations (its rows' Jacobian by
+/// rows, alone and with the rows at the line search's first point; its cost with the gradient
+/// there) and for one that offers only the plain ones are the same computation: on random
+/// problems with elastic rows, bounds and either barrier rule, cold and then warm, bitwise the
+/// same iterates, multipliers and counts.
 #[test]
-fn jacobians_by_rows_give_the_solves_of_jacobians_by_columns() {
+fn fused_evaluations_give_the_solves_of_the_plain_ones() {
     use stageipm::MuStrategy;
     for seed in 300..312u64 {
         let mut p = common::random::RandomProblem::new(seed, common::random::RandomOptions { horizon: 3 + seed as usize % 5, equal_dims: seed % 2 == 0, ..Default::default() });
         for rule in [MuStrategy::Monotone, MuStrategy::PredictorCorrector] {
             let settings = Settings { mu_strategy: rule, ..Settings::default() };
-            let mut run = |by_rows: bool| {
-                p.by_rows = by_rows;
+            let mut run = |fused: bool| {
+                p.fused = fused;
                 let mut s = Solver::new(&p, settings.clone()).unwrap();
                 let cold = s.solve(&p);
                 let warm = s.solve_warm(&p);
@@ -99,8 +100,8 @@ fn jacobians_by_rows_give_the_solves_of_jacobians_by_columns() {
                 let point: Vec<_> = (0..=n).map(|k| (bits(s.x(k)), bits(s.u(k)), bits(s.lambda(k)), bits(s.pi(k)))).collect();
                 (cold.status, cold.iterations, cold.work, cold.objective.to_bits(), warm.status, warm.iterations, warm.work, point)
             };
-            let (columns, rows) = (run(false), run(true));
-            assert!(columns == rows, "seed {seed} {rule:?}: by columns {:?} {} {:?}, by rows {:?} {} {:?}", columns.0, columns.1, columns.2, rows.0, rows.1, rows.2);
+            let (plain, fused) = (run(false), run(true));
+            assert!(plain == fused, "seed {seed} {rule:?}: plain {:?} {} {:?}, fused {:?} {} {:?}", plain.0, plain.1, plain.2, fused.0, fused.1, fused.2);
         }
     }
 }

@@ -117,6 +117,9 @@ pub struct MpcProblem {
     wrap: f64,
     /// `p_{k+1} = map1[0] p_k + map1[1] v_k + map1[2] f_k` per axis (the substituted dynamics)
     map1: [f64; 3],
+    /// `[A B]` column-major, the dynamics' Jacobian at every point (the LIP is linear): written
+    /// once, copied per stage and iteration
+    fjac: [f64; NX * NZ],
     /// the obstacles inflated for the in-step rows (margin plus the sampling allowance)
     in_step_barriers: Vec<Barrier>,
     /// `p(t_i)` per axis as `map[0] p_k + map[1] v_k + map[2] f_k`, one per in-step sample
@@ -129,6 +132,33 @@ pub struct MpcProblem {
     /// look a row up once per row and call)
     table: Vec<Row>,
     table_at: Vec<usize>,
+}
+
+/// `dst = src[..dst.len()]`, with the length known at compile time for a stage's two widths
+/// (states and controls, the last stage's states): a row of 8 is two vector moves, not a call
+/// to `memcpy`.
+#[inline(always)]
+fn copy_head(dst: &mut [f64], src: &[f64; NZ]) {
+    if let Ok(d) = <&mut [f64; NZ]>::try_from(&mut *dst) {
+        *d = *src;
+    } else if let Ok(d) = <&mut [f64; NX]>::try_from(&mut *dst) {
+        *d = [src[0], src[1], src[2], src[3], src[4]];
+    } else {
+        dst.copy_from_slice(&src[..dst.len()]);
+    }
+}
+
+/// `hess` (`n x n`) = the symmetric part of `h`'s leading block, written to both triangles.
+#[inline(always)]
+fn mirror(h: &[[f64; NZ]; NZ], n: usize, hess: &mut [f64]) {
+    let hess = &mut hess[..n * n];
+    for j in 0..n {
+        for i in j..n {
+            let v = 0.5 * (h[i][j] + h[j][i]);
+            hess[j * n + i] = v;
+            hess[i * n + j] = v;
+        }
+    }
 }
 
 /// `atan2(gy - py, gx - px)`, zero at the goal.
@@ -163,8 +193,19 @@ impl MpcProblem {
         mpc.validate()?;
         let lip = Lip::new(robot);
         let (a, b) = (lip.a_axis(), lip.b_axis());
+        let mut fjac = [0.0; NX * NZ];
+        let (am, bm) = (lip.a_matrix(), lip.b_matrix());
+        for i in 0..NX {
+            for j in 0..NX {
+                fjac[j * NX + i] = am[i][j];
+            }
+            for j in 0..NU {
+                fjac[(NX + j) * NX + i] = bm[i][j];
+            }
+        }
         let mut p = MpcProblem {
             map1: [a[0][0], a[0][1], b[0]],
+            fjac,
             lip,
             mpc: *mpc,
             x0: [0.0; NX],
@@ -425,11 +466,17 @@ impl MpcProblem {
     fn stage_z(x: &[f64], u: &[f64]) -> [f64; NZ] {
         let mut z = [0.0; NZ];
         z[..NX].copy_from_slice(&x[..NX]);
-        z[NX..NX + u.len()].copy_from_slice(u);
+        // (a constant length per arm: a move, not a call to `memcpy`)
+        match u.len() {
+            NU => z[NX..].copy_from_slice(&u[..NU]),
+            n => z[NX..NX + n].copy_from_slice(u),
+        }
         z
     }
 
-    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N).
+    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N). Inlined:
+    /// returned by value, the struct is otherwise copied through `memcpy`.
+    #[inline(always)]
     fn stage_point(&self, x: &[f64], u: &[f64]) -> StagePoint {
         let z = Self::stage_z(x, u);
         let (sn, cs) = z[TH].sin_cos();
@@ -554,15 +601,17 @@ impl MpcProblem {
         value
     }
 
-    /// Gradient of the stage cost over `z` and, with `hess` (zeroed by the caller), its
-    /// Hessian (both zero at stage 0). The gradient alone skips the Hessian's products.
-    fn cost_derivatives(&self, k: usize, z: &[f64; NZ], mut hess: Option<&mut [[f64; NZ]; NZ]>) -> [f64; NZ] {
+    /// The stage cost's value and gradient over `z` and, with `hess` (zeroed by the caller), its
+    /// Hessian (all zero at stage 0). The gradient alone skips the Hessian's products; the value
+    /// is [`MpcProblem::cost_value`]'s, bit for bit.
+    fn cost_derivatives(&self, k: usize, z: &[f64; NZ], mut hess: Option<&mut [[f64; NZ]; NZ]>) -> (f64, [f64; NZ]) {
         let mut grad = [0.0; NZ];
         if k == 0 {
-            return grad;
+            return (0.0, grad);
         }
         let q = self.mpc.q;
         let (dx, dy) = (z[PX] - self.goal[0], z[PY] - self.goal[1]);
+        let mut value = q * (dx * dx + dy * dy);
         grad[PX] = 2.0 * q * dx;
         grad[PY] = 2.0 * q * dy;
         if let Some(h) = hess.as_deref_mut() {
@@ -573,6 +622,7 @@ impl MpcProblem {
         if r != 0.0 {
             let (phi, dphi, d2phi) = bearing(self.goal, z[PX], z[PY]);
             let err = z[TH] - phi - self.wrap;
+            value += r * err * err;
             // de/dz over (px, py, theta) and d2e/dz2 = -d2phi on (px, py).
             let idx = [PX, PY, TH];
             let de = [-dphi[0], -dphi[1], 1.0];
@@ -592,7 +642,7 @@ impl MpcProblem {
                 }
             }
         }
-        grad
+        (value, grad)
     }
 }
 
@@ -639,9 +689,14 @@ impl StageProblem for MpcProblem {
     }
 
     fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
-        let g = self.cost_derivatives(k, &Self::stage_z(x, u), None);
-        let nz = grad.len();
-        grad.copy_from_slice(&g[..nz]);
+        let (_, g) = self.cost_derivatives(k, &Self::stage_z(x, u), None);
+        copy_head(grad, &g);
+    }
+
+    fn cost_and_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) -> Option<f64> {
+        let (value, g) = self.cost_derivatives(k, &Self::stage_z(x, u), None);
+        copy_head(grad, &g);
+        Some(value)
     }
 
     fn dynamics(&self, _k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
@@ -651,15 +706,8 @@ impl StageProblem for MpcProblem {
     }
 
     fn dynamics_jacobian(&self, _k: usize, _x: &[f64], _u: &[f64], jac: &mut [f64]) {
-        let (a, b) = (self.lip.a_matrix(), self.lip.b_matrix());
-        for i in 0..NX {
-            for j in 0..NX {
-                jac[j * NX + i] = a[i][j];
-            }
-            for j in 0..NU {
-                jac[(NX + j) * NX + i] = b[i][j];
-            }
-        }
+        let jac: &mut [f64; NX * NZ] = jac.try_into().expect("F is 5 x 8");
+        *jac = self.fjac;
     }
 
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
@@ -687,7 +735,7 @@ impl StageProblem for MpcProblem {
         for ((gi, row), &kind) in g.iter_mut().zip(rows.chunks_exact_mut(nz)).zip(self.rows(k)) {
             let mut grad = [0.0; NZ];
             *gi = self.row_value(k, kind, &sp, Some(&mut grad));
-            row.copy_from_slice(&grad[..nz]);
+            copy_head(row, &grad);
         }
         true
     }
@@ -700,7 +748,7 @@ impl StageProblem for MpcProblem {
         for (row, &kind) in rows.chunks_exact_mut(nz).zip(self.rows(k)) {
             let mut grad = [0.0; NZ];
             self.row_value(k, kind, &sp, Some(&mut grad));
-            row.copy_from_slice(&grad[..nz]);
+            copy_head(row, &grad);
         }
         true
     }
@@ -778,12 +826,11 @@ impl StageProblem for MpcProblem {
             Self::add_map_hessian(&msum.map(|r| r.map(|v| w0 * v)), [1.0, 0.0, 0.0], &mut h);
         }
         // Mirror so both triangles are bitwise equal (rounding in the products differs).
-        for j in 0..nz {
-            for i in j..nz {
-                let v = 0.5 * (h[i][j] + h[j][i]);
-                hess[j * nz + i] = v;
-                hess[i * nz + j] = v;
-            }
+        // (each width a constant in its arm: the loops unroll without bounds checks)
+        match nz {
+            NZ => mirror(&h, NZ, hess),
+            NX => mirror(&h, NX, hess),
+            n => mirror(&h, n, hess),
         }
     }
 

@@ -95,9 +95,10 @@ pub struct RandomProblem {
     pub x0: Vec<f64>,
     /// the strictly feasible reference trajectory the rows and bounds were built around
     pub z_ref: Vec<Vec<f64>>,
-    /// also offer the rows' Jacobian by rows (`constraints_jacobian_by_rows`,
-    /// `constraints_and_jacobian_by_rows`), the same numbers as by columns
-    pub by_rows: bool,
+    /// also offer the optional evaluations: the rows' Jacobian by rows
+    /// (`constraints_jacobian_by_rows`, `constraints_and_jacobian_by_rows`) and the cost with its
+    /// gradient (`cost_and_gradient`), the same numbers as the plain ones
+    pub fused: bool,
 }
 
 impl RandomProblem {
@@ -170,7 +171,7 @@ impl RandomProblem {
             });
         }
         let x0: Vec<f64> = (0..dims[0].nx).map(|_| rng.range(-1.0, 1.0)).collect();
-        let mut p = RandomProblem { stages, x0: x0.clone(), z_ref: Vec::new(), by_rows: false };
+        let mut p = RandomProblem { stages, x0: x0.clone(), z_ref: Vec::new(), fused: false };
         // reference trajectory from random controls
         let mut z_ref = Vec::with_capacity(n + 1);
         let mut x = x0;
@@ -316,6 +317,12 @@ impl StageProblem for RandomProblem {
             g[i] = v;
         }
     }
+    fn cost_and_gradient(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) -> Option<f64> {
+        self.fused.then(|| {
+            self.cost_gradient(k, x, u, g);
+            self.cost(k, x, u)
+        })
+    }
     fn dynamics(&self, k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
         let s = self.st(k);
         let (nz, nx1) = (s.dims.nz(), s.nx_next);
@@ -360,13 +367,13 @@ impl StageProblem for RandomProblem {
     }
     fn constraints_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], rows: &mut [f64]) -> bool {
         let nz = self.st(k).dims.nz();
-        self.by_rows && {
+        self.fused && {
             self.write_jacobian(k, x, u, |j, a| j * nz + a, rows);
             true
         }
     }
     fn constraints_and_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64], rows: &mut [f64]) -> bool {
-        self.by_rows && {
+        self.fused && {
             self.constraints(k, x, u, g);
             self.constraints_jacobian_by_rows(k, x, u, rows)
         }
