@@ -14,26 +14,6 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     sum
 }
 
-/// `c = a^T b` where `a` is `p x m`, `b` is `p x n` (both column-major, so every entry is a
-/// dot product of two contiguous columns). With `acc`, adds to `c` instead of overwriting.
-#[inline(always)]
-pub fn gemm_tn(a: &[f64], b: &[f64], p: usize, m: usize, n: usize, c: &mut [f64], acc: bool) {
-    // m == 0: `c` is empty (and `chunks_exact_mut(0)` would panic: found by the
-    // `solver_stage_data` fuzz target, a stage without states or controls next to rows)
-    if p == 0 || m == 0 {
-        if !acc {
-            c[..m * n].fill(0.0);
-        }
-        return;
-    }
-    for (bj, cj) in b.chunks_exact(p).take(n).zip(c.chunks_exact_mut(m)) {
-        for (ai, cij) in a.chunks_exact(p).take(m).zip(cj.iter_mut()) {
-            let sum = dot(ai, bj);
-            *cij = if acc { *cij + sum } else { sum };
-        }
-    }
-}
-
 /// `c += a^T b` for `a`, `b` of size `p x n` whose product is known to be symmetric
 /// (`a^T W a` with `b = W a`): only the lower triangle is computed, and added to both.
 #[inline(always)]
@@ -208,11 +188,41 @@ pub fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
     }
 }
 
-/// Solves `L L^T X = B` in place for `B` with `n` rows and `ncols` columns.
+/// Solves `L L^T X = B` in place for `B` with `n` rows and `m` columns, given transposed:
+/// `bt = B^T` (`m x n`), so that each step of the two substitutions is one row of `X` across
+/// every right-hand side, a contiguous run of `m` entries (the solves of the columns side by
+/// side, their divisions independent). Each entry sees the operations of
+/// [`cholesky_solve_in_place`] in its order: the same bits as solving column by column.
 #[inline(always)]
-pub fn cholesky_solve_mat_in_place(l: &[f64], n: usize, b: &mut [f64], ncols: usize) {
-    for j in 0..ncols {
-        cholesky_solve_in_place(l, n, &mut b[j * n..j * n + n]);
+pub fn cholesky_solve_transposed_in_place(l: &[f64], n: usize, bt: &mut [f64], m: usize) {
+    let bt = &mut bt[..n * m];
+    for i in 0..n {
+        let (done, rest) = bt.split_at_mut(i * m);
+        let row = &mut rest[..m];
+        for k in 0..i {
+            let lik = l[i + k * n];
+            for (r, &x) in row.iter_mut().zip(&done[k * m..(k + 1) * m]) {
+                *r -= lik * x;
+            }
+        }
+        let d = l[i + i * n];
+        for r in row.iter_mut() {
+            *r /= d;
+        }
+    }
+    for i in (0..n).rev() {
+        let (head, tail) = bt.split_at_mut((i + 1) * m);
+        let row = &mut head[i * m..];
+        for k in i + 1..n {
+            let lki = l[k + i * n];
+            for (r, &x) in row.iter_mut().zip(&tail[(k - i - 1) * m..(k - i) * m]) {
+                *r -= lki * x;
+            }
+        }
+        let d = l[i + i * n];
+        for r in row.iter_mut() {
+            *r /= d;
+        }
     }
 }
 
@@ -316,6 +326,38 @@ mod tests {
     }
 
     #[test]
+    fn the_transposed_solve_is_the_column_solve_bitwise() {
+        // an SPD matrix of each small size against right-hand sides with zeros and a wide range
+        for n in 1..=4usize {
+            let m = 5;
+            let mut a: Vec<f64> = (0..n * n).map(|i| ((i * 7 % 5) as f64 - 2.0) * 0.3).collect();
+            for i in 0..n {
+                for j in 0..i {
+                    a[i + j * n] = a[j + i * n];
+                }
+                a[i + i * n] = 3.0 + i as f64;
+            }
+            assert!(cholesky_in_place(&mut a, n));
+            let b: Vec<f64> = (0..n * m).map(|i| if i % 4 == 3 { 0.0 } else { (i as f64 * 1.3).sin() * 10f64.powi(i as i32 % 5 - 2) }).collect();
+            let mut by_columns = b.clone();
+            cholesky_solve_mat_in_place(&a, n, &mut by_columns, m);
+            let mut bt = vec![0.0; n * m];
+            for i in 0..n {
+                for j in 0..m {
+                    bt[j + i * m] = b[i + j * n];
+                }
+            }
+            cholesky_solve_transposed_in_place(&a, n, &mut bt, m);
+            for i in 0..n {
+                for j in 0..m {
+                    assert_eq!(bt[j + i * m].to_bits(), by_columns[i + j * n].to_bits(), "n {n}, entry ({i}, {j})");
+                }
+            }
+            assert_ne!(by_columns, b, "n {n}: the solve changed nothing");
+        }
+    }
+
+    #[test]
     fn products_match_naive_definitions() {
         // a: 2x3, b: 3x2
         let a = [1.0, 4.0, 2.0, 5.0, 3.0, 6.0];
@@ -323,11 +365,12 @@ mod tests {
         let mut c = [0.0; 4];
         gemm_nn(&a, &b, 2, 3, 2, &mut c, false);
         assert_eq!(c, [1.0 - 3.0, 4.0 - 6.0, 2.0 + 2.0 + 1.5, 8.0 + 5.0 + 3.0]);
-        // a^T a (3x3) via gemm_tn with p = 2
+        // a^T a (3x3) via the symmetric product with p = 2
         let mut d = [0.0; 9];
-        gemm_tn(&a, &a, 2, 3, 3, &mut d, false);
+        gemm_tn_sym_acc(&a, &a, 2, 3, &mut d);
         assert_eq!(d[0], 17.0);
         assert_eq!(d[1 + 2 * 3], 2.0 * 3.0 + 5.0 * 6.0);
+        assert_eq!(d[2 + 3], d[1 + 2 * 3]);
     }
 
     #[test]
@@ -347,12 +390,24 @@ mod tests {
         }
     }
 
-    /// Found by the `solver_stage_data` fuzz target: an empty result panicked.
+    /// The `solver_stage_data` fuzz target found an empty product that panicked (a stage without
+    /// states or controls next to rows): empty sides do nothing.
     #[test]
-    fn products_with_an_empty_side_do_nothing() {
+    fn products_and_solves_with_an_empty_side_do_nothing() {
         let a = [1.0, 2.0];
         let mut c: [f64; 0] = [];
-        gemm_tn(&[], &a, 2, 0, 1, &mut c, false);
-        gemm_tn(&a, &[], 2, 1, 0, &mut c, true);
+        gemm_tn_sym_acc(&a, &[], 2, 0, &mut c);
+        gemm_tn_sym_acc_sparse(&a, &[], 2, 0, &mut c);
+        let l = [2.0];
+        let mut none: [f64; 0] = [];
+        cholesky_solve_transposed_in_place(&l, 1, &mut none, 0);
+        cholesky_solve_transposed_in_place(&[], 0, &mut none, 3);
+    }
+
+    /// The column-by-column solve the transposed one must equal.
+    fn cholesky_solve_mat_in_place(l: &[f64], n: usize, b: &mut [f64], ncols: usize) {
+        for j in 0..ncols {
+            cholesky_solve_in_place(l, n, &mut b[j * n..j * n + n]);
+        }
     }
 }

@@ -62,19 +62,27 @@ fn factor_stage<S: Shape>(shape: S, st: &mut Stage, pnext: &[f64]) -> bool {
     if !cholesky_in_place(&mut st.ruu, nu) {
         return false;
     }
-    // K = -Ruu^{-1} Sux
-    st.gain.copy_from_slice(&st.sux);
-    cholesky_solve_mat_in_place(&st.ruu, nu, &mut st.gain, nx);
+    // K = -Ruu^{-1} Sux, kept transposed (`gain` = K^T): the solves of its nx columns side by
+    // side, a row at a time
+    for i in 0..nu {
+        for l in 0..nx {
+            st.gain[l + i * nx] = st.sux[i + l * nu];
+        }
+    }
+    cholesky_solve_transposed_in_place(&st.ruu, nu, &mut st.gain, nx);
     for g in st.gain.iter_mut() {
         *g = -*g;
     }
-    // P_k = Mxx + Sux^T K, symmetrised
+    // P_k = Mxx + Sux^T K, symmetrised (each sum in the order of a column dot product)
     for j in 0..nx {
         for i in 0..nx {
-            st.pmat[i + j * nx] = st.hred[i + j * nz];
+            let mut sum = 0.0;
+            for k in 0..nu {
+                sum += st.sux[k + i * nu] * st.gain[j + k * nx];
+            }
+            st.pmat[i + j * nx] = st.hred[i + j * nz] + sum;
         }
     }
-    gemm_tn(&st.sux, &st.gain, nu, nx, nx, &mut st.pmat, true);
     for j in 0..nx {
         for i in 0..j {
             let a = 0.5 * (st.pmat[i + j * nx] + st.pmat[j + i * nx]);
@@ -140,11 +148,18 @@ fn backward_stage<S: Shape>(shape: S, st: &mut Stage, next: &Stage) {
 #[inline(always)]
 fn forward_stage<S: Shape>(shape: S, st: &mut Stage, next: &mut Stage) {
     let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
-    // du = K dx + ff
+    // du = K dx + ff (K's column l is row l of `gain`)
     {
         let (dx, du) = st.dz.split_at_mut(nx);
-        du[..nu].copy_from_slice(&st.ff);
-        gemv_n(&st.gain, dx, nu, nx, du, true);
+        let du = &mut du[..nu];
+        du.copy_from_slice(&st.ff);
+        for (l, &xl) in dx[..nx].iter().enumerate() {
+            if xl != 0.0 {
+                for (i, d) in du.iter_mut().enumerate() {
+                    *d += st.gain[l + i * nx] * xl;
+                }
+            }
+        }
     }
     // dx_{k+1} = F dz + b
     let dxn = &mut next.dz[..nx1];

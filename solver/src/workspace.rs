@@ -248,7 +248,7 @@ pub struct Stage {
     /// cost-to-go `P_k`, `p_k`
     pub pmat: Vec<f64>,
     pub pvec: Vec<f64>,
-    /// feedback `K_k` (nu x nx) and feed-forward `k_k`
+    /// feedback `K_k` (nu x nx), stored transposed (`K^T`, nx x nu), and feed-forward `k_k`
     pub gain: Vec<f64>,
     pub ff: Vec<f64>,
     /// Cholesky factor of `R + B^T P B`
