@@ -121,24 +121,47 @@ fn obstacles(map: &Scenario, count: usize) -> Vec<Obstacle> {
     out
 }
 
-/// Median wall time of `f` in microseconds over up to 200 runs or about 1.5 s.
-fn median_us(mut f: impl FnMut()) -> (f64, usize) {
-    median_us_with(|| (), |()| f())
+/// One timed run (its own untimed setup inside, e.g. a clone of a prepared solver).
+type TimedRun<'a> = Box<dyn FnMut() -> Duration + 'a>;
+
+/// Median wall time in microseconds of each run, and its sample count. The runs are sampled in
+/// rounds, each round timing every run in turn (the fast ones several times, so that a round
+/// gives each about a quarter of the slowest one's time), until every run has 200 samples or
+/// the case has spent its budget (at least five rounds). On this machine the speed drifts by a
+/// fifth within a minute: medians taken one after the other, ours then IPOPT's, carried that
+/// drift into their ratio; interleaved, every median sees the same machine.
+fn interleaved_medians(runs: &mut [TimedRun<'_>]) -> Vec<(f64, usize)> {
+    const SAMPLES: usize = 200;
+    let budget = Duration::from_secs(6);
+    let first: Vec<Duration> = runs.iter_mut().map(|r| r()).collect();
+    let slowest = first.iter().max().copied().unwrap_or_default().as_secs_f64();
+    let batch: Vec<usize> =
+        first.iter().map(|t| ((slowest / t.as_secs_f64().max(1e-9) / 4.0).round() as usize).clamp(1, 20)).collect();
+    let mut times: Vec<Vec<f64>> = first.iter().map(|t| vec![t.as_secs_f64() * 1e6]).collect();
+    let start = Instant::now();
+    let mut rounds = 0;
+    while rounds < 5 || (times.iter().any(|t| t.len() < SAMPLES) && start.elapsed() < budget) {
+        for ((run, &b), t) in runs.iter_mut().zip(&batch).zip(times.iter_mut()) {
+            for _ in 0..b {
+                t.push(run().as_secs_f64() * 1e6);
+            }
+        }
+        rounds += 1;
+    }
+    times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(|a, b| a.total_cmp(b));
+            (t[t.len() / 2], t.len())
+        })
+        .collect()
 }
 
-/// As [`median_us`], timing `run` on a fresh `setup()` each time (the setup is not timed).
-fn median_us_with<S>(mut setup: impl FnMut() -> S, mut run: impl FnMut(S)) -> (f64, usize) {
-    let budget = Duration::from_millis(1500);
-    let start = Instant::now();
-    let mut times = Vec::with_capacity(200);
-    while times.len() < 200 && (times.len() < 5 || start.elapsed() < budget) {
-        let s = setup();
-        let t = Instant::now();
-        run(s);
-        times.push(t.elapsed().as_secs_f64() * 1e6);
-    }
-    times.sort_by(|a, b| a.total_cmp(b));
-    (times[times.len() / 2], times.len())
+/// Times `f` once.
+fn timed(f: impl FnOnce()) -> Duration {
+    let t = Instant::now();
+    f();
+    t.elapsed()
 }
 
 /// Benchmarks one case: `pa` cold and both warm directions for ours, `pa` for IPOPT.
@@ -246,27 +269,39 @@ fn run_case<P: StageProblem>(
     group.finish();
 
     if let Some(rows) = summary {
-        let (cold_us, runs_c) = median_us(|| {
-            cold(&mut ours);
-        });
-        cold(&mut ours);
-        let (warm_us, runs_w) = median_us(|| {
-            warm(&mut ours);
-        });
-        let time_shifted = |(prepared, pn, it): &(Solver, &P, usize)| {
-            let (us, _) = median_us_with(|| prepared.clone(), |mut s| {
-                s.solve_warm(*pn);
-            });
-            (us, *it)
-        };
-        let ours_shift = shifted.as_ref().map(time_shifted);
-        let ours_shift_paced = paced.as_ref().map(time_shifted);
-        let (ipopt_us, runs_i) = median_us(|| {
-            ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
-        });
-        let (ipopt_warm_us, runs_iw) = median_us(|| {
-            warm_ipopt(&mut ipopt_w);
-        });
+        // the warm runs on their own copy, from `pa`'s solution, alternating as above (where
+        // their iterations were counted)
+        let mut warm_ours = ours.clone();
+        cold(&mut warm_ours);
+        let mut measured: Vec<TimedRun<'_>> = vec![
+            Box::new(|| timed(|| {
+                cold(&mut ours);
+            })),
+            Box::new(|| timed(|| {
+                warm(&mut warm_ours);
+            })),
+            Box::new(|| timed(|| {
+                ipopt.solve(pa, Some(guess), None).expect("IPOPT solve");
+            })),
+            Box::new(|| timed(|| {
+                warm_ipopt(&mut ipopt_w);
+            })),
+        ];
+        let prepared_runs: Vec<&(Solver, &P, usize)> = shifted.iter().chain(paced.iter()).collect();
+        for &(prepared, pn, _) in &prepared_runs {
+            measured.push(Box::new(move || {
+                let mut s = prepared.clone();
+                timed(|| {
+                    s.solve_warm(*pn);
+                })
+            }));
+        }
+        let medians = interleaved_medians(&mut measured);
+        drop(measured);
+        let [(cold_us, runs_c), (warm_us, runs_w), (ipopt_us, runs_i), (ipopt_warm_us, runs_iw)] = [medians[0], medians[1], medians[2], medians[3]];
+        let mut shifted_medians = medians[4..].iter();
+        let ours_shift = shifted.as_ref().map(|(_, _, it)| (shifted_medians.next().expect("timed").0, *it));
+        let ours_shift_paced = paced.as_ref().map(|(_, _, it)| (shifted_medians.next().expect("timed").0, *it));
         let warm_status = if ip_warm_a.status == ip_warm_b.status {
             format!("{:?}", ip_warm_a.status)
         } else {
