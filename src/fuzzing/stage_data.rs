@@ -1,7 +1,9 @@
 //! `solver_stage_data`: the `stageipm` solver fed stage data read from bytes: sizes (capped
 //! small, some shapes invalid), numbers finite or not, settings varied. A quadratic cost, linear
 //! dynamics and rows with a curvature term `g_i = G_i z + h_i + w_i |z|^2 / 2`, so the Lagrangian
-//! Hessian depends on the multipliers as in a real nonlinear program.
+//! Hessian depends on the multipliers as in a real nonlinear program. A last byte decides whether
+//! the problem also offers the fused evaluations (`StageProblem::cost_and_gradient` and the
+//! by-rows Jacobians).
 
 use super::{violated, Verdict, Violation};
 use stageipm::{LineSearch, MuStrategy, RowKind, Settings, Solver, StageDims, StageProblem, Status};
@@ -78,6 +80,9 @@ struct StageData {
 struct FuzzProblem {
     x0: Vec<f64>,
     stages: Vec<StageData>,
+    /// also offer the fused evaluations (the rows' Jacobian by rows, the rows with it, the cost
+    /// with its gradient): a last byte, so that inputs read before it keep their meaning
+    fused: bool,
 }
 
 impl FuzzProblem {
@@ -124,7 +129,7 @@ impl FuzzProblem {
                 }
             })
             .collect();
-        FuzzProblem { x0, stages }
+        FuzzProblem { x0, stages, fused: b.byte() & 1 == 1 }
     }
 
     /// What [`Solver::new`] must accept: a horizon, no terminal controls, no empty stage.
@@ -259,6 +264,35 @@ impl StageProblem for FuzzProblem {
             for i in 0..ng {
                 jac[i + j * ng] = st.g[i + j * ng] + st.w[i] * z[j];
             }
+        }
+    }
+
+    fn cost_and_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) -> Option<f64> {
+        self.fused.then(|| {
+            self.cost_gradient(k, x, u, grad);
+            self.cost(k, x, u)
+        })
+    }
+
+    fn constraints_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], rows: &mut [f64]) -> bool {
+        if !self.fused {
+            return false;
+        }
+        let st = &self.stages[k];
+        let (z, nz) = stack(x, u);
+        let ng = st.dims.ng;
+        for i in 0..ng {
+            for j in 0..nz {
+                rows[i * nz + j] = st.g[i + j * ng] + st.w[i] * z[j];
+            }
+        }
+        true
+    }
+
+    fn constraints_and_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64], rows: &mut [f64]) -> bool {
+        self.fused && {
+            self.constraints(k, x, u, g);
+            self.constraints_jacobian_by_rows(k, x, u, rows)
         }
     }
 
