@@ -966,7 +966,7 @@ fn condense_stage_rows<const SOFT: bool>(r: &mut crate::workspace::Rows, mu: f64
         } else {
             (0.0, 0.0)
         };
-        sigma[i] = 1.0 / (max_of(s, slack_floor) / lam + inv_dt);
+        sigma[i] = 1.0 / (max_of(slack_floor, s) / lam + inv_dt);
         c[i] = res + (mu - corr_s[i]) / lam - s - e;
     }
 }
