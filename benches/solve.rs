@@ -287,8 +287,7 @@ fn run_case<P: StageProblem>(
                 warm_ipopt(&mut ipopt_w);
             })),
         ];
-        let prepared_runs: Vec<&(Solver, &P, usize)> = shifted.iter().chain(paced.iter()).collect();
-        for &(prepared, pn, _) in &prepared_runs {
+        for (prepared, pn, _) in shifted.iter().chain(paced.iter()) {
             measured.push(Box::new(move || {
                 let mut s = prepared.clone();
                 timed(|| {
@@ -297,7 +296,6 @@ fn run_case<P: StageProblem>(
             }));
         }
         let medians = interleaved_medians(&mut measured);
-        drop(measured);
         let [(cold_us, runs_c), (warm_us, runs_w), (ipopt_us, runs_i), (ipopt_warm_us, runs_iw)] = [medians[0], medians[1], medians[2], medians[3]];
         let mut shifted_medians = medians[4..].iter();
         let ours_shift = shifted.as_ref().map(|(_, _, it)| (shifted_medians.next().expect("timed").0, *it));

@@ -466,17 +466,11 @@ impl MpcProblem {
     fn stage_z(x: &[f64], u: &[f64]) -> [f64; NZ] {
         let mut z = [0.0; NZ];
         z[..NX].copy_from_slice(&x[..NX]);
-        // (a constant length per arm: a move, not a call to `memcpy`)
-        match u.len() {
-            NU => z[NX..].copy_from_slice(&u[..NU]),
-            n => z[NX..NX + n].copy_from_slice(u),
-        }
+        z[NX..NX + u.len()].copy_from_slice(u);
         z
     }
 
-    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N). Inlined:
-    /// returned by value, the struct is otherwise copied through `memcpy`.
-    #[inline(always)]
+    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N).
     fn stage_point(&self, x: &[f64], u: &[f64]) -> StagePoint {
         let z = Self::stage_z(x, u);
         let (sn, cs) = z[TH].sin_cos();
