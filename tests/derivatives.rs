@@ -249,6 +249,58 @@ proptest! {
         prop_assert!(close(e.max_violation, worst, 1e-12), "{} vs {}", e.max_violation, worst);
         prop_assert!(close(e.objective, objective, 1e-12), "{} vs {}", e.objective, objective);
     }
+
+    /// The problem keeps each stage's trigonometry of its last point (`atan2`, `sin_cos`): every
+    /// evaluation, at a point met before or after another one, on another stage, or after `set`
+    /// moved the goal, gives the bits of a fresh problem's evaluation.
+    #[test]
+    fn remembered_trigonometry_gives_fresh_evaluations(
+        c in case(),
+        dz in prop::collection::vec(-1.0..1.0f64, NX + NU),
+        goal in (-2.0..12.0f64, -2.0..12.0f64),
+    ) {
+        let k = c.k;
+        let mut p = problem(&c);
+        let mut z: Vec<f64> = c.x.iter().chain(&c.u).copied().collect();
+        let other: Vec<f64> = z.iter().zip(&dz).map(|(a, d)| a + d).collect();
+        let lambda: Vec<f64> = c.lambda_seed.iter().map(|l| l.abs()).collect();
+        // everything an evaluation returns, as bits
+        let bits = |p: &MpcProblem, k: usize, z: &[f64]| -> Vec<u64> {
+            let (x, u) = split(p, k, z);
+            let d = p.dims(k);
+            let nz = NX + d.nu;
+            let (mut grad, mut g, mut rows, mut hess) = (vec![0.0; nz], vec![0.0; d.ng], vec![0.0; d.ng * nz], vec![0.0; nz * nz]);
+            let mut out = vec![p.cost(k, &x, &u).to_bits()];
+            out.push(p.cost_and_gradient(k, &x, &u, &mut grad).unwrap().to_bits());
+            p.constraints_and_jacobian_by_rows(k, &x, &u, &mut g, &mut rows);
+            p.lagrangian_hessian(k, &x, &u, 1.0, &[0.0; NX], &lambda[..d.ng], &mut hess);
+            out.extend(grad.iter().chain(&g).chain(&rows).chain(&hess).map(|v| v.to_bits()));
+            out
+        };
+        let fresh = |goal: [f64; 2], z: &[f64]| {
+            let mut q = MpcProblem::new(&RobotParams::default(), &c.mpc).unwrap();
+            q.set(&c.x, c.stance, goal, &c.obstacles);
+            bits(&q, k, z)
+        };
+        let first = bits(&p, k, &z);
+        prop_assert_eq!(&first, &fresh(c.goal, &z));
+        let second = bits(&p, k, &other);
+        prop_assert_eq!(&second, &fresh(c.goal, &other));
+        // back to the first point, after the other stages were asked about the second
+        for j in 0..=c.mpc.horizon {
+            bits(&p, j, &other);
+        }
+        prop_assert_eq!(&bits(&p, k, &z), &first);
+        // a new goal at the same point
+        let goal = [goal.0, goal.1];
+        p.set(&c.x, c.stance, goal, &c.obstacles);
+        prop_assert_eq!(&bits(&p, k, &z), &fresh(goal, &z));
+        // theta alone changed, then each coordinate of the position alone
+        for i in [4, 0, 2] {
+            z[i] += 0.25;
+            prop_assert_eq!(&bits(&p, k, &z), &fresh(goal, &z), "z[{}] moved", i);
+        }
+    }
 }
 
 /// At the goal itself the heading term's bearing is undefined: values and derivatives stay

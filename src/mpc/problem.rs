@@ -41,6 +41,7 @@ use crate::lip::{Lip, Stance, NU, NX};
 use crate::obstacle::{Barrier, Obstacle};
 use crate::params::{MpcParams, RobotParams};
 use stageipm::{RowKind, StageDims, StageProblem};
+use std::cell::Cell;
 use std::f64::consts::PI;
 
 const PX: usize = 0;
@@ -132,6 +133,8 @@ pub struct MpcProblem {
     /// look a row up once per row and call)
     table: Vec<Row>,
     table_at: Vec<usize>,
+    /// per stage: the trigonometry of its last evaluation (emptied by `set`, which moves the goal)
+    trig: Vec<TrigMemo>,
 }
 
 /// `dst = src[..dst.len()]`, with the length known at compile time for a stage's two widths
@@ -169,16 +172,42 @@ pub fn bearing_angle(goal: [f64; 2], px: f64, py: f64) -> f64 {
 
 /// [`bearing_angle`] with gradient and Hessian in `(px, py)`; all zero at the goal.
 pub fn bearing(goal: [f64; 2], px: f64, py: f64) -> (f64, [f64; 2], [[f64; 2]; 2]) {
+    let (g, h) = bearing_slopes(goal, px, py);
+    (bearing_angle(goal, px, py), g, h)
+}
+
+/// [`bearing`]'s gradient and Hessian alone.
+fn bearing_slopes(goal: [f64; 2], px: f64, py: f64) -> ([f64; 2], [[f64; 2]; 2]) {
     let (dx, dy) = (goal[0] - px, goal[1] - py);
     let r2 = dx * dx + dy * dy;
     if r2 == 0.0 {
-        return (0.0, [0.0; 2], [[0.0; 2]; 2]);
+        return ([0.0; 2], [[0.0; 2]; 2]);
     }
     let r4 = r2 * r2;
     let g = [dy / r2, -dx / r2];
     let hxx = 2.0 * dx * dy / r4;
     let hxy = (dy * dy - dx * dx) / r4;
-    (bearing_angle(goal, px, py), g, [[hxx, hxy], [hxy, -hxx]])
+    (g, [[hxx, hxy], [hxy, -hxx]])
+}
+
+/// One stage's trigonometry at the last point it was asked for, keyed by the inputs' bits.
+/// The solver evaluates a point in separate calls (the rows and the cost at a trial point,
+/// the Hessian once it is accepted), and `atan2` and `sin_cos` are the slowest operations of
+/// an evaluation; a hit returns exactly what a fresh call would (IPOPT's `new_x`, kept by the
+/// problem). Two small memos, not one: each call reads only the one it needs.
+#[derive(Clone, Debug)]
+struct TrigMemo {
+    /// `theta`'s bits and `sin_cos(theta)`
+    heading: Cell<(u64, f64, f64)>,
+    /// `(px, py)`'s bits and the goal's bearing from there
+    bearing: Cell<([u64; 2], f64)>,
+}
+
+impl TrigMemo {
+    /// Keyed by a NaN and holding NaNs: what a fresh call on that input gives.
+    fn empty() -> TrigMemo {
+        TrigMemo { heading: Cell::new((u64::MAX, f64::NAN, f64::NAN)), bearing: Cell::new(([u64::MAX; 2], f64::NAN)) }
+    }
 }
 
 /// The fixed winding `m` of spec §2: `round((theta_0 - atan2(gy - py_0, gx - px_0)) / 2 pi)`.
@@ -219,6 +248,7 @@ impl MpcProblem {
             kept_at: Vec::with_capacity(mpc.horizon + 2),
             table: Vec::new(),
             table_at: Vec::with_capacity(mpc.horizon + 2),
+            trig: (0..=mpc.horizon).map(|_| TrigMemo::empty()).collect(),
         };
         p.keep_reachable();
         p.fill_table();
@@ -230,6 +260,7 @@ impl MpcProblem {
         self.x0 = *x0;
         self.stance = stance;
         self.goal = goal;
+        self.trig.iter_mut().for_each(|m| *m = TrigMemo::empty());
         self.barriers.clear();
         self.barriers.extend(obstacles.iter().map(|o| o.barrier(self.mpc.safety_margin)));
         self.wrap = 2.0 * PI * winding(x0, goal);
@@ -470,10 +501,39 @@ impl MpcProblem {
         z
     }
 
-    /// The shared quantities of stage variables `(x, u)` (`u` zero-padded at stage N).
-    fn stage_point(&self, x: &[f64], u: &[f64]) -> StagePoint {
+    /// `sin_cos(theta)` of stage `k`, from its memo when `theta` is the last one asked for.
+    #[inline(always)]
+    fn heading_sin_cos(&self, k: usize, theta: f64) -> (f64, f64) {
+        let memo = &self.trig[k].heading;
+        let (key, sn, cs) = memo.get();
+        if key == theta.to_bits() {
+            return (sn, cs);
+        }
+        let (sn, cs) = theta.sin_cos();
+        memo.set((theta.to_bits(), sn, cs));
+        (sn, cs)
+    }
+
+    /// [`bearing_angle`] to the goal from stage `k`'s CoM, from its memo when `(px, py)` is the
+    /// last one asked for.
+    #[inline(always)]
+    fn goal_bearing(&self, k: usize, px: f64, py: f64) -> f64 {
+        let memo = &self.trig[k].bearing;
+        let key = [px.to_bits(), py.to_bits()];
+        let (last, phi) = memo.get();
+        if last == key {
+            return phi;
+        }
+        let phi = bearing_angle(self.goal, px, py);
+        memo.set((key, phi));
+        phi
+    }
+
+    /// The shared quantities of stage `k`'s variables `(x, u)` (`u` zero-padded at stage N).
+    #[inline(always)]
+    fn stage_point(&self, k: usize, x: &[f64], u: &[f64]) -> StagePoint {
         let z = Self::stage_z(x, u);
-        let (sn, cs) = z[TH].sin_cos();
+        let (sn, cs) = self.heading_sin_cos(k, z[TH]);
         let [a, b, c] = self.map1;
         StagePoint {
             z,
@@ -589,7 +649,7 @@ impl MpcProblem {
         let mut value = self.mpc.q * (dx * dx + dy * dy);
         let r = self.mpc.heading_weight();
         if r != 0.0 {
-            let err = z[TH] - bearing_angle(self.goal, z[PX], z[PY]) - self.wrap;
+            let err = z[TH] - self.goal_bearing(k, z[PX], z[PY]) - self.wrap;
             value += r * err * err;
         }
         value
@@ -598,6 +658,7 @@ impl MpcProblem {
     /// The stage cost's value and gradient over `z` and, with `hess` (zeroed by the caller), its
     /// Hessian (all zero at stage 0). The gradient alone skips the Hessian's products; the value
     /// is [`MpcProblem::cost_value`]'s, bit for bit.
+    #[inline(always)]
     fn cost_derivatives(&self, k: usize, z: &[f64; NZ], mut hess: Option<&mut [[f64; NZ]; NZ]>) -> (f64, [f64; NZ]) {
         let mut grad = [0.0; NZ];
         if k == 0 {
@@ -614,7 +675,8 @@ impl MpcProblem {
         }
         let r = self.mpc.heading_weight();
         if r != 0.0 {
-            let (phi, dphi, d2phi) = bearing(self.goal, z[PX], z[PY]);
+            let phi = self.goal_bearing(k, z[PX], z[PY]);
+            let (dphi, d2phi) = bearing_slopes(self.goal, z[PX], z[PY]);
             let err = z[TH] - phi - self.wrap;
             value += r * err * err;
             // de/dz over (px, py, theta) and d2e/dz2 = -d2phi on (px, py).
@@ -705,14 +767,14 @@ impl StageProblem for MpcProblem {
     }
 
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
-        let sp = self.stage_point(x, u);
+        let sp = self.stage_point(k, x, u);
         for (gi, &row) in g.iter_mut().zip(self.rows(k)) {
             *gi = self.row_value(k, row, &sp, None);
         }
     }
 
     fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
-        let sp = self.stage_point(x, u);
+        let sp = self.stage_point(k, x, u);
         let ng = self.dims(k).ng;
         for i in 0..ng {
             let mut grad = [0.0; NZ];
@@ -724,7 +786,7 @@ impl StageProblem for MpcProblem {
     }
 
     fn constraints_and_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64], rows: &mut [f64]) -> bool {
-        let sp = self.stage_point(x, u);
+        let sp = self.stage_point(k, x, u);
         let nz = x.len() + u.len();
         for ((gi, row), &kind) in g.iter_mut().zip(rows.chunks_exact_mut(nz)).zip(self.rows(k)) {
             let mut grad = [0.0; NZ];
@@ -737,7 +799,7 @@ impl StageProblem for MpcProblem {
     /// (The loop of `constraints_and_jacobian_by_rows` without the values: one shared helper
     /// with the values optional measured 0.7 % more instructions at N = 3.)
     fn constraints_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], rows: &mut [f64]) -> bool {
-        let sp = self.stage_point(x, u);
+        let sp = self.stage_point(k, x, u);
         let nz = x.len() + u.len();
         for (row, &kind) in rows.chunks_exact_mut(nz).zip(self.rows(k)) {
             let mut grad = [0.0; NZ];
@@ -760,7 +822,7 @@ impl StageProblem for MpcProblem {
         // The dynamics are linear: pi_next contributes nothing. Every row's Hessian is linear
         // in a few weights, so the rows are summed first: velocity rows by their lon/lat
         // weights, reach rows by their multiplier, DCBF rows by `sum lambda_j M_j`.
-        let sp = self.stage_point(x, u);
+        let sp = self.stage_point(k, x, u);
         let nz = x.len() + u.len();
         let mut h = [[0.0; NZ]; NZ];
         self.cost_derivatives(k, &sp.z, Some(&mut h));
