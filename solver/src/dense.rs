@@ -233,6 +233,26 @@ pub fn max_of(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
 }
 
+/// `max_of(acc, |v_i|)` over `v`, in four lanes. The maximum of a set does not depend on the
+/// order it is taken in (NaN entries ignored, as [`max_of`] ignores them), so this gives the
+/// serial loop's bits with a quarter of its chain of dependent comparisons.
+#[inline(always)]
+pub fn max_abs_of(acc: f64, v: &[f64]) -> f64 {
+    let mut lanes = [acc; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (l, x) in lanes.iter_mut().zip(c) {
+            *l = max_of(*l, x.abs());
+        }
+    }
+    let mut m = max_of(max_of(lanes[0], lanes[1]), max_of(lanes[2], lanes[3]));
+    for x in rest {
+        m = max_of(m, x.abs());
+    }
+    m
+}
+
 /// `a.min(b)` for an accumulator `a` that is never NaN (see [`max_of`]).
 #[inline(always)]
 pub fn min_of(a: f64, b: f64) -> f64 {
@@ -273,6 +293,20 @@ pub fn all_finite(v: &[f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_largest_magnitude_in_lanes_is_the_serial_one_bitwise() {
+        let pool = [0.0, -0.0, 3.5, -7.25, f64::NAN, 1e-300, -1e300, f64::INFINITY, 2.0, -3.5];
+        for n in 0..=11 {
+            for shift in 0..pool.len() {
+                let v: Vec<f64> = (0..n).map(|i| pool[(i * 3 + shift) % pool.len()]).collect();
+                for acc in [0.0, -0.0, 1.0, 5.0] {
+                    let serial = v.iter().fold(acc, |m, x| max_of(m, x.abs()));
+                    assert_eq!(max_abs_of(acc, &v).to_bits(), serial.to_bits(), "{v:?} from {acc}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn all_finite_finds_any_non_finite_entry_in_lanes_and_tail() {

@@ -290,7 +290,8 @@ impl Solver {
             if *iters >= set.max_iter {
                 return Outcome::Done(Status::MaxIterations);
             }
-            if start.elapsed().as_secs_f64() > set.time_limit {
+            // (no clock read without a limit: a tenth of a microsecond per iteration)
+            if set.time_limit.is_finite() && start.elapsed().as_secs_f64() > set.time_limit {
                 return Outcome::Done(Status::TimeLimit);
             }
             *iters += 1;
@@ -1419,10 +1420,14 @@ fn errors(stages: &mut [Stage], mu: f64) -> Errors {
         let pi_next: &[f64] = if k < n { &tail[0].pi } else { &[] };
         with_shape!(nx, st.dims.nu, st.nx_next, |shape| stationarity_in_gty(shape, st, pi_next));
         let first = if k == 0 { nx } else { 0 };
-        for (d, &fixed) in st.gty[first..nz].iter().zip(&st.fixed[first..nz]) {
-            if !fixed {
-                e.dual = max_of(e.dual, d.abs());
+        if st.any_fixed {
+            for (d, &fixed) in st.gty[first..nz].iter().zip(&st.fixed[first..nz]) {
+                if !fixed {
+                    e.dual = max_of(e.dual, d.abs());
+                }
             }
+        } else {
+            e.dual = max_abs_of(e.dual, &st.gty[first..nz]);
         }
         let st = &head[k];
         let r = &st.rows;

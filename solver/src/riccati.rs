@@ -210,10 +210,8 @@ pub fn refine(stages: &mut [Stage]) -> f64 {
         } else {
             st.tmp[..nx].fill(0.0); // x_0 is fixed
         }
-        for i in 0..nz {
-            worst = max_of(worst, st.tmp[i].abs());
-            scale = max_of(scale, st.qred[i].abs());
-        }
+        worst = max_abs_of(worst, &st.tmp[..nz]);
+        scale = max_abs_of(scale, &st.qred[..nz]);
     }
     if !(worst > REFINE_REL * scale) {
         return worst;
