@@ -8,7 +8,7 @@ use lipmpc::nav::safe::SafeOptions;
 use lipmpc::nav::suite::{self, Job, SuiteConfig};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
-use lipmpc::scenario::Start;
+use lipmpc::scenario::{Scenario, Start};
 use lipmpc::sim::lip::Disturbances;
 use std::f64::consts::FRAC_PI_4;
 use std::path::Path;
@@ -370,4 +370,23 @@ fn every_cycle_reports_the_planner_call_cpu_time_and_the_run_its_percentiles() {
     assert_eq!(m.cycle_cpu_max, *cpu.last().unwrap());
     let rank = (0.99 * cpu.len() as f64).ceil() as usize;
     assert_eq!(m.cycle_cpu_p99, cpu[rank - 1]);
+}
+
+/// cluttered20/clutter-14 drives lip-mpc into a least-violation plan it keeps for many steps.
+/// Each new step's cycle then starts the elastic problem from the last least violation shifted
+/// by a step (`elastic_start`), and that warm start takes the planner's predictor-corrector
+/// barrier rule. With the monotone rule (at mu = 1e-3) those cycles took up to 43 iterations
+/// each: of the run's 72 infeasible cycles, 7 took more than 20 iterations, and 18 at the
+/// 90th percentile (with the rule: 3, and 12).
+#[test]
+fn warm_elastic_starts_converge_in_few_iterations() {
+    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/cluttered20/clutter-14.json"));
+    let s = Scenario::load(path).unwrap();
+    let r = run(&s, "lip-mpc", &exact());
+    let mut its: Vec<usize> = r.trace.cycles.iter().filter(|c| c.status == "infeasible").map(|c| c.iterations).collect();
+    assert!(its.len() >= 40, "the run has {} least-violation cycles", its.len());
+    its.sort_unstable();
+    let p90 = its[its.len() * 9 / 10];
+    let long = its.iter().filter(|&&i| i > 20).count();
+    assert!(p90 <= 14 && long <= 4, "90th percentile {p90}, {long} cycles over 20 iterations: {its:?}");
 }

@@ -680,8 +680,17 @@ impl Solver {
         // local infeasibility, so its stall test is off (else it stops far from the optimum)
         let stall = self.settings.infeasible_stall_iter;
         self.settings.infeasible_stall_iter = usize::MAX;
-        // the elastic problem starts far from its optimum: the monotone rule is the robust one
-        let strategy = std::mem::replace(&mut self.settings.mu_strategy, MuStrategy::Monotone);
+        // After a failed hard solve the elastic problem starts far from its optimum: the monotone
+        // rule is the robust one there. A prepared (warm) start is near the last problem's least
+        // violation, where the configured rule serves as it does for any warm start: the
+        // LIP-MPC's new-step cycles in persistent infeasibility (cluttered20, the previous least
+        // violation shifted by a step) took 43 iterations at the monotone rule's mu = 1e-3 where
+        // Mehrotra's takes 26 (clutter-14, cycle 72).
+        let strategy = if prepared {
+            self.settings.mu_strategy
+        } else {
+            std::mem::replace(&mut self.settings.mu_strategy, MuStrategy::Monotone)
+        };
         let outcome = self.iterate(p, start, iters);
         self.settings.infeasible_stall_iter = stall;
         self.settings.mu_strategy = strategy;

@@ -93,7 +93,8 @@ pub struct Settings {
     /// Skip the hard phase: solve the all-elastic problem straight away (then classify as the
     /// fallback does), for a problem expected to be infeasible, e.g. the next in a sequence
     /// whose last one was. With a warm start the stored rows' slacks and multipliers carry
-    /// over. Needs `elastic_fallback`. Default false.
+    /// over, and the barrier follows `mu_strategy` (the fallback after a failed hard phase
+    /// always takes the monotone rule). Needs `elastic_fallback`. Default false.
     pub elastic_start: bool,
     /// Iterations without progress in primal infeasibility (with tiny steps) after which the
     /// hard problem is declared locally infeasible. Default 8.
