@@ -551,54 +551,105 @@ fn the_newton_step_at_the_floor_saves_back_substitutions() {
     }
 }
 
-/// The LIP-MPC without its fused evaluations (`StageProblem::constraints_jacobian_by_rows`,
-/// `constraints_and_jacobian_by_rows`, `cost_and_gradient`): what a problem that writes only the
-/// column-major Jacobian, and its cost and gradient apart, gives the solver.
-struct PlainOnly<'a>(&'a MpcProblem);
+/// The LIP-MPC with its fused evaluations (`StageProblem::constraints_jacobian_by_rows`,
+/// `constraints_and_jacobian_by_rows`, `cost_and_gradient`) or without them (`fused: false`: what
+/// a problem that writes only the column-major Jacobian, and its cost and gradient apart, gives
+/// the solver), counting the solver's calls for derivatives apart from values.
+struct Forwarded<'a> {
+    p: &'a MpcProblem,
+    fused: bool,
+    /// calls of `cost_gradient`, `constraints_jacobian` and `constraints_jacobian_by_rows`
+    derivative_calls: std::cell::Cell<usize>,
+}
 
-impl StageProblem for PlainOnly<'_> {
+impl<'a> Forwarded<'a> {
+    fn new(p: &'a MpcProblem, fused: bool) -> Forwarded<'a> {
+        Forwarded { p, fused, derivative_calls: Default::default() }
+    }
+
+    fn count(&self) {
+        self.derivative_calls.set(self.derivative_calls.get() + 1);
+    }
+}
+
+impl StageProblem for Forwarded<'_> {
     fn horizon(&self) -> usize {
-        self.0.horizon()
+        self.p.horizon()
     }
     fn dims(&self, k: usize) -> stageipm::StageDims {
-        self.0.dims(k)
+        self.p.dims(k)
     }
     fn max_dims(&self, k: usize) -> stageipm::StageDims {
-        self.0.max_dims(k)
+        self.p.max_dims(k)
     }
     fn row_id(&self, k: usize, i: usize) -> u64 {
-        self.0.row_id(k, i)
+        self.p.row_id(k, i)
     }
     fn initial_state(&self, x0: &mut [f64]) {
-        self.0.initial_state(x0)
+        self.p.initial_state(x0)
     }
     fn cost(&self, k: usize, x: &[f64], u: &[f64]) -> f64 {
-        self.0.cost(k, x, u)
+        self.p.cost(k, x, u)
     }
     fn cost_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) {
-        self.0.cost_gradient(k, x, u, grad)
+        self.count();
+        self.p.cost_gradient(k, x, u, grad)
+    }
+    fn cost_and_gradient(&self, k: usize, x: &[f64], u: &[f64], grad: &mut [f64]) -> Option<f64> {
+        if self.fused { self.p.cost_and_gradient(k, x, u, grad) } else { None }
     }
     fn dynamics(&self, k: usize, x: &[f64], u: &[f64], next: &mut [f64]) {
-        self.0.dynamics(k, x, u, next)
+        self.p.dynamics(k, x, u, next)
     }
     fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
-        self.0.dynamics_jacobian(k, x, u, jac)
+        self.p.dynamics_jacobian(k, x, u, jac)
     }
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
-        self.0.constraints(k, x, u, g)
+        self.p.constraints(k, x, u, g)
     }
     fn constraints_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
-        self.0.constraints_jacobian(k, x, u, jac)
+        self.count();
+        self.p.constraints_jacobian(k, x, u, jac)
+    }
+    fn constraints_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], rows: &mut [f64]) -> bool {
+        self.count();
+        self.fused && self.p.constraints_jacobian_by_rows(k, x, u, rows)
+    }
+    fn constraints_and_jacobian_by_rows(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64], rows: &mut [f64]) -> bool {
+        self.fused && self.p.constraints_and_jacobian_by_rows(k, x, u, g, rows)
     }
     #[allow(clippy::too_many_arguments)]
     fn lagrangian_hessian(&self, k: usize, x: &[f64], u: &[f64], sigma: f64, pi_next: &[f64], lambda: &[f64], hess: &mut [f64]) {
-        self.0.lagrangian_hessian(k, x, u, sigma, pi_next, lambda, hess)
+        self.p.lagrangian_hessian(k, x, u, sigma, pi_next, lambda, hess)
     }
     fn bounds(&self, k: usize, xlb: &mut [f64], xub: &mut [f64], ulb: &mut [f64], uub: &mut [f64]) {
-        self.0.bounds(k, xlb, xub, ulb, uub)
+        self.p.bounds(k, xlb, xub, ulb, uub)
     }
     fn row_kind(&self, k: usize, i: usize) -> stageipm::RowKind {
-        self.0.row_kind(k, i)
+        self.p.row_kind(k, i)
+    }
+}
+
+/// With the fused evaluations the solver asks for no derivative apart from its values at a point
+/// whose values it has: the starting point's rows and cost come with their Jacobian and gradient,
+/// and so do the line search's first points. The bench's warm N = 3 solve, whose every step takes
+/// its first trial point, then calls none of the plain derivative evaluations; without the fused
+/// ones it calls them at every accepted point and at the start.
+#[test]
+fn a_point_with_fused_values_is_not_differentiated_again() {
+    let (mut p, mut s, _, m, x, stance) = bench_cold_with(3, true, Planner::default_settings());
+    let fused = Forwarded::new(&p, true);
+    let cold = s.solve(&fused);
+    assert_eq!(cold.status, Status::Optimal);
+    p.set(&moved_by_a_centimetre(x), stance, m.goal, &m.obstacles);
+    for with in [true, false] {
+        let mut w = s.clone();
+        let f = Forwarded::new(&p, with);
+        let warm = w.solve_warm(&f);
+        assert_eq!((warm.status, warm.work.trial_points), (Status::Optimal, warm.iterations), "{warm:?}");
+        let stages = p.horizon() + 1;
+        let want = if with { 0 } else { 3 * stages * (warm.iterations + 1) };
+        assert_eq!(f.derivative_calls.get(), want, "fused {with}: {warm:?}");
     }
 }
 
@@ -614,7 +665,7 @@ fn fused_or_plain_evaluations_give_the_same_solves() {
         starts.push(moved_by_a_centimetre(x));
         for (i, xs) in starts.into_iter().enumerate() {
             p.set(&xs, stance, m.goal, &m.obstacles);
-            let (a, b) = if i == 0 { (fast.solve(&p), slow.solve(&PlainOnly(&p))) } else { (fast.solve_warm(&p), slow.solve_warm(&PlainOnly(&p))) };
+            let (a, b) = if i == 0 { (fast.solve(&p), slow.solve(&Forwarded::new(&p, false))) } else { (fast.solve_warm(&p), slow.solve_warm(&Forwarded::new(&p, false))) };
             assert_eq!((a.status, a.iterations, a.work), (b.status, b.iterations, b.work), "N = {n}, start {i}");
             assert_eq!(a.objective.to_bits(), b.objective.to_bits(), "N = {n}, start {i}");
             for k in 0..=n {

@@ -158,7 +158,7 @@ impl Solver {
                 next.pi.fill(0.0);
             }
         }
-        if !eval_values(p, &mut self.ws.stages) {
+        if !eval_point(p, &mut self.ws.stages, true) {
             return Err(Status::NumericalError);
         }
         let push = self.settings.bound_push;
@@ -788,20 +788,25 @@ fn refine_step(stages: &mut [Stage], set: &Settings, mu: f64) {
 
 /// Cost, dynamics and rows at the current point; `false` when any is not finite.
 fn eval_values<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
+    eval_point(p, stages, false)
+}
+
+/// [`eval_values`], and with `jacobian` the rows' Jacobian and the cost's gradient too where the
+/// problem provides them with the values (the starting point: the first iteration's derivatives
+/// are then not evaluated again).
+fn eval_point<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], jacobian: bool) -> bool {
     let n = stages.len() - 1;
     let mut ok = true;
     for (k, st) in stages.iter_mut().enumerate() {
-        ok &= eval_stage_values(p, k, n, st, false, false);
-        st.grow_ready = false;
-        st.grad_ready = false;
+        ok &= eval_stage_values(p, k, n, st, false, jacobian);
     }
     update_defects(stages);
     ok
 }
 
-/// Cost, dynamics and rows of stage `k` at the current or the trial point; at a trial point
-/// with `jacobian`, the rows' Jacobian and the cost's gradient too when the problem provides
-/// them with the values.
+/// Cost, dynamics and rows of stage `k` at the current or the trial point; with `jacobian`,
+/// the rows' Jacobian and the cost's gradient too when the problem provides them with the
+/// values (flagged `_at_trial` at a trial point, `_ready` at the current one).
 #[inline]
 fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &mut Stage, trial: bool, jacobian: bool) -> bool {
     let mut ok = true;
@@ -809,9 +814,12 @@ fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &m
     let ng = st.dims.ng;
     let z = if trial { &st.z_trial } else { &st.z };
     let (x, u) = z.split_at(nx);
-    let fused = if trial && jacobian { p.cost_and_gradient(k, x, u, &mut st.grad_trial) } else { None };
+    let grad = if trial { &mut st.grad_trial } else { &mut st.grad };
+    let fused = if jacobian { p.cost_and_gradient(k, x, u, grad) } else { None };
     if trial {
         st.grad_at_trial = fused.is_some();
+    } else {
+        st.grad_ready = fused.is_some();
     }
     let c = fused.unwrap_or_else(|| p.cost(k, x, u));
     // at a trial point, a value that is not finite makes the infeasibility `theta` so, which
@@ -824,8 +832,14 @@ fn eval_stage_values<P: StageProblem + ?Sized>(p: &P, k: usize, n: usize, st: &m
     let r = &mut st.rows;
     let g = if trial { &mut r.g_trial } else { &mut r.g };
     let nz = st.dims.nz();
-    st.grow_at_trial = trial && jacobian && p.constraints_and_jacobian_by_rows(k, x, u, &mut g[..ng], &mut st.grow_trial[..ng * nz]);
-    if !st.grow_at_trial {
+    let grow = if trial { &mut st.grow_trial } else { &mut st.grow };
+    let with_rows = jacobian && p.constraints_and_jacobian_by_rows(k, x, u, &mut g[..ng], &mut grow[..ng * nz]);
+    if trial {
+        st.grow_at_trial = with_rows;
+    } else {
+        st.grow_ready = with_rows;
+    }
+    if !with_rows {
         p.constraints(k, x, u, &mut g[..ng]);
     }
     for j in ng..r.m {
