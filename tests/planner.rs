@@ -552,19 +552,22 @@ fn the_newton_step_at_the_floor_saves_back_substitutions() {
 }
 
 /// The LIP-MPC with its fused evaluations (`StageProblem::constraints_jacobian_by_rows`,
-/// `constraints_and_jacobian_by_rows`, `cost_and_gradient`) or without them (`fused: false`: what
-/// a problem that writes only the column-major Jacobian, and its cost and gradient apart, gives
-/// the solver), counting the solver's calls for derivatives apart from values.
+/// `constraints_and_jacobian_by_rows`, `cost_and_gradient`) and its constant dynamics Jacobian
+/// (`dynamics_jacobian_constant`), or without them (`fused: false`: what a problem that writes
+/// only the column-major Jacobian, and its cost and gradient apart, gives the solver), counting
+/// the solver's calls for derivatives apart from values and for the dynamics' Jacobian.
 struct Forwarded<'a> {
     p: &'a MpcProblem,
     fused: bool,
     /// calls of `cost_gradient`, `constraints_jacobian` and `constraints_jacobian_by_rows`
     derivative_calls: std::cell::Cell<usize>,
+    /// calls of `dynamics_jacobian`
+    dynamics_jacobians: std::cell::Cell<usize>,
 }
 
 impl<'a> Forwarded<'a> {
     fn new(p: &'a MpcProblem, fused: bool) -> Forwarded<'a> {
-        Forwarded { p, fused, derivative_calls: Default::default() }
+        Forwarded { p, fused, derivative_calls: Default::default(), dynamics_jacobians: Default::default() }
     }
 
     fn count(&self) {
@@ -602,7 +605,11 @@ impl StageProblem for Forwarded<'_> {
         self.p.dynamics(k, x, u, next)
     }
     fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]) {
+        self.dynamics_jacobians.set(self.dynamics_jacobians.get() + 1);
         self.p.dynamics_jacobian(k, x, u, jac)
+    }
+    fn dynamics_jacobian_constant(&self) -> bool {
+        self.fused && self.p.dynamics_jacobian_constant()
     }
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
         self.p.constraints(k, x, u, g)
@@ -634,7 +641,8 @@ impl StageProblem for Forwarded<'_> {
 /// whose values it has: the starting point's rows and cost come with their Jacobian and gradient,
 /// and so do the line search's first points. The bench's warm N = 3 solve, whose every step takes
 /// its first trial point, then calls none of the plain derivative evaluations; without the fused
-/// ones it calls them at every accepted point and at the start.
+/// ones it calls them at every accepted point and at the start. The LIP's constant `[A B]` is
+/// asked for once per stage and solve, else at every point.
 #[test]
 fn a_point_with_fused_values_is_not_differentiated_again() {
     let (mut p, mut s, _, m, x, stance) = bench_cold_with(3, true, Planner::default_settings());
@@ -648,8 +656,11 @@ fn a_point_with_fused_values_is_not_differentiated_again() {
         let warm = w.solve_warm(&f);
         assert_eq!((warm.status, warm.work.trial_points), (Status::Optimal, warm.iterations), "{warm:?}");
         let stages = p.horizon() + 1;
-        let want = if with { 0 } else { 3 * stages * (warm.iterations + 1) };
+        let points = warm.iterations + 1;
+        let want = if with { 0 } else { 3 * stages * points };
         assert_eq!(f.derivative_calls.get(), want, "fused {with}: {warm:?}");
+        let want = if with { stages - 1 } else { (stages - 1) * points };
+        assert_eq!(f.dynamics_jacobians.get(), want, "fused {with}: {warm:?}");
     }
 }
 

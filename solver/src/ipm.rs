@@ -123,6 +123,9 @@ impl Solver {
         if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, rows, warm) {
             return Err(Status::NumericalError);
         }
+        for st in self.ws.stages.iter_mut() {
+            st.fjac_ready = false;
+        }
         for st in self.ws.stages.iter_mut().filter(|st| st.any_fixed) {
             for i in 0..st.z.len() {
                 if st.fixed[i] {
@@ -898,6 +901,7 @@ fn update_defects(stages: &mut [Stage]) {
 fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
     let n = stages.len() - 1;
     let mut ok = true;
+    let constant = p.dynamics_jacobian_constant();
     for (k, st) in stages.iter_mut().enumerate() {
         let nx = st.dims.nx;
         let (x, u) = st.z.split_at(nx);
@@ -905,8 +909,10 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
         if !std::mem::take(&mut st.grad_ready) {
             p.cost_gradient(k, x, u, &mut st.grad);
         }
-        if k < n {
+        if k < n && !(constant && st.fjac_ready) {
             p.dynamics_jacobian(k, x, u, &mut st.fjac);
+            ok &= all_finite(&st.fjac);
+            st.fjac_ready = true;
         }
         let (nz, ng) = (st.dims.nz(), st.dims.ng);
         let grow = &mut st.grow[..ng * nz];
@@ -917,7 +923,7 @@ fn eval_derivatives<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bo
             p.constraints_jacobian(k, x, u, gjac);
             with_width!(nz, |w| copy_by_rows(w, gjac, ng, grow));
         }
-        ok &= all_finite(&st.grad) && all_finite(&st.fjac) && all_finite(grow);
+        ok &= all_finite(&st.grad) && all_finite(grow);
         if st.any_fixed {
             // a fixed control is a parameter: no gradient, no coupling in the Newton step
             let nx1 = st.nx_next;

@@ -96,6 +96,12 @@ pub trait StageProblem {
     /// Jacobian of `f_k` with respect to `z`, `nx_{k+1} x nz`, column-major.
     fn dynamics_jacobian(&self, k: usize, x: &[f64], u: &[f64], jac: &mut [f64]);
 
+    /// Whether every stage's dynamics Jacobian is the same at every point (linear dynamics, as
+    /// IPOPT's `jac_c_constant`): the solver then evaluates it once per solve. Default false.
+    fn dynamics_jacobian_constant(&self) -> bool {
+        false
+    }
+
     /// Inequality rows `g_k(x, u)` (length `ng`). Feasible means `<= 0`.
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]);
 

@@ -216,6 +216,9 @@ pub struct Stage {
     pub hess: Vec<f64>,
     pub fval: Vec<f64>,
     pub fjac: Vec<f64>,
+    /// `fjac` holds this solve's constant dynamics Jacobian already
+    /// ([`crate::StageProblem::dynamics_jacobian_constant`])
+    pub fjac_ready: bool,
     pub gjac: Vec<f64>,
     /// `gjac` by rows, as the row kernels read it ([`crate::fold`]); written by the problem directly
     /// when it can ([`crate::StageProblem::constraints_jacobian_by_rows`])
@@ -312,6 +315,7 @@ impl Stage {
             grow_trial: vec![0.0; dims.ng * nz],
             grow_at_trial: false,
             grow_ready: false,
+            fjac_ready: false,
             grad_trial: z(),
             grad_at_trial: false,
             grad_ready: false,

@@ -427,6 +427,32 @@ fn pinned_control_is_held_and_the_rest_is_optimal() {
     }
 }
 
+/// A constant dynamics Jacobian (`dynamics_jacobian_constant`, which the LQ problems declare) is
+/// evaluated once per solve, and a pinned control's columns are taken out of that copy: a solver
+/// that held the control pinned in one solve and then solves with it free gives the bits of a new
+/// solver, and so does one that pins it again.
+#[test]
+fn a_constant_dynamics_jacobian_is_taken_anew_in_each_solve() {
+    let mut p = random_lq(7, 12, 3, 2);
+    let free = (p.ulb.clone(), p.uub.clone());
+    let pinned = (vec![f64::NEG_INFINITY, 0.25], vec![f64::INFINITY, 0.25]);
+    let bits = |s: &Solver, n: usize| (0..n).map(|k| s.u(k).iter().map(|v| v.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+    let mut reused = Solver::new(&p, Settings::default()).unwrap();
+    for (lb, ub) in [pinned.clone(), free, pinned] {
+        (p.ulb, p.uub) = (lb, ub);
+        // (a cold solve starts from the stored controls: the fresh solver's, zero)
+        for k in 0..p.n {
+            reused.set_u(k, &vec![0.0; p.nu]);
+        }
+        let a = reused.solve(&p);
+        let mut fresh = Solver::new(&p, Settings::default()).unwrap();
+        let b = fresh.solve(&p);
+        assert_eq!(a.status, Status::Optimal, "{a:?}");
+        assert_eq!((a.iterations, a.objective.to_bits()), (b.iterations, b.objective.to_bits()), "{a:?} {b:?}");
+        assert_eq!(bits(&reused, p.n), bits(&fresh, p.n));
+    }
+}
+
 /// A tolerance below round-off cannot be met: the solve stops at IPOPT's "acceptable level"
 /// (KKT error under `acceptable_tol` for `acceptable_iter` iterations in a row) at the same
 /// optimum; with that rule off it never claims to have converged.

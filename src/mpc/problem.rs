@@ -766,6 +766,11 @@ impl StageProblem for MpcProblem {
         *jac = self.fjac;
     }
 
+    /// The LIP is linear: `[A B]` everywhere.
+    fn dynamics_jacobian_constant(&self) -> bool {
+        true
+    }
+
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
         let sp = self.stage_point(k, x, u);
         for (gi, &row) in g.iter_mut().zip(self.rows(k)) {

@@ -116,6 +116,10 @@ impl StageProblem for LqProblem {
         jac[..nx * nx].copy_from_slice(&self.a);
         jac[nx * nx..].copy_from_slice(&self.b);
     }
+    /// (linear dynamics: every LQ test runs the solver's constant-Jacobian path)
+    fn dynamics_jacobian_constant(&self) -> bool {
+        true
+    }
     fn constraints(&self, k: usize, x: &[f64], u: &[f64], g: &mut [f64]) {
         if k == self.n {
             return;
