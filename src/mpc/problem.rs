@@ -119,7 +119,7 @@ pub struct MpcProblem {
     /// `p_{k+1} = map1[0] p_k + map1[1] v_k + map1[2] f_k` per axis (the substituted dynamics)
     map1: [f64; 3],
     /// `[A B]` column-major, the dynamics' Jacobian at every point (the LIP is linear): written
-    /// once, copied per stage and iteration
+    /// once, copied into the solver once per stage and solve (`dynamics_jacobian_constant`)
     fjac: [f64; NX * NZ],
     /// the obstacles inflated for the in-step rows (margin plus the sampling allowance)
     in_step_barriers: Vec<Barrier>,
