@@ -12,7 +12,7 @@
 //! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`, `ACC_STALL=..`:
 //! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`:
 //! `refine_mu_max`, `SOC_MIN=..`: `soc_min_step`, `AT_FLOOR=true|false`: `newton_at_floor`;
-//! `DUMP=1`: the solution;
+//! `NUDGE=i:d`: state component `i` moved by `d`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
@@ -40,6 +40,13 @@ fn main() {
         let plan = planner.plan(&req).expect("plan");
         x = lip.step(&x, &plan.controls[0]);
         stance = stance.other();
+    }
+    // NUDGE=i:d: state component i moved by d (the tests' starts moved by 1e-12)
+    if let Some((i, d)) = std::env::var("NUDGE").ok().and_then(|v| {
+        let (i, d) = v.split_once(':')?;
+        Some((i.parse::<usize>().ok().filter(|&i| i < NX)?, d.parse::<f64>().ok()?))
+    }) {
+        x[i] += d;
     }
     // KEEP_ALL=1: every obstacle's rows on every stage (no `prune_far_obstacles`)
     let mpc = MpcParams { horizon: n, prune_far_obstacles: std::env::var("KEEP_ALL").is_err(), ..MpcParams::default() };

@@ -140,8 +140,9 @@ pub fn gemv_n_shifted(a: &[f64], delta: f64, x: &[f64], n: usize, y: &mut [f64])
 }
 
 /// In-place Cholesky `a = L L^T` of an `n x n` symmetric matrix (lower triangle read and
-/// overwritten by `L`; the strict upper triangle is zeroed). Returns `false` if `a` is not
-/// numerically positive definite (a pivot `<= 0` or not finite).
+/// overwritten by `L`, its diagonal stored inverted, `1 / L_jj`, as HPIPM keeps it: the
+/// substitutions then multiply where they would divide; the strict upper triangle is zeroed).
+/// Returns `false` if `a` is not numerically positive definite (a pivot `<= 0` or not finite).
 #[inline(always)]
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
@@ -153,14 +154,14 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
         if !(d > 0.0) || !d.is_finite() {
             return false;
         }
-        let d = d.sqrt();
-        a[j + j * n] = d;
+        let inv = 1.0 / d.sqrt();
+        a[j + j * n] = inv;
         for i in j + 1..n {
             let mut v = a[i + j * n];
             for l in 0..j {
                 v -= a[i + l * n] * a[j + l * n];
             }
-            a[i + j * n] = v / d;
+            a[i + j * n] = v * inv;
         }
         for i in 0..j {
             a[i + j * n] = 0.0;
@@ -169,7 +170,8 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     true
 }
 
-/// Solves `L L^T x = b` in place for a vector `b` of length `n`.
+/// Solves `L L^T x = b` in place for a vector `b` of length `n` (`l` from
+/// [`cholesky_in_place`], its diagonal inverted).
 #[inline(always)]
 pub fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
@@ -177,14 +179,14 @@ pub fn cholesky_solve_in_place(l: &[f64], n: usize, b: &mut [f64]) {
         for k in 0..i {
             v -= l[i + k * n] * b[k];
         }
-        b[i] = v / l[i + i * n];
+        b[i] = v * l[i + i * n];
     }
     for i in (0..n).rev() {
         let mut v = b[i];
         for k in i + 1..n {
             v -= l[k + i * n] * b[k];
         }
-        b[i] = v / l[i + i * n];
+        b[i] = v * l[i + i * n];
     }
 }
 
@@ -205,9 +207,9 @@ pub fn cholesky_solve_transposed_in_place(l: &[f64], n: usize, bt: &mut [f64], m
                 *r -= lik * x;
             }
         }
-        let d = l[i + i * n];
+        let inv = l[i + i * n];
         for r in row.iter_mut() {
-            *r /= d;
+            *r *= inv;
         }
     }
     for i in (0..n).rev() {
@@ -219,9 +221,9 @@ pub fn cholesky_solve_transposed_in_place(l: &[f64], n: usize, bt: &mut [f64], m
                 *r -= lki * x;
             }
         }
-        let d = l[i + i * n];
+        let inv = l[i + i * n];
         for r in row.iter_mut() {
-            *r /= d;
+            *r *= inv;
         }
     }
 }
@@ -347,6 +349,21 @@ mod tests {
         let mut a = vec![4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0];
         let a0 = a.clone();
         assert!(cholesky_in_place(&mut a, 3));
+        // the stored factor: L below the diagonal, 1 / L_jj on it, zeros above
+        let l = |i: usize, j: usize| match i.cmp(&j) {
+            std::cmp::Ordering::Greater => a[i + j * 3],
+            std::cmp::Ordering::Equal => 1.0 / a[i + i * 3],
+            std::cmp::Ordering::Less => {
+                assert_eq!(a[i + j * 3], 0.0);
+                0.0
+            }
+        };
+        for i in 0..3 {
+            for j in 0..3 {
+                let llt: f64 = (0..3).map(|k| l(i, k) * l(j, k)).sum();
+                assert!((llt - a0[i + j * 3]).abs() < 1e-12, "({i}, {j}): {llt} against {}", a0[i + j * 3]);
+            }
+        }
         let mut b = vec![1.0, -2.0, 0.5];
         let b0 = b.clone();
         cholesky_solve_in_place(&a, 3, &mut b);

@@ -236,8 +236,9 @@ impl Solver {
             }
             if err.kkt(false) <= set.acceptable_tol && err.primal <= set.tol_primal {
                 acceptable += 1;
-                // the round-off floor: full steps that no longer halve the error
-                flat = if last_full && err.kkt(false) > 0.5 * acceptable_best { flat + 1 } else { 0 };
+                // the round-off floor: full steps at the barrier's floor that no longer halve
+                // the error (while mu still falls, the error follows the central path)
+                flat = if last_full && self.mu <= mu_floor && err.kkt(false) > 0.5 * acceptable_best { flat + 1 } else { 0 };
                 acceptable_best = acceptable_best.min(err.kkt(false));
                 let flat_stop = set.acceptable_stall_iter > 0 && flat >= set.acceptable_stall_iter;
                 if flat_stop || (set.acceptable_iter > 0 && acceptable >= set.acceptable_iter) {
