@@ -202,7 +202,7 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
 /// the end lower the infeasibility but the merit refuses them for the rows' curvature; with the
 /// second-order correction tried then too (not only when the infeasibility did not fall) the
 /// solve takes 15 iterations instead of 29 (IPOPT: 21). When the round-off stop
-/// (`Settings::acceptable_stall_iter`) also counted steps while the barrier still fell, the
+/// (`Settings::acceptable_stall_iter`) also counted the step right after the barrier fell, the
 /// start moved by 1e-12 in the heading at N = 20 was stopped at the acceptable level one
 /// iteration before its optimum (with the Cholesky diagonal stored inverted). Every start must
 /// reach the optimum directly, in no more iterations than the bounds below.
@@ -472,8 +472,8 @@ fn the_corrector_safeguard_keeps_cold_steps_long() {
 /// At N = 50 with the map's obstacles the dual residual of the last stage stops at about 1e-8,
 /// above the planner's `tol` (1e-9): the iterations after that repeat it until
 /// `acceptable_iter` (10) runs out. With `acceptable_stall_iter` (the planner's 2) the solve
-/// stops after two full steps at the barrier's floor that did not halve the error, at the same
-/// point as far as the acceptable level tells; a solve that converges (N = 3) is not cut.
+/// stops after two full steps at an unchanged barrier parameter that did not halve the error, at
+/// the same point as far as the acceptable level tells; a solve that converges (N = 3) is not cut.
 #[test]
 fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
     let patient = Settings { acceptable_stall_iter: 0, ..Planner::default_settings() };
@@ -494,6 +494,34 @@ fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
             }
         }
     }
+}
+
+/// The round-off stop also ends a barrier problem whose parameter never reaches the floor: at
+/// N = 50 with every obstacle's rows on every stage the monotone rule holds `mu` at 7.4e-10,
+/// which the dual residual's round-off floor (1e-8) keeps from being solved. A stop that counted
+/// only steps at the barrier's floor waited there for `acceptable_iter` (88 iterations, as
+/// without the stop); counting full steps at an unchanged `mu` it ends after 81.
+#[test]
+fn the_round_off_stop_ends_a_barrier_problem_above_the_floor() {
+    let robot = RobotParams::default();
+    let (m, x, stance) = bench_start();
+    let mpc = MpcParams { horizon: 50, prune_far_obstacles: false, ..MpcParams::default() };
+    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
+    p.set(&x, stance, m.goal, &m.obstacles);
+    let mut guess = Vec::new();
+    cold_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
+    let patient = Settings { acceptable_stall_iter: 0, ..Planner::default_settings() };
+    let [a, b] = [patient, Planner::default_settings()].map(|settings| {
+        let mut s = Solver::new(&p, settings).unwrap();
+        for (k, u) in guess.iter().enumerate() {
+            s.set_u(k, u);
+        }
+        s.solve(&p)
+    });
+    assert_eq!((a.status, b.status), (Status::Acceptable, Status::Acceptable), "{a:?} {b:?}");
+    assert!(b.iterations < a.iterations, "without the stop {a:?}, with it {b:?}");
+    assert!(b.mu > 1e-10 && b.primal_infeasibility <= 1e-8, "{b:?}");
+    assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "{a:?} {b:?}");
 }
 
 /// The planner refines Newton steps only once `mu <= 1e-4` (`Settings::refine_mu_max`): on the

@@ -221,6 +221,8 @@ impl Solver {
         // the acceptable level's round-off test (`acceptable_stall_iter`): steps in a row that did
         // not halve the smallest error there, and whether the last step was a full one
         let (mut flat, mut acceptable_best, mut last_full) = (0usize, f64::INFINITY, false);
+        // the barrier parameter of the last step, and whether the step before had it too
+        let (mut last_mu, mut mu_steady) = (f64::NAN, false);
         // progress test at nearly feasible points: the KKT error to beat, and the number of such
         // iterations since it was set
         let (mut progress_best, mut no_progress) = (f64::INFINITY, 0usize);
@@ -236,9 +238,9 @@ impl Solver {
             }
             if err.kkt(false) <= set.acceptable_tol && err.primal <= set.tol_primal {
                 acceptable += 1;
-                // the round-off floor: full steps at the barrier's floor that no longer halve
-                // the error (while mu still falls, the error follows the central path)
-                flat = if last_full && self.mu <= mu_floor && err.kkt(false) > 0.5 * acceptable_best { flat + 1 } else { 0 };
+                // the round-off floor: full steps at an unchanged barrier parameter that no
+                // longer halve the error (after mu falls, the error follows the central path)
+                flat = if last_full && mu_steady && err.kkt(false) > 0.5 * acceptable_best { flat + 1 } else { 0 };
                 acceptable_best = acceptable_best.min(err.kkt(false));
                 let flat_stop = set.acceptable_stall_iter > 0 && flat >= set.acceptable_stall_iter;
                 if flat_stop || (set.acceptable_iter > 0 && acceptable >= set.acceptable_iter) {
@@ -481,6 +483,7 @@ impl Solver {
             nu_relax = set.line_search == LineSearch::Merit && alpha < NU_RELAX_ALPHA;
             accept_trial(&mut self.ws.stages, alpha, alpha_d, mu);
             last_full = alpha >= FULL_STEP && alpha_d >= FULL_STEP;
+            (mu_steady, last_mu) = (mu == last_mu, mu);
             current = Some(trial);
             if !eval_derivatives(p, &mut self.ws.stages) {
                 return Outcome::Done(Status::NumericalError);

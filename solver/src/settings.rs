@@ -45,14 +45,14 @@ pub struct Settings {
     /// Consecutive acceptable iterations before stopping there; 0 turns it off. Default 10.
     pub acceptable_iter: usize,
     /// Stop with [`crate::Status::Acceptable`] sooner, after this many full Newton steps in a
-    /// row at the acceptable level and the barrier's floor that did not halve the smallest KKT
-    /// error seen there: the round-off floor of an ill-conditioned problem, which the tight
-    /// `tol` cannot pass and [`Settings::acceptable_iter`] only waits out (LIP-MPC at N = 50: the
-    /// dual residual of the last stage sat at 1e-8 for 8 of a warm solve's 16 iterations). Steps
-    /// cut short by the line search or the boundary do not count, nor steps while the barrier
-    /// parameter still falls: the error then follows the central path (a straight walk at N =
-    /// 20 was stopped one step before its optimum). 0 turns it off. Default 0 (IPOPT has no such
-    /// test).
+    /// row at the acceptable level, each at the barrier parameter of the step before, that did
+    /// not halve the smallest KKT error seen there: the round-off floor of an ill-conditioned
+    /// problem, which the tight `tol` cannot pass and [`Settings::acceptable_iter`] only waits
+    /// out (LIP-MPC at N = 50: the dual residual of the last stage sat at 1e-8 for 8 of a warm
+    /// solve's 16 iterations). Steps cut short by the line search or the boundary do not count,
+    /// nor the first step after the barrier parameter fell: that one moves along the central
+    /// path, and the error may rise (a straight walk at N = 20 was stopped one step before its
+    /// optimum). 0 turns it off. Default 0 (IPOPT has no such test).
     pub acceptable_stall_iter: usize,
     /// Iteration limit. Default 200.
     pub max_iter: usize,
