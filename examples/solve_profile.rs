@@ -5,7 +5,8 @@
 //! target/release/examples/solve_profile [N] [repeats] [cold|warm]`; the solver uses the
 //! planner's settings (`MONOTONE=1`: the monotone barrier rule, `MU_WARM=..`: `mu_init_warm`,
 //! `VERBOSE=1`: one line per iteration; `PACED=1`: instead, one verbose warm solve of the next
-//! step's problem from the shifted solution with a walking-on last step; `FAR=f`: the goal
+//! step's problem from the shifted solution with a walking-on last step; `SHIFTED=1`: the same
+//! from the shifted solution as it is (the bench's shifted case); `FAR=f`: the goal
 //! `f` times its distance further away, on the same line; `NO_OBS=1`: without obstacles;
 //! `KEEP_ALL=1`: every obstacle's rows on every stage; `SLACK_FLOOR=..`: `slack_floor`,
 //! `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
@@ -115,7 +116,7 @@ fn main() {
         return;
     }
     let mut s = Solver::new(&p, settings).expect("solver");
-    if std::env::var("PACED").is_ok() {
+    if std::env::var("PACED").is_ok() || std::env::var("SHIFTED").is_ok() {
         // the planner's `pace_shift` start of the next step's problem, once, verbose
         for (k, u) in guess.iter().enumerate() {
             s.set_u(k, u);
@@ -126,10 +127,13 @@ fn main() {
         let mut pn = p.clone();
         pn.set(&x1, stance.other(), map.goal, &map.obstacles);
         s.shift();
-        lipmpc::mpc::planner::pace_shifted(&mut s, &lip);
+        let paced = std::env::var("PACED").is_ok();
+        if paced {
+            lipmpc::mpc::planner::pace_shifted(&mut s, &lip);
+        }
         s.settings_mut().verbose = true;
         let i = s.solve_warm(&pn);
-        println!("paced shifted: {} iterations, {}", i.iterations, i.status.as_str());
+        println!("{}shifted: {} iterations, {}", if paced { "paced " } else { "" }, i.iterations, i.status.as_str());
         return;
     }
     let start = std::time::Instant::now();
