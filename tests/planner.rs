@@ -89,6 +89,28 @@ fn closed_loop_warm_starts_stay_optimal() {
     }
 }
 
+/// The solver's iteration log (`Planner::set_verbose`, what `examples/replay.rs` turns on for
+/// the cycles it looks into) changes no plan: a verbose planner and a quiet one, switched on and
+/// off between cycles, plan the same steps bit for bit.
+#[test]
+fn the_iteration_log_changes_no_plan() {
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let scen = map("env-05.json");
+    let mut quiet = Planner::new(robot, MpcParams::default()).unwrap();
+    let mut logged = Planner::new(robot, MpcParams::default()).unwrap();
+    let mut x = [scen.start.position[0], 0.0, scen.start.position[1], 0.0, scen.start.heading];
+    let mut stance = Stance::Right;
+    for step in 0..6 {
+        logged.set_verbose(step % 2 == 1);
+        let req = PlanRequest { state: x, stance, goal: scen.goal, obstacles: scen.obstacles.clone() };
+        let (a, b) = (quiet.plan(&req).unwrap(), logged.plan(&req).unwrap());
+        assert_eq!((a.controls.clone(), a.iterations, a.status_str()), (b.controls.clone(), b.iterations, b.status_str()), "step {step}");
+        x = lip.step(&x, &a.controls[0]);
+        stance = stance.other();
+    }
+}
+
 #[test]
 fn obstacle_count_may_change_between_cycles() {
     let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();

@@ -247,6 +247,15 @@ impl Planner {
         &self.options
     }
 
+    /// Turns the solver's iteration log (stderr, [`stageipm::Settings::verbose`]) on or off
+    /// from the next cycle on: to look into one cycle of a run without the others' logs.
+    pub fn set_verbose(&mut self, on: bool) {
+        self.settings.verbose = on;
+        if let Some(solver) = self.solver.as_mut() {
+            solver.settings_mut().verbose = on;
+        }
+    }
+
     pub fn robot(&self) -> &RobotParams {
         &self.robot
     }

@@ -1,0 +1,101 @@
+//! Replays a closed-loop run's planning cycles through the LIP-MPC planner, to look into one
+//! cycle (its iteration log, its time alone) with the planner's warm state as it was in the run.
+//!
+//! `cargo build --release --example replay && target/release/examples/replay SCENARIO TRACE
+//! [lip-mpc|lip-mpc-original] [FROM [TO]]`: `TRACE` is a run's JSON from `lipmpc navigate --out
+//! DIR` (`DIR/runs/SUITE/PLANNER/NAME.json`, a run on the LIP plant without faults), `SCENARIO`
+//! its map. Every cycle is planned again from the request the run gave the planner (the
+//! recorded `x_0` and stance, the goal, the obstacles visible then); for the cycles `FROM..=TO`
+//! (default: none) it prints the run's and the replay's iterations, status and solve time, and
+//! at the end how many cycles of the whole run took other iterations than recorded (0: the
+//! replay is faithful; the plant is not simulated, so a difference does not propagate).
+//! `VERBOSE=1`: the solver's iteration log for the cycles in range; `REPEAT=r`: the run
+//! replayed `r` times, reporting each cycle's fastest solve time (a quiet median of the machine's
+//! noise for the cycles in range).
+
+use lipmpc::mpc::planner::PlannerOptions;
+use lipmpc::mpc::{PlanRequest, Planner};
+use lipmpc::nav::run::Cycle;
+use lipmpc::params::{MpcParams, RobotParams};
+use lipmpc::scenario::Scenario;
+use std::path::Path;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("replay: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [scenario, trace, rest @ ..] = args.as_slice() else {
+        return Err("usage: replay SCENARIO TRACE [lip-mpc|lip-mpc-original] [FROM [TO]]".into());
+    };
+    let map = Scenario::load(Path::new(scenario))?;
+    let cycles = read_cycles(Path::new(trace))?;
+    let planner_name = rest.first().map(String::as_str).unwrap_or("lip-mpc");
+    let mpc = match planner_name {
+        "lip-mpc" => MpcParams::default(),
+        "lip-mpc-original" => MpcParams::original(),
+        other => return Err(format!("unknown planner `{other}` (lip-mpc or lip-mpc-original)")),
+    };
+    let number = |i: usize| -> Result<Option<usize>, String> {
+        rest.get(i).map(|v| v.parse::<usize>().map_err(|e| format!("cycle `{v}`: {e}"))).transpose()
+    };
+    let from = number(1)?.unwrap_or(usize::MAX);
+    let to = number(2)?.unwrap_or(from);
+    let verbose = std::env::var("VERBOSE").is_ok();
+    let repeat: usize = std::env::var("REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
+
+    let mut fastest = vec![f64::INFINITY; cycles.len()];
+    let mut replayed = Vec::with_capacity(cycles.len());
+    for round in 0..repeat {
+        let mut planner = Planner::new(RobotParams::default(), mpc).map_err(|e| e.to_string())?;
+        planner.set_options(PlannerOptions::realtime());
+        replayed.clear();
+        for (i, c) in cycles.iter().enumerate() {
+            let shown = (from..=to).contains(&i) && round == 0;
+            planner.set_verbose(verbose && shown);
+            if shown && verbose {
+                eprintln!("cycle {i} (t = {:.2} s):", c.t);
+            }
+            // the obstacles the planner saw: the map's and those that had appeared by then
+            let mut obstacles = map.obstacles.clone();
+            obstacles.extend(map.appear.iter().filter(|a| a.time <= c.t + 1e-9).map(|a| a.obstacle));
+            let req = PlanRequest { state: c.state, stance: c.stance, goal: map.goal, obstacles };
+            let plan = planner.plan(&req).map_err(|e| format!("cycle {i}: {e}"))?;
+            fastest[i] = fastest[i].min(plan.solve_time_s);
+            replayed.push((plan.iterations, plan.status_str()));
+        }
+    }
+    for i in (from..=to).filter(|&i| i < cycles.len()) {
+        let (c, (iters, status)) = (&cycles[i], replayed[i]);
+        println!(
+            "cycle {i:4} t {:6.2} s | run: {:3} it {:<14} {:8.3} ms | replay: {:3} it {:<14} {:8.3} ms{}",
+            c.t,
+            c.iterations,
+            c.status,
+            c.solve_time_s * 1e3,
+            iters,
+            status,
+            fastest[i] * 1e3,
+            if repeat > 1 { format!(" (fastest of {repeat})") } else { String::new() }
+        );
+    }
+    let differ = cycles.iter().zip(&replayed).filter(|(c, r)| c.iterations != r.0).count();
+    println!("{} cycles, {differ} with other iterations than the run's", cycles.len());
+    Ok(())
+}
+
+/// The planning cycles of a run's JSON (`trace.cycles`).
+fn read_cycles(path: &Path) -> Result<Vec<Cycle>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let cycles = v.pointer("/trace/cycles").ok_or_else(|| format!("{}: no trace.cycles (not a run's JSON?)", path.display()))?;
+    serde_json::from_value::<Vec<Cycle>>(cycles.clone()).map_err(|e| format!("{}: trace.cycles: {e}", path.display()))
+}
