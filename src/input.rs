@@ -198,6 +198,31 @@ mod tests {
     const INNER: &[Field] = &[Field::leaf("radius"), Field::leaf("center")];
     const FIELDS: &[Field] = &[Field::leaf("horizon"), Field { key: "obstacles", inner: INNER }, Field::leaf("goal")];
 
+    /// Numbers read exactly: a state or an obstacle written with every digit (a logged cycle,
+    /// another tool's problem) is the same `f64` here, bit for bit. serde_json's default float
+    /// parser is only nearly exact (one unit in the last place off for some 17-digit numbers: a
+    /// replayed closed-loop run then took other iterations in 71 of 9130 cycles); the
+    /// `float_roundtrip` feature makes it exact.
+    #[test]
+    fn numbers_written_with_every_digit_read_back_bit_for_bit() {
+        let mut bits: u64 = 0x2545_f491_4f6c_dd1d;
+        for i in 0..20_000 {
+            // xorshift over the bits, kept to finite numbers
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            let x = f64::from_bits(bits);
+            if !x.is_finite() {
+                continue;
+            }
+            for text in [format!("{x}"), format!("{x:e}"), format!("[{x}]")] {
+                let v = parse_text(&text).unwrap();
+                let read = if let Value::Array(a) = &v { number(&a[0], "x") } else { number(&v, "x") }.unwrap();
+                assert_eq!(read.to_bits(), x.to_bits(), "case {i}: {text} read as {read:e}");
+            }
+        }
+    }
+
     #[test]
     fn unknown_fields_are_named_with_the_nearest_known_key() {
         let v = json!({"horizn": 3, "goal": [1, {"x": 2}], "comment": "hi",
