@@ -409,6 +409,7 @@ impl Solver {
             let mut alpha = alpha_p_max;
             let mut alpha_d = alpha_d;
             let mut soc_tried = !set.second_order_correction;
+            let trials_before = self.work.trial_points;
             let mut trial = (parts0, theta0);
             let accepted = loop {
                 self.work.trial_points += 1;
@@ -490,9 +491,11 @@ impl Solver {
             }
             let theta1 = trial.1;
             if set.verbose {
+                // (`ls`: the line search's trial points, IPOPT's column; `max`: the boundary's
+                // primal step length, where the line search started)
                 eprintln!(
-                    "iter {:3} mu {:.2e} theta {:.3e} dual {:.3e} alpha {:.2e}/{:.2e} delta {:.1e}",
-                    *iters, mu, theta1, err.dual, alpha, alpha_d, delta
+                    "iter {:3} mu {:.2e} theta {:.3e} dual {:.3e} alpha {:.2e}/{:.2e} delta {:.1e} ls {} max {:.2e}",
+                    *iters, mu, theta1, err.dual, alpha, alpha_d, delta, self.work.trial_points - trials_before, alpha_p_max
                 );
             }
             // local infeasibility: infeasibility no longer decreasing while steps are tiny,

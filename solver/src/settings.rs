@@ -163,7 +163,11 @@ pub struct Settings {
     /// After convergence, try one Newton step with `mu = 0` that removes the barrier's bias
     /// (kept only if no KKT residual gets worse). Default true.
     pub polish: bool,
-    /// Print one line per iteration on stderr. Default false.
+    /// Print one line per iteration on stderr: the barrier parameter, the infeasibility and
+    /// dual error at the new point, the primal / dual step lengths taken, the inertia
+    /// correction `delta`, the line search's trial points (`ls`, as IPOPT's log counts them)
+    /// and the primal length the boundary allowed (`max`, where the line search began).
+    /// Default false.
     pub verbose: bool,
 }
 
