@@ -1,23 +1,22 @@
 //! Replays a closed-loop run's planning cycles through the LIP-MPC planner, to look into one
 //! cycle (its iteration log, its time alone) with the planner's warm state as it was in the run.
 //!
-//! `cargo build --release --example replay && target/release/examples/replay SCENARIO TRACE
-//! [lip-mpc|lip-mpc-original] [FROM [TO]]`: `TRACE` is a run's JSON from `lipmpc navigate --out
-//! DIR` (`DIR/runs/SUITE/PLANNER/NAME.json`, a run on the LIP plant without faults), `SCENARIO`
-//! its map. Every cycle is planned again from the request the run gave the planner (the
-//! recorded `x_0` and stance, the goal, the obstacles visible then); for the cycles `FROM..=TO`
-//! (default: none) it prints the run's and the replay's iterations, status and solve time, and
-//! at the end how many cycles of the whole run took other iterations than recorded (0: the
-//! replay is faithful; the plant is not simulated, so a difference does not propagate).
+//! `cargo build --release --example replay && target/release/examples/replay RUN [FROM [TO]]`:
+//! `RUN` is a run's JSON from `lipmpc navigate --out DIR` (`DIR/runs/SUITE/PLANNER/NAME.json`, a
+//! run of `lip-mpc` or `lip-mpc-original` on the LIP plant without faults; it holds its map and
+//! its planner's name). Every cycle is planned again from the request the run gave the planner
+//! (the recorded `x_0` and stance, the goal, the obstacles visible then); for the cycles
+//! `FROM..=TO` (default: none) it prints the run's and the replay's iterations, status and solve
+//! time, and at the end how many cycles of the whole run took other iterations than recorded (0:
+//! the replay is faithful; the plant is not simulated, so a difference does not propagate).
 //! `VERBOSE=1`: the solver's iteration log for the cycles in range; `REPEAT=r`: the run
-//! replayed `r` times, reporting each cycle's fastest solve time (a quiet median of the machine's
-//! noise for the cycles in range).
+//! replayed `r` times, reporting each cycle's fastest solve time (the minimum keeps out most of
+//! the machine's interruptions).
 
 use lipmpc::mpc::planner::PlannerOptions;
 use lipmpc::mpc::{PlanRequest, Planner};
-use lipmpc::nav::run::Cycle;
 use lipmpc::params::{MpcParams, RobotParams};
-use lipmpc::scenario::Scenario;
+use lipmpc::report::write::read_run;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -33,22 +32,21 @@ fn main() -> ExitCode {
 
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [scenario, trace, rest @ ..] = args.as_slice() else {
-        return Err("usage: replay SCENARIO TRACE [lip-mpc|lip-mpc-original] [FROM [TO]]".into());
+    let [run, rest @ ..] = args.as_slice() else {
+        return Err("usage: replay RUN [FROM [TO]]".into());
     };
-    let map = Scenario::load(Path::new(scenario))?;
-    let cycles = read_cycles(Path::new(trace))?;
-    let planner_name = rest.first().map(String::as_str).unwrap_or("lip-mpc");
-    let mpc = match planner_name {
+    let result = read_run(Path::new(run))?;
+    let (map, cycles) = (&result.scenario, &result.trace.cycles);
+    let mpc = match result.metrics.planner.as_str() {
         "lip-mpc" => MpcParams::default(),
         "lip-mpc-original" => MpcParams::original(),
-        other => return Err(format!("unknown planner `{other}` (lip-mpc or lip-mpc-original)")),
+        other => return Err(format!("{run}: a run of `{other}`; the replay plans lip-mpc and lip-mpc-original")),
     };
     let number = |i: usize| -> Result<Option<usize>, String> {
         rest.get(i).map(|v| v.parse::<usize>().map_err(|e| format!("cycle `{v}`: {e}"))).transpose()
     };
-    let from = number(1)?.unwrap_or(usize::MAX);
-    let to = number(2)?.unwrap_or(from);
+    let from = number(0)?.unwrap_or(usize::MAX);
+    let to = number(1)?.unwrap_or(from);
     let verbose = std::env::var("VERBOSE").is_ok();
     let repeat: usize = std::env::var("REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
 
@@ -90,12 +88,4 @@ fn run() -> Result<(), String> {
     let differ = cycles.iter().zip(&replayed).filter(|(c, r)| c.iterations != r.0).count();
     println!("{} cycles, {differ} with other iterations than the run's", cycles.len());
     Ok(())
-}
-
-/// The planning cycles of a run's JSON (`trace.cycles`).
-fn read_cycles(path: &Path) -> Result<Vec<Cycle>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    let cycles = v.pointer("/trace/cycles").ok_or_else(|| format!("{}: no trace.cycles (not a run's JSON?)", path.display()))?;
-    serde_json::from_value::<Vec<Cycle>>(cycles.clone()).map_err(|e| format!("{}: trace.cycles: {e}", path.display()))
 }

@@ -117,7 +117,8 @@ fn main() {
     }
     let mut s = Solver::new(&p, settings).expect("solver");
     if std::env::var("PACED").is_ok() || std::env::var("SHIFTED").is_ok() {
-        // the planner's `pace_shift` start of the next step's problem, once, verbose
+        // the next step's problem from the shifted solution (with `PACED`, the planner's
+        // `pace_shift` start), once, verbose
         for (k, u) in guess.iter().enumerate() {
             s.set_u(k, u);
         }

@@ -118,11 +118,11 @@ pub fn read_runs(dir: &Path) -> Result<Vec<RunResult>, String> {
         }
     }
     files.sort();
-    files
-        .iter()
-        .map(|p| {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            serde_json::from_str(&text).map_err(|e| format!("{}: not a run result: {e}", p.display()))
-        })
-        .collect()
+    files.iter().map(|p| read_run(p)).collect()
+}
+
+/// Reads one run JSON (`dir/runs/SUITE/PLANNER/NAME.json`): metrics, scenario and trace.
+pub fn read_run(path: &Path) -> Result<RunResult, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: not a run result: {e}", path.display()))
 }
