@@ -78,7 +78,7 @@ fn main() {
     for n in horizons() {
         let mpc = MpcParams { horizon: n, ..MpcParams::default() };
         let mut p = MpcProblem::new(&robot, &mpc).expect("problem");
-        let (mut iters, mut statuses) = (0, std::collections::BTreeMap::new());
+        let (mut iters, mut trials, mut statuses) = (0, 0, std::collections::BTreeMap::new());
         for (label, req) in &cases {
             p.set(&req.state, req.stance, req.goal, &req.obstacles);
             // (sized for this problem's obstacles)
@@ -89,13 +89,14 @@ fn main() {
             }
             let info = s.solve(&p);
             iters += info.iterations;
+            trials += info.work.trial_points;
             *statuses.entry(info.status.as_str()).or_insert(0) += 1;
             if let Some(f) = out.as_mut() {
                 writeln!(f, "{n}\t{label}\t{}\t{}\t{:.12e}", info.status.as_str(), info.iterations, info.objective).expect("OUT write");
             }
         }
         total += iters;
-        println!("N={n:2}: {} problems, {iters} iterations ({:.1} per solve), {statuses:?}", cases.len(), iters as f64 / cases.len() as f64);
+        println!("N={n:2}: {} problems, {iters} iterations ({:.1} per solve, {trials} trial points), {statuses:?}", cases.len(), iters as f64 / cases.len() as f64);
     }
     println!("total {total} iterations");
 }
