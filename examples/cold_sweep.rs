@@ -3,12 +3,14 @@
 //! (every 8th step), each solved cold from the planner's guess at N = 3, 5, 10, 20 and 50.
 //!
 //! `cargo run --release --example cold_sweep` prints, per horizon, the iterations summed over
-//! the problems and the statuses. Knobs: `MU_INIT=..`, `BOUND_PUSH=..` and `MAX_ITER=..` set
-//! `mu_init`, `bound_push` and `max_iter`; `CASE=text` keeps the problems whose label contains
-//! `text` (`VERBOSE=1`: their iteration logs); `HORIZON=n` solves at that horizon only;
-//! `OUT=file` writes one line per problem (horizon, case, status, iterations, objective), to
-//! compare the optima two settings reach. `IPOPT=k`: instead, IPOPT (the bench's options) on
-//! every `k`-th problem from the same start, beside ours (`LIST=1`: one line per problem).
+//! the problems and the statuses. Knobs: `MU_INIT=..`, `BOUND_PUSH=..`, `ALPHA_MIN=..` and
+//! `MAX_ITER=..` set `mu_init`, `bound_push`, `alpha_min` and `max_iter`; `CASE=text` keeps the
+//! problems whose label contains `text` (`VERBOSE=1`: their iteration logs); `HORIZON=n`
+//! solves at that horizon only; `OUT=file` writes one line per problem (horizon, case, status,
+//! iterations, objective), to compare the optima two settings reach. `IPOPT=k`: instead, IPOPT
+//! (the bench's options) on every `k`-th problem from the same start, beside ours (`LIST=1`:
+//! one line per problem). `PLANNER=1`: instead, each problem through a fresh `Planner` with
+//! these settings, as `lipmpc solve` poses it (every cold start, the rescues).
 
 use lipmpc::lip::{Lip, Stance, NX};
 use lipmpc::mpc::planner::cold_guess;
@@ -66,11 +68,15 @@ fn main() {
     };
     knob("MU_INIT", &mut settings.mu_init);
     knob("BOUND_PUSH", &mut settings.bound_push);
+    knob("ALPHA_MIN", &mut settings.alpha_min);
     if let Some(v) = std::env::var("MAX_ITER").ok().and_then(|v| v.parse().ok()) {
         settings.max_iter = v;
     }
     let mut out = std::env::var("OUT").ok().map(|f| std::fs::File::create(f).expect("OUT file"));
     let mut guess = Vec::new();
+    if std::env::var("PLANNER").is_ok() {
+        return through_planner(&robot, &cases, settings);
+    }
     if let Some(every) = std::env::var("IPOPT").ok().and_then(|v| v.parse::<usize>().ok()) {
         return against_ipopt(&robot, &lip, &cases, settings, every.max(1));
     }
@@ -143,5 +149,28 @@ fn against_ipopt(robot: &RobotParams, lip: &Lip, cases: &[(String, PlanRequest)]
             }
         }
         println!("N={n:2}: ours {ours:?}, IPOPT {theirs:?}; both succeed: iterations {it_ours} / {it_theirs}, optimum lower {lower}, higher {higher} (ours, by 1e-6 relative)");
+    }
+}
+
+/// Each problem through a fresh [`Planner`] (what `lipmpc solve` does with a problem file):
+/// per horizon, the plans' statuses, iterations and time, and `OUT` lines as above with the
+/// plan's `max_violation` last.
+fn through_planner(robot: &RobotParams, cases: &[(String, PlanRequest)], settings: stageipm::Settings) {
+    let mut out = std::env::var("OUT").ok().map(|f| std::fs::File::create(f).expect("OUT file"));
+    for n in horizons() {
+        let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+        let (mut statuses, mut iters, mut time) = (std::collections::BTreeMap::new(), 0, 0.0);
+        for (label, req) in cases {
+            let mut planner = Planner::with_settings(*robot, mpc, settings.clone()).expect("planner");
+            let plan = planner.plan(req).expect("plan");
+            *statuses.entry(plan.status_str()).or_insert(0) += 1;
+            iters += plan.iterations;
+            time += plan.solve_time_s;
+            if let Some(f) = out.as_mut() {
+                let (st, it, v) = (plan.status_str(), plan.iterations, plan.max_violation);
+                writeln!(f, "{n}\t{label}\t{st}\t{it}\t{:.12e}\t{v:.3e}", plan.objective).expect("OUT write");
+            }
+        }
+        println!("N={n:2}: {statuses:?}, {:.0} iterations and {:.2} ms per plan", iters as f64 / cases.len() as f64, 1e3 * time / cases.len() as f64);
     }
 }

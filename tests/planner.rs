@@ -2,7 +2,7 @@
 //! refusal of bad requests, and robustness near the goal.
 
 use lipmpc::lip::{Lip, Stance};
-use lipmpc::mpc::planner::{cold_guess, PlannerOptions, ITER_AFTER_STOP, RESCUE_BUDGET, RESCUE_ITER};
+use lipmpc::mpc::planner::{cold_guess, PlannerOptions, FEASIBILITY_TOL, ITER_AFTER_STOP, RESCUE_BUDGET, RESCUE_ITER};
 use lipmpc::mpc::{evaluate, MpcProblem, PlanRequest, Planner};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
@@ -181,13 +181,19 @@ fn no_numerical_error_near_the_goal() {
 /// The benchmark's start: paper20/env-01's start walked 4 steps by the planner (as
 /// `benches/solve.rs` and `examples/solve_profile.rs` do).
 fn bench_start() -> (Scenario, [f64; 5], Stance) {
+    walked("env-01.json", 4)
+}
+
+/// The state and stance after `steps` closed-loop steps of the default planner on the exact LIP
+/// from the start of paper20's map `name`.
+fn walked(name: &str, steps: usize) -> (Scenario, [f64; 5], Stance) {
     let robot = RobotParams::default();
     let lip = Lip::new(&robot);
-    let m = map("env-01.json");
+    let m = map(name);
     let mut planner = Planner::new(robot, MpcParams::default()).unwrap();
     let mut x = [m.start.position[0], 0.0, m.start.position[1], 0.0, m.start.heading];
     let mut stance = Stance::Right;
-    for _ in 0..4 {
+    for _ in 0..steps {
         let plan = planner.plan(&PlanRequest { state: x, stance, goal: m.goal, obstacles: m.obstacles.clone() }).unwrap();
         x = lip.step(&x, &plan.controls[0]);
         stance = stance.other();
@@ -210,6 +216,41 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
         s.set_u(k, u);
     }
     (p, s, m, x, stance)
+}
+
+/// At long horizons the pendulum amplifies the rollout's round-off by about 3.5 per step
+/// (`e^(beta T)`), so the plan rolled out from a converged solve's controls can miss a row by
+/// 1e-5 at N = 20: paper20/env-04 after 16 closed-loop steps, where every cold start that
+/// converges does. Such a plan is reported `numerical_error`, and it must still be the plan
+/// returned: the planner used to rank it below every attempt that did not converge and returned
+/// one of those, `max_iterations` with objective 2.1e7 and a violation of 6.5e3, where the
+/// optimum is 1523.
+#[test]
+fn a_converged_long_plan_missing_a_row_by_round_off_is_still_the_plan() {
+    let (m, x, stance) = walked("env-04.json", 16);
+    let robot = RobotParams::default();
+    let mpc = MpcParams { horizon: 20, ..MpcParams::default() };
+    // the solver alone from the planner's first cold guess: the optimum
+    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
+    p.set(&x, stance, m.goal, &m.obstacles);
+    let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
+    let mut guess = Vec::new();
+    cold_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
+    for (k, u) in guess.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    let info = s.solve(&p);
+    assert_eq!(info.status, Status::Optimal, "{info:?}");
+    let req = PlanRequest { state: x, stance, goal: m.goal, obstacles: m.obstacles.clone() };
+    let plan = Planner::new(robot, mpc).unwrap().plan(&req).unwrap();
+    let label_true = match plan.status {
+        Status::Optimal => plan.max_violation <= FEASIBILITY_TOL,
+        Status::NumericalError => plan.max_violation > FEASIBILITY_TOL,
+        _ => false,
+    };
+    assert!(label_true, "{:?}, violation {:.3e}, objective {}", plan.status, plan.max_violation, plan.objective);
+    assert!(plan.max_violation < 1e-4, "violation {:.3e}", plan.max_violation);
+    assert!(plan.objective <= 1.001 * info.objective, "{} against the optimum {}", plan.objective, info.objective);
 }
 
 /// The bench's long-horizon cases without obstacles (paper20/env-01's start walked 4 steps, the

@@ -469,7 +469,7 @@ impl Planner {
                     ),
                 ));
             }
-            best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation };
+            best = Attempt { status: Status::NumericalError, objective: ev.objective, max_violation: ev.max_violation, converged: false };
         }
         let fallback = if settled {
             self.take_fallback(&mut best, settled_fallback)
@@ -538,7 +538,7 @@ impl Planner {
             return false;
         }
         std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
-        *best = Attempt { status: best.status, objective: ev.objective, max_violation: ev.max_violation };
+        *best = Attempt { status: best.status, objective: ev.objective, max_violation: ev.max_violation, converged: false };
         true
     }
 
@@ -660,7 +660,8 @@ impl Planner {
             Status::NumericalError if feasible && ev.objective.is_finite() => Status::Stalled,
             s => s,
         };
-        Attempt { status, objective: ev.objective, max_violation: ev.max_violation }
+        let converged = info.status == Status::Optimal && status == Status::NumericalError;
+        Attempt { status, objective: ev.objective, max_violation: ev.max_violation, converged }
     }
 }
 
@@ -695,6 +696,11 @@ struct Attempt {
     status: Status,
     objective: f64,
     max_violation: f64,
+    /// The solver reached its optimum and only the plan rolled out from its controls misses a
+    /// row: at long horizons the pendulum amplifies the rollout's round-off by `e^(beta T)`
+    /// (about 3.5) per step, 1e-5 after 20 steps. Reported `numerical_error`, but ranked with
+    /// the least-violation points, by its violation: it is the safest plan such a cycle has.
+    converged: bool,
 }
 
 impl Attempt {
@@ -703,7 +709,7 @@ impl Attempt {
     /// smaller violation and, at equal violation (e.g. `x_0` alone violates a row, whatever
     /// the controls), the lower objective.
     fn better_than(&self, other: &Attempt) -> bool {
-        let key = |a: &Attempt| (a.status != Status::Optimal, !(a.max_violation <= FEASIBILITY_TOL), rank(a.status));
+        let key = |a: &Attempt| (a.status != Status::Optimal, !(a.max_violation <= FEASIBILITY_TOL), a.rank());
         let (ka, kb) = (key(self), key(other));
         if ka != kb {
             return ka < kb;
@@ -712,6 +718,12 @@ impl Attempt {
             return self.objective < other.objective;
         }
         self.max_violation < other.max_violation
+    }
+
+    /// [`rank`] of the status; a converged solve's plan that misses a row ranks as a
+    /// least-violation point.
+    fn rank(&self) -> u8 {
+        if self.converged { rank(Status::Infeasible) } else { rank(self.status) }
     }
 }
 
