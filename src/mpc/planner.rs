@@ -21,6 +21,10 @@ pub const FEASIBILITY_TOL: f64 = 1e-6;
 /// One planning cycle's answer (spec §4).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
+    /// How the cycle ended, judged on the rolled-out plan: `Optimal` only when it meets every
+    /// row to [`FEASIBILITY_TOL`]. `NumericalError` with a small `max_violation` is a converged
+    /// solve whose rollout misses a row by round-off, which the pendulum amplifies by about 3.5
+    /// per step (1e-6 to 4e-5 at N = 20).
     pub status: Status,
     /// `J` at the returned controls (recomputed from `controls` and `x_0`).
     pub objective: f64,
