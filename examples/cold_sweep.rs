@@ -61,39 +61,25 @@ fn main() {
     }
     let mut settings = Planner::default_settings();
     settings.verbose = std::env::var("VERBOSE").is_ok();
-    let knob = |name: &str, slot: &mut f64| {
-        if let Some(v) = std::env::var(name).ok().and_then(|v| v.parse().ok()) {
-            *slot = v;
-        }
-    };
     knob("MU_INIT", &mut settings.mu_init);
     knob("BOUND_PUSH", &mut settings.bound_push);
     knob("ALPHA_MIN", &mut settings.alpha_min);
-    if let Some(v) = std::env::var("MAX_ITER").ok().and_then(|v| v.parse().ok()) {
-        settings.max_iter = v;
-    }
+    knob("MAX_ITER", &mut settings.max_iter);
     let mut out = std::env::var("OUT").ok().map(|f| std::fs::File::create(f).expect("OUT file"));
-    let mut guess = Vec::new();
     if std::env::var("PLANNER").is_ok() {
-        return through_planner(&robot, &cases, settings);
+        return through_planner(&robot, &cases, settings, &mut out);
     }
     if let Some(every) = std::env::var("IPOPT").ok().and_then(|v| v.parse::<usize>().ok()) {
         return against_ipopt(&robot, &lip, &cases, settings, every.max(1));
     }
+    let mut guess = Vec::new();
     let mut total = 0;
     for n in horizons() {
         let mpc = MpcParams { horizon: n, ..MpcParams::default() };
         let mut p = MpcProblem::new(&robot, &mpc).expect("problem");
         let (mut iters, mut trials, mut statuses) = (0, 0, std::collections::BTreeMap::new());
         for (label, req) in &cases {
-            p.set(&req.state, req.stance, req.goal, &req.obstacles);
-            // (sized for this problem's obstacles)
-            let mut s = Solver::new(&p, settings.clone()).expect("solver");
-            cold_guess(&lip, &req.state, req.goal, &mpc, &mut guess);
-            for (k, u) in guess.iter().enumerate() {
-                s.set_u(k, u);
-            }
-            let info = s.solve(&p);
+            let info = cold_solve(&mut p, &lip, req, &settings, &mut guess);
             iters += info.iterations;
             trials += info.work.trial_points;
             *statuses.entry(info.status.as_str()).or_insert(0) += 1;
@@ -105,6 +91,25 @@ fn main() {
         println!("N={n:2}: {} problems, {iters} iterations ({:.1} per solve, {trials} trial points), {statuses:?}", cases.len(), iters as f64 / cases.len() as f64);
     }
     println!("total {total} iterations");
+}
+
+/// A setting from the environment variable `name`, when it parses.
+fn knob<T: std::str::FromStr>(name: &str, slot: &mut T) {
+    if let Some(v) = std::env::var(name).ok().and_then(|v| v.parse().ok()) {
+        *slot = v;
+    }
+}
+
+/// `req` set into `p` and solved once cold from the planner's first guess (left in `guess`), by
+/// a solver sized for its obstacles.
+fn cold_solve(p: &mut MpcProblem, lip: &Lip, req: &PlanRequest, settings: &stageipm::Settings, guess: &mut Vec<[f64; 3]>) -> stageipm::Info {
+    p.set(&req.state, req.stance, req.goal, &req.obstacles);
+    let mut s = Solver::new(p, settings.clone()).expect("solver");
+    cold_guess(lip, &req.state, req.goal, p.params(), guess);
+    for (k, u) in guess.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    s.solve(p)
 }
 
 /// Ours and IPOPT (`tol` ours, no bound relaxation, as in the bench) on every `every`-th
@@ -122,13 +127,7 @@ fn against_ipopt(robot: &RobotParams, lip: &Lip, cases: &[(String, PlanRequest)]
         let (mut ours, mut theirs) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
         let (mut it_ours, mut it_theirs, mut lower, mut higher) = (0, 0, 0, 0);
         for (label, req) in cases.iter().step_by(every) {
-            p.set(&req.state, req.stance, req.goal, &req.obstacles);
-            cold_guess(lip, &req.state, req.goal, &mpc, &mut guess);
-            let mut s = Solver::new(&p, settings.clone()).expect("solver");
-            for (k, u) in guess.iter().enumerate() {
-                s.set_u(k, u);
-            }
-            let info = s.solve(&p);
+            let info = cold_solve(&mut p, lip, req, &settings, &mut guess);
             *ours.entry(info.status.as_str().to_string()).or_insert(0) += 1;
             let start: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
             let mut ip = stageipm_ipopt::IpoptSolver::new(&p, &opts).expect("IPOPT problem");
@@ -155,8 +154,7 @@ fn against_ipopt(robot: &RobotParams, lip: &Lip, cases: &[(String, PlanRequest)]
 /// Each problem through a fresh [`Planner`] (what `lipmpc solve` does with a problem file):
 /// per horizon, the plans' statuses, iterations and time, and `OUT` lines as above with the
 /// plan's `max_violation` last.
-fn through_planner(robot: &RobotParams, cases: &[(String, PlanRequest)], settings: stageipm::Settings) {
-    let mut out = std::env::var("OUT").ok().map(|f| std::fs::File::create(f).expect("OUT file"));
+fn through_planner(robot: &RobotParams, cases: &[(String, PlanRequest)], settings: stageipm::Settings, out: &mut Option<std::fs::File>) {
     for n in horizons() {
         let mpc = MpcParams { horizon: n, ..MpcParams::default() };
         let (mut statuses, mut iters, mut time) = (std::collections::BTreeMap::new(), 0, 0.0);
