@@ -11,7 +11,10 @@
 //! the replay is faithful; the plant is not simulated, so a difference does not propagate).
 //! `VERBOSE=1`: the solver's iteration log for the cycles in range; `REPEAT=r`: the run
 //! replayed `r` times, reporting each cycle's fastest solve time (the minimum keeps out most of
-//! the machine's interruptions).
+//! the machine's interruptions). `PACE_SHIFT=off`: a new step's warm start repeats the last
+//! control (`PlannerOptions::pace_shift`, on in the realtime options since session 17);
+//! `WARM_SLACK_RATIO=r`: the solver's `warm_slack_ratio` (`inf`: keep every stored slack, as
+//! before session 17). A replay with other options than the run's takes other iterations.
 
 use lipmpc::mpc::planner::PlannerOptions;
 use lipmpc::mpc::{PlanRequest, Planner};
@@ -49,12 +52,17 @@ fn run() -> Result<(), String> {
     let to = number(1)?.unwrap_or(from);
     let verbose = std::env::var("VERBOSE").is_ok();
     let repeat: usize = std::env::var("REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
+    let pace_shift = std::env::var("PACE_SHIFT").map_or(true, |v| v != "off");
+    let mut settings = Planner::default_settings();
+    if let Ok(v) = std::env::var("WARM_SLACK_RATIO") {
+        settings.warm_slack_ratio = v.parse().map_err(|e| format!("WARM_SLACK_RATIO `{v}`: {e}"))?;
+    }
 
     let mut fastest = vec![f64::INFINITY; cycles.len()];
     let mut replayed = Vec::with_capacity(cycles.len());
     for round in 0..repeat {
-        let mut planner = Planner::new(RobotParams::default(), mpc).map_err(|e| e.to_string())?;
-        planner.set_options(PlannerOptions::realtime());
+        let mut planner = Planner::with_settings(RobotParams::default(), mpc, settings.clone()).map_err(|e| e.to_string())?;
+        planner.set_options(PlannerOptions { pace_shift, ..PlannerOptions::realtime() });
         replayed.clear();
         for (i, c) in cycles.iter().enumerate() {
             let shown = (from..=to).contains(&i) && round == 0;

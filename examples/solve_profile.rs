@@ -13,6 +13,7 @@
 //! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`, `ACC_STALL=..`:
 //! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`:
 //! `refine_mu_max`, `SOC_MIN=..`: `soc_min_step`, `AT_FLOOR=true|false`: `newton_at_floor`;
+//! `WARM_SLACK_RATIO=..`: `warm_slack_ratio` (`inf`: keep every stored slack);
 //! `NUDGE=i:d`: state component `i` moved by `d`; `DUMP=1`: the solution;
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
@@ -90,6 +91,7 @@ fn main() {
     knob("REFINE_MU", &mut settings.refine_mu_max);
     knob("SOC_MIN", &mut settings.soc_min_step);
     knob("AT_FLOOR", &mut settings.newton_at_floor);
+    knob("WARM_SLACK_RATIO", &mut settings.warm_slack_ratio);
     if std::env::var("NOPOLISH").is_ok() {
         settings.polish = false;
     }

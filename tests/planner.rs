@@ -3,7 +3,7 @@
 
 use lipmpc::lip::{Lip, Stance};
 use lipmpc::mpc::planner::{cold_guess, PlannerOptions, FEASIBILITY_TOL, ITER_AFTER_STOP, RESCUE_BUDGET, RESCUE_ITER};
-use lipmpc::mpc::{evaluate, MpcProblem, PlanRequest, Planner};
+use lipmpc::mpc::{evaluate, MpcProblem, Plan, PlanRequest, Planner};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
 use lipmpc::scenario::Scenario;
@@ -29,55 +29,63 @@ fn map(name: &str) -> Scenario {
     Scenario::load(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20")).join(name)).unwrap()
 }
 
-/// A 20 Hz loop on the LIP: 8 cycles per step, each predicting the end-of-step state from the
-/// current one and the time left; the foot lands at the last command. Every warm-started plan
-/// must be optimal, feasible, and reported with the independently recomputed figures. A new
-/// step's warm start padded with a walking-on step (`pace_shift`) costs the modified LIP-MPC
-/// fewer iterations than one repeating the last control.
+/// A 20 Hz loop on the LIP for `steps` steps from the map's start: 8 cycles per step, each
+/// predicting the end-of-step state from the current one and the time left; the foot lands at
+/// the last command. `each(step, cycle, request, plan)` sees every cycle. Returns the last state.
+fn closed_loop(planner: &mut Planner, scen: &Scenario, steps: usize, mut each: impl FnMut(usize, usize, &PlanRequest, &Plan)) -> [f64; 5] {
+    let lip = Lip::new(planner.robot());
+    let mut x = [scen.start.position[0], 0.0, scen.start.position[1], 0.0, scen.start.heading];
+    let mut foot = [x[0], x[2]];
+    let mut stance = Stance::Right;
+    for step in 0..steps {
+        let mut command = None;
+        for cycle in 0..8 {
+            let left = lip.step_duration * (8 - cycle) as f64 / 8.0;
+            let elapsed = lip.step_duration - left;
+            let now = lip.predict_in_step(&x, foot, elapsed);
+            let x0 = lip.predict_in_step(&now, foot, left);
+            let req = PlanRequest { state: x0, stance: stance.other(), goal: scen.goal, obstacles: scen.obstacles.clone() };
+            let plan = planner.plan(&req).unwrap();
+            each(step, cycle, &req, &plan);
+            command = Some(plan.controls[0]);
+        }
+        // End of step: the CoM follows the pendulum, the swing foot lands at the command.
+        let u = command.unwrap();
+        x = lip.predict_in_step(&x, foot, lip.step_duration);
+        x[4] += u[2];
+        foot = [u[0], u[1]];
+        stance = stance.other();
+    }
+    x
+}
+
+/// Every warm-started plan of [`closed_loop`] must be optimal, feasible, and reported with the
+/// independently recomputed figures. A new step's warm start padded with a walking-on step
+/// (`pace_shift`) costs the modified LIP-MPC fewer iterations than one repeating the last control.
 #[test]
 fn closed_loop_warm_starts_stay_optimal() {
     let robot = RobotParams::default();
-    let lip = Lip::new(&robot);
     let scen = map("env-03.json");
     for (modified, mpc) in [(true, MpcParams::default()), (false, MpcParams::original())] {
         let mut shifted_iterations = [0; 2];
         for pace_shift in [false, true] {
             let mut planner = Planner::new(robot, mpc).unwrap();
             planner.set_options(PlannerOptions { pace_shift, ..PlannerOptions::default() });
-            let mut x = [scen.start.position[0], 0.0, scen.start.position[1], 0.0, scen.start.heading];
-            let mut foot = [x[0], x[2]];
-            let mut stance = Stance::Right;
             let mut cycles = 0;
-            for _step in 0..40 {
-                let mut command = None;
-                for cycle in 0..8 {
-                    let left = lip.step_duration * (8 - cycle) as f64 / 8.0;
-                    let elapsed = lip.step_duration - left;
-                    let now = lip.predict_in_step(&x, foot, elapsed);
-                    let x0 = lip.predict_in_step(&now, foot, left);
-                    let req = PlanRequest { state: x0, stance: stance.other(), goal: scen.goal, obstacles: scen.obstacles.clone() };
-                    let plan = planner.plan(&req).unwrap();
-                    cycles += 1;
-                    if cycle == 0 && cycles > 1 {
-                        shifted_iterations[pace_shift as usize] += plan.iterations;
-                    }
-                    assert_eq!(plan.status, Status::Optimal, "cycle {cycles}: {}", problem_json(&mpc, &req));
-                    assert!(plan.max_violation <= 1e-6);
-                    let ev = evaluate(&robot, &mpc, &x0, req.stance, req.goal, &req.obstacles, &plan.controls);
-                    assert_eq!((ev.objective, ev.max_violation), (plan.objective, plan.max_violation));
-                    assert_eq!(plan.states[0], x0);
-                    assert_eq!(plan.states.len(), mpc.horizon + 1);
-                    assert_eq!(plan.footsteps().next(), Some([plan.controls[0][0], plan.controls[0][1]]));
-                    assert_eq!(plan.turn_rates().count(), mpc.horizon);
-                    command = Some(plan.controls[0]);
+            let x = closed_loop(&mut planner, &scen, 40, |_, cycle, req, plan| {
+                cycles += 1;
+                if cycle == 0 && cycles > 1 {
+                    shifted_iterations[pace_shift as usize] += plan.iterations;
                 }
-                // End of step: the CoM follows the pendulum, the swing foot lands at the command.
-                let u = command.unwrap();
-                x = lip.predict_in_step(&x, foot, lip.step_duration);
-                x[4] += u[2];
-                foot = [u[0], u[1]];
-                stance = stance.other();
-            }
+                assert_eq!(plan.status, Status::Optimal, "cycle {cycles}: {}", problem_json(&mpc, req));
+                assert!(plan.max_violation <= 1e-6);
+                let ev = evaluate(&robot, &mpc, &req.state, req.stance, req.goal, &req.obstacles, &plan.controls);
+                assert_eq!((ev.objective, ev.max_violation), (plan.objective, plan.max_violation));
+                assert_eq!(plan.states[0], req.state);
+                assert_eq!(plan.states.len(), mpc.horizon + 1);
+                assert_eq!(plan.footsteps().next(), Some([plan.controls[0][0], plan.controls[0][1]]));
+                assert_eq!(plan.turn_rates().count(), mpc.horizon);
+            });
             // The loop made progress towards the goal.
             let d0 = (scen.goal[0] - scen.start.position[0]).hypot(scen.goal[1] - scen.start.position[1]);
             assert!((scen.goal[0] - x[0]).hypot(scen.goal[1] - x[2]) < d0 - 3.0);
@@ -460,8 +468,8 @@ fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
     assert_eq!(third.status_str(), "max_iterations");
     assert!(third.max_violation <= 1e-6, "{third:?}");
     assert!(third.iterations > ITER_AFTER_STOP && third.iterations <= ITER_AFTER_STOP + max_iter, "{third:?}");
-    // (measured: 62 and 59 iterations, 119 and 108 before the slack floor; trying every cold
-    // start, 600 and 600: the budget)
+    // (measured: 50 and 52 iterations in session 17, 62 and 59 earlier, 119 and 108 before the
+    // slack floor; trying every cold start, 600 and 600: the budget)
 }
 
 /// The benchmark's shifted start at N = 10 (env-01 walked 4 steps): with the new last step a
@@ -563,11 +571,14 @@ fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
 /// N = 50 with every obstacle's rows on every stage the monotone rule holds `mu` at 7.4e-10,
 /// which the dual residual's round-off floor (1e-8) keeps from being solved. A stop that counted
 /// only steps at the barrier's floor waited there for `acceptable_iter` (88 iterations, as
-/// without the stop); counting full steps at an unchanged `mu` it ends after 81.
+/// without the stop); counting full steps at an unchanged `mu` it ends after 81. The case needs
+/// the bench's start to the bit as session 16's planner walked it: session 17's walk (its warm
+/// starts set stale slacks from their rows) ends 1e-15 away, where `mu` reaches the floor.
 #[test]
 fn the_round_off_stop_ends_a_barrier_problem_above_the_floor() {
     let robot = RobotParams::default();
-    let (m, x, stance) = bench_start();
+    let (m, stance) = (map("env-01.json"), Stance::Right);
+    let x = [0.6072589205369712, 0.685035308584494, 0.8039725189259288, 0.43957550664385714, 0.7558541794202952];
     let mpc = MpcParams { horizon: 50, prune_far_obstacles: false, ..MpcParams::default() };
     let mut p = MpcProblem::new(&robot, &mpc).unwrap();
     p.set(&x, stance, m.goal, &m.obstacles);

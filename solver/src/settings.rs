@@ -88,6 +88,17 @@ pub struct Settings {
     pub delta_w_max: f64,
     /// Minimal slack / initial-point push from the boundary. Default 1e-2 (IPOPT `bound_push`).
     pub bound_push: f64,
+    /// A warm start keeps each hard row's stored slack unless the row holds at the start point
+    /// and its value there (`-g > 0`) and the slack differ by more than this factor (and by
+    /// more than `bound_push`); such a slack is set from the row as a cold start sets it
+    /// (`max(-g, floor)`, the multiplier kept). The stored slack belongs to another point (a
+    /// shifted stage, a moved state or obstacle), and the primal residual `g + s` it leaves
+    /// makes the first steps short at the boundary. A violated row keeps its slack: no slack
+    /// closes its residual, and setting it to the floor cut the steps of the bench's shifted
+    /// N = 20 start short (8 iterations kept, 46 set, 13 kept for violated rows only). Must be
+    /// at least 1; infinite keeps every stored slack. Default 2. (IPOPT's warm start sets
+    /// every slack from its constraint, violated or not.)
+    pub warm_slack_ratio: f64,
     /// When the hard problem is locally infeasible, re-solve with every row elastic and return
     /// the point of least violation with status `Infeasible`. Default true.
     pub elastic_fallback: bool,
@@ -218,6 +229,9 @@ impl Settings {
         if !frac(self.bound_push) {
             return Err("bound_push must be in (0, 1)");
         }
+        if !(self.warm_slack_ratio >= 1.0) {
+            return Err("warm_slack_ratio must be at least 1 (infinite: keep every stored slack)");
+        }
         if !pos(self.elastic_penalty) {
             return Err("elastic_penalty must be positive and finite");
         }
@@ -249,6 +263,7 @@ impl Default for Settings {
             delta_w_min: 1e-20,
             delta_w_max: 1e40,
             bound_push: 1e-2,
+            warm_slack_ratio: 2.0,
             elastic_fallback: true,
             elastic_penalty: 1e4,
             elastic_start: false,
@@ -288,6 +303,16 @@ mod tests {
         }
         for bad in [-1e-6, f64::NAN] {
             assert!(Settings { refine_mu_max: bad, ..Settings::default() }.validate().is_err());
+        }
+    }
+
+    #[test]
+    fn warm_slack_ratio_is_at_least_one() {
+        for ok in [1.0, 2.0, f64::INFINITY] {
+            assert!(Settings { warm_slack_ratio: ok, ..Settings::default() }.validate().is_ok());
+        }
+        for bad in [0.5, 0.0, -2.0, f64::NAN] {
+            assert!(Settings { warm_slack_ratio: bad, ..Settings::default() }.validate().is_err(), "{bad}");
         }
     }
 

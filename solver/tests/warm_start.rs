@@ -145,3 +145,46 @@ fn shift_moves_the_control_into_a_first_stage_with_other_rows() {
     }
     assert!(checked >= 3, "only {checked} problems with a first stage of other rows");
 }
+
+/// A warm start keeps each stored slack that still describes its row and sets the others from
+/// the row (`warm_slack_ratio`): after the primal guess moved (as a caller's new roll-out moves
+/// it), a row that holds at the guess but whose value `-g` differs from its stored slack by more
+/// than the factor starts at `max(-g, floor)`; every other slack (violated rows' too), and with
+/// `INFINITY` every slack, is the stored one (at least `floor`).
+#[test]
+fn a_warm_start_sets_only_the_stale_slacks_from_their_rows() {
+    let p = DiskProblem::new(16);
+    let (mut stale, mut kept, mut violated) = (0, 0, 0);
+    for ratio in [2.0, f64::INFINITY] {
+        let mut s = Solver::new(&p, Settings { warm_slack_ratio: ratio, ..Settings::default() }).unwrap();
+        assert_eq!(s.solve(&p).status, Status::Optimal);
+        // the path moved sideways, by more on later stages and to alternate sides: some rows
+        // now violated, some looser, some about as before
+        for k in 1..=16 {
+            let x = s.x(k).to_vec();
+            let side = if k % 2 == 0 { 0.04 } else { -0.04 };
+            s.set_x(k, &[x[0], x[1] + side * k as f64]);
+        }
+        let stored: Vec<f64> = (0..=16).map(|k| s.slack(k)[0]).collect();
+        let set = s.settings().clone();
+        let floor = set.bound_push.min(1e-3).max(set.mu_init_warm);
+        s.settings_mut().max_iter = 0; // the starting point itself
+        assert_eq!(s.solve_warm(&p).status, Status::MaxIterations);
+        for k in 1..=16 {
+            let mut g = [0.0];
+            p.constraints(k, s.x(k), s.u(k), &mut g);
+            let v = -g[0];
+            let is_stale = v > 0.0 && (stored[k] - v).abs() > 0.5 * stored[k].max(v).max(set.bound_push);
+            let expected = if ratio.is_finite() && is_stale { v.max(floor) } else { stored[k].max(floor) };
+            assert_eq!(s.slack(k)[0], expected, "ratio {ratio}, stage {k}: g {}, stored {}", g[0], stored[k]);
+            if ratio.is_finite() {
+                match (is_stale, v > 0.0) {
+                    (true, _) => stale += 1,
+                    (false, true) => kept += 1,
+                    (false, false) => violated += 1,
+                }
+            }
+        }
+    }
+    assert!(stale >= 2 && kept >= 3 && violated >= 1, "{stale} stale, {kept} kept, {violated} violated rows: the test moves too much or too little");
+}

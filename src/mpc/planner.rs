@@ -109,9 +109,9 @@ pub struct Planner {
 /// How hard one planning cycle tries, with the defaults of a one-off `solve` (best answer).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlannerOptions {
-    /// Try every structured cold start and keep the best local optimum (the cost is
-    /// nonconvex near the goal). Default true. When false, stop at the first optimal one:
-    /// what a 20 Hz loop wants.
+    /// Try every structured cold start with each barrier rule and keep the best local optimum
+    /// (the cost is nonconvex near the goal). Default true. When false, stop at the first
+    /// optimal one: what a 20 Hz loop wants.
     pub multistart: bool,
     /// Wall-time budget of one cycle in seconds: no new attempt starts after it, and each
     /// solve gets the time that is left as its limit. Default: none.
@@ -133,15 +133,19 @@ pub struct PlannerOptions {
     /// the cycle has spent [`RESCUE_BUDGET`]): a few of them find one.
     pub cold_retry: bool,
     /// Pad a warm start shifted by one step (the stance changed) with [`pace`], walking on,
-    /// rather than with the last control repeated. Default false. The repeated control keeps
-    /// the lateral sway of the other foot, which the stance-alternating speed rows forbid, so
-    /// that start violates them and costs more iterations (paper20, lip-mpc: 15 per shifted
-    /// cycle against 3 for the others); the paced one is feasible (about half as many, cycle
-    /// p99 24 -> 20 iterations). On the paper's planners in clutter it loses runs, though per
-    /// cycle both starts reach the same optimum in 98 % of the shifted cycles and the rest
-    /// split evenly (cluttered20: 3613 same, 23 better from the repeated start, 19 from the
-    /// paced one): collisions 6 -> 8 (lip-mpc) and 4 -> 6 (original) on the LIP, 3 -> 5 and
-    /// 3 -> 7 on MuJoCo. `lip-mpc-safe` turns it on (its runs are unchanged).
+    /// rather than with the last control repeated. Default false (a one-off solve has no warm
+    /// start); [`PlannerOptions::realtime`] turns it on. The repeated control keeps the lateral
+    /// sway of the other foot, which the stance-alternating speed rows forbid, and its roll-out
+    /// through the pendulum lands the last state far off (a lateral speed of 2 m/s), so that
+    /// start violates rows and costs more iterations (paper20, lip-mpc: 15 per shifted cycle
+    /// against 3 for the others); the paced one is feasible (about half as many). Per cycle
+    /// both starts reach the same optimum in 98 % of the shifted cycles, the rest split evenly
+    /// (cluttered20: 3613 same, 23 better from the repeated start, 19 from the paced one), so
+    /// the runs in clutter go elsewhere, not worse. Collisions of lip-mpc / lip-mpc-original on
+    /// cluttered20, session 16's realtime start (repeated control, stored slacks) against
+    /// session 17's (paced, stale slacks set from the rows, `warm_slack_ratio`): 27 / 21 against
+    /// 28 / 17 over eight disturbed seeds (160 runs each; paced alone 26 / 18), 4 / 5 against
+    /// 6 / 5 undisturbed, 5 / 6 against 4 / 5 on MuJoCo; 11-35 % fewer iterations (README).
     pub pace_shift: bool,
 }
 
@@ -153,12 +157,13 @@ impl Default for PlannerOptions {
 
 impl PlannerOptions {
     /// Closed-loop use: the first optimal start wins, no cold retries where they rarely pay
-    /// (`cold_retry: false`), at most 600 iterations per cycle (a few milliseconds at worst;
-    /// deterministic, whatever the machine's load). A smaller
+    /// (`cold_retry: false`), a new step's warm start walking on (`pace_shift`), at most 600
+    /// iterations per cycle (a few milliseconds at worst; deterministic, whatever the machine's
+    /// load). A smaller
     /// budget shortens the tail of the cycle times but, with the plant disturbed, leaves more
     /// cycles unsolved (150: a fall on paper20 env-02 with `--disturb --seed 1`, 600: none).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600, cold_retry: false, pace_shift: false }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600, cold_retry: false, pace_shift: true }
     }
 }
 
@@ -174,11 +179,11 @@ impl Planner {
     pub fn default_settings() -> Settings {
         // Mehrotra's predictor-corrector: about half the iterations of the monotone rule on
         // LIP-MPC problems (examples/solve_profile.rs); the planner also tries the monotone
-        // rule (always with multistart, else when no start reaches an optimum). The exact-L1
-        // merit line search: on the IPOPT reference set (tests/ipopt_reference.rs) the best of
-        // both rules reaches IPOPT's local optimum on every problem, with the filter it misses
-        // one; the LIP-MPC's cost is well scaled, where the merit function's scale sensitivity
-        // does not bite. No polishing step: at this tolerance the barrier parameter ends at its
+        // and adaptive rules (always with multistart, else when no start reaches an optimum).
+        // The exact-L1 merit line search: on the IPOPT reference set (tests/ipopt_reference.rs)
+        // the best of the rules reaches IPOPT's local optimum on every problem, with the filter
+        // it missed one (session 9's set); the LIP-MPC's cost is well scaled, where the merit
+        // function's scale sensitivity does not bite. No polishing step: at this tolerance the barrier parameter ends at its
         // floor (1e-10) and the step changes the objective by about 1e-12 relative, for 8 % of
         // a cold and 15 % of a warm solve's instructions (N = 3, 8 obstacles). The row weights
         // see slacks of at least 1e-10 (`slack_floor`): the speed rows are active on every
@@ -413,13 +418,16 @@ impl Planner {
         if !settled && best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
             cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
             // First with the given settings, then with the monotone barrier rule (the most
-            // robust; with multistart always, since the two rules reach different local optima
-            // of the nonconvex problem), and if still no start reaches an optimum, with the
-            // adaptive rule, which copes better with the heading term near the goal.
+            // robust), then with the adaptive rule, which copes better with the heading term
+            // near the goal. With multistart every rule runs, since they reach different local
+            // optima of the nonconvex problem (0.4 m from the goal on paper20/env-06 only the
+            // adaptive rule, from one of the ten starts, reaches IPOPT's 271.0; the others end
+            // at 654.5 or 1253.6, tests/ipopt_reference.rs); without, the next rule runs only
+            // while no start has reached an optimum.
             for (round, strategy) in [None, Some(MuStrategy::Monotone), Some(MuStrategy::Adaptive)].into_iter().enumerate() {
                 let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
                 let optimal = best.as_ref().is_some_and(|a| a.status == Status::Optimal);
-                if (optimal && (round == 2 || !self.options.multistart)) || spent || (in_rescue(&best) && round > 0) || settles(&best) {
+                if (optimal && !self.options.multistart) || spent || (in_rescue(&best) && round > 0) || settles(&best) {
                     break;
                 }
                 let solver = self.solver.as_mut().expect("sized above");

@@ -14,10 +14,12 @@
 //!   (safest) plan while every other row stays hard; on a feasible cycle nothing changes;
 //! - in-step CoM rows ([`MpcParams::in_step_samples`]): the barrier is also imposed at instants
 //!   inside each step, where the CoM swings between the constrained step ends;
-//! - a feasible shifted warm start ([`SafeOptions::pace_shift`]): fewer iterations per cycle.
+//! - a feasible shifted warm start ([`SafeOptions::pace_shift`]): fewer iterations per cycle
+//!   (since session 17 the paper's planners' realtime options walk on too).
 //!
-//! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0, pace_shift: false` it is the paper's
-//! (modified) `lip-mpc` exactly, so each idea can be measured alone against it.
+//! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0` (and `pace_shift: true`,
+//! as [`PlannerOptions::realtime`] has it) it is the paper's (modified) `lip-mpc` exactly, so
+//! each idea can be measured alone against it.
 
 use super::lipmpc::LipMpcPlanner;
 use super::planner::{NavPlanner, PlanContext, PlanError, StepCommand};
@@ -60,9 +62,10 @@ impl SafeOptions {
     /// Default number of in-step samples.
     pub const IN_STEP_SAMPLES: usize = 2;
 
-    /// The paper's modified LIP-MPC (`lip-mpc`): every idea off.
+    /// The paper's modified LIP-MPC (`lip-mpc`): every idea off but the walking-on warm start,
+    /// which `lip-mpc`'s realtime options share.
     pub fn paper() -> SafeOptions {
-        SafeOptions { horizon: 3, guide: false, soft_dcbf: 0.0, in_step_samples: 0, pace_shift: false, ..SafeOptions::default() }
+        SafeOptions { horizon: 3, guide: false, soft_dcbf: 0.0, in_step_samples: 0, pace_shift: true, ..SafeOptions::default() }
     }
 
     /// The MPC parameters these options give, from the base ones.
