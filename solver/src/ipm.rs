@@ -166,13 +166,15 @@ impl Solver {
         }
         let push = self.settings.bound_push;
         let mu = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
+        // the relative difference above which a stored slack is stale (none: keep every one)
         let ratio = self.settings.warm_slack_ratio;
+        let stale_above = ratio.is_finite().then(|| 1.0 - 1.0 / ratio);
         for st in self.ws.stages.iter_mut() {
             let r = &mut st.rows;
             for i in 0..r.m {
                 if warm && !r.fresh[i] {
                     let floor = push.min(1e-3).max(mu);
-                    if !r.soft[i] && stale_slack(r.g[i], r.s[i], ratio, push) {
+                    if !r.soft[i] && stale_above.is_some_and(|f| stale_slack(r.g[i], r.s[i], f, push)) {
                         r.s[i] = (-r.g[i]).max(floor);
                     }
                     r.s[i] = r.s[i].max(floor);
@@ -767,12 +769,13 @@ impl Solver {
 }
 
 /// A warm start's stored slack `s` of a hard row whose value is now `g` no longer describes
-/// the row ([`crate::Settings::warm_slack_ratio`]): the row holds (`-g > 0`), and `s` and `-g`
-/// differ by more than the factor `ratio` and by more than `push`. A violated row keeps its
-/// slack: none closes its residual, and the stored one keeps the slack off its boundary.
-fn stale_slack(g: f64, s: f64, ratio: f64, push: f64) -> bool {
+/// the row ([`crate::Settings::warm_slack_ratio`] `r`): the row holds (`-g > 0`), and `s` and
+/// `-g` differ by more than the factor `r`, a relative difference above `1 - 1/r`, and by more
+/// than `push`. A violated row keeps its slack: none closes its residual, and the stored one
+/// keeps the slack off its boundary.
+fn stale_slack(g: f64, s: f64, stale_above: f64, push: f64) -> bool {
     let v = -g;
-    ratio.is_finite() && v > 0.0 && (s - v).abs() > (1.0 - 1.0 / ratio) * s.max(v).max(push)
+    v > 0.0 && (s - v).abs() > stale_above * s.max(v).max(push)
 }
 
 /// Starting slack, elastic variable and multipliers of row `i` (`g + s - t = 0` holds).

@@ -183,9 +183,10 @@ impl Planner {
         // The exact-L1 merit line search: on the IPOPT reference set (tests/ipopt_reference.rs)
         // the best of the rules reaches IPOPT's local optimum on every problem, with the filter
         // it missed one (session 9's set); the LIP-MPC's cost is well scaled, where the merit
-        // function's scale sensitivity does not bite. No polishing step: at this tolerance the barrier parameter ends at its
-        // floor (1e-10) and the step changes the objective by about 1e-12 relative, for 8 % of
-        // a cold and 15 % of a warm solve's instructions (N = 3, 8 obstacles). The row weights
+        // function's scale sensitivity does not bite. No polishing step: at this tolerance the
+        // barrier parameter ends at its floor (1e-10) and the step changes the objective by
+        // about 1e-12 relative, for 8 % of a cold and 15 % of a warm solve's instructions (N =
+        // 3, 8 obstacles). The row weights
         // see slacks of at least 1e-10 (`slack_floor`): the speed rows are active on every
         // step of a straight walk, and without the floor N = 20 without obstacles ends in a
         // numerical error after 82 iterations (the recursion's control Hessians reach 1e14 and
