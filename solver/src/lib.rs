@@ -7,8 +7,9 @@
 //!
 //! Modules: [`problem`] (what the user describes), [`settings`] (tunables with defaults),
 //! [`info`] (status and statistics), `workspace` (the iterate and scratch memory),
-//! `fold` (the rows folded into their stage), `riccati` (the structured KKT solve), `ipm` (the interior-point iteration), `shape` (stage
-//! dimensions as compile-time constants for the small kernels), `dense` (the kernels).
+//! `iterate` (a saved primal-dual point, [`Iterate`]), `fold` (the rows folded into their
+//! stage), `riccati` (the structured KKT solve), `ipm` (the interior-point iteration), `shape`
+//! (stage dimensions as compile-time constants for the small kernels), `dense` (the kernels).
 
 pub mod info;
 pub mod problem;
@@ -21,11 +22,13 @@ pub use settings::{LineSearch, MuStrategy, Settings};
 mod dense;
 mod fold;
 mod ipm;
+mod iterate;
 mod riccati;
 mod shape;
 mod solver;
 mod workspace;
 
+pub use iterate::{Iterate, IterateShapeError};
 pub use solver::Solver;
 #[doc(hidden)]
 pub use ipm::StageStepView;

@@ -62,6 +62,11 @@ fn check<P: StageProblem>(name: &str, p: &P, settings: Settings, expect: Status)
     assert_eq!(n, 0, "{name}: solve_warm allocated {n} times ({info:?})");
     let (n, _) = count(|| s.solve(p));
     assert_eq!(n, 0, "{name}: second cold solve allocated {n} times");
+    // saving and restoring a point only copies (the iterate is sized once)
+    let mut it = s.new_iterate();
+    let (n, r) = count(|| s.save_iterate(&mut it).and_then(|_| s.restore_iterate(&it)));
+    assert!(r.is_ok());
+    assert_eq!(n, 0, "{name}: saving and restoring the iterate allocated {n} times");
 }
 
 #[test]

@@ -188,3 +188,46 @@ fn a_warm_start_sets_only_the_stale_slacks_from_their_rows() {
     }
     assert!(stale >= 2 && kept >= 3 && violated >= 1, "{stale} stale, {kept} kept, {violated} violated rows: the test moves too much or too little");
 }
+
+/// A saved iterate brings back the whole primal-dual point: after a solve from another start
+/// (which ends elsewhere, with other multipliers), restoring the saved one makes the next warm
+/// start run exactly as it would have right after the saved solve. An iterate saved before any
+/// solve holds no point (the warm start is then cold), and one of another shape is refused.
+#[test]
+fn a_restored_iterate_warm_starts_as_the_saved_solve_would() {
+    let mut p = DiskProblem::new(12);
+    let settings = Settings::default();
+    let mut s = Solver::new(&p, settings.clone()).unwrap();
+    let mut saved = s.new_iterate();
+    s.save_iterate(&mut saved).unwrap();
+    assert!(!saved.is_valid(), "no solve yet: no point");
+    assert_eq!(s.solve(&p).status, Status::Optimal);
+    s.save_iterate(&mut saved).unwrap();
+    assert!(saved.is_valid());
+    let mut direct = s.clone();
+    // another start: below the disk instead of above it (its own multipliers, another optimum)
+    for k in 0..12 {
+        s.set_u(k, &[1.0, -1.0]);
+    }
+    assert_eq!(s.solve(&p).status, Status::Optimal);
+    let elsewhere = Trajectory::of(&s);
+    s.restore_iterate(&saved).unwrap();
+    // the next problem: the same from a moved start
+    p.x0 = [0.05, -0.02];
+    let (a, b) = (direct.solve_warm(&p), s.solve_warm(&p));
+    assert_eq!(a.status, Status::Optimal);
+    assert_eq!((a.iterations, a.objective.to_bits()), (b.iterations, b.objective.to_bits()), "{a:?} vs {b:?}");
+    assert_eq!(Trajectory::of(&s).distance(&Trajectory::of(&direct)), 0.0);
+    assert!(Trajectory::of(&s).distance(&elsewhere) > 1e-3, "the other start reached the same point: no test");
+    // restoring an empty iterate makes the next warm start a cold one
+    let empty = s.new_iterate();
+    s.restore_iterate(&empty).unwrap();
+    let mut fresh = Solver::new(&p, settings.clone()).unwrap();
+    let (c, d) = (s.solve_warm(&p), fresh.solve(&p));
+    assert_eq!((c.iterations, c.objective.to_bits()), (d.iterations, d.objective.to_bits()));
+    // another shape is an error, not a panic
+    let other = Solver::new(&DiskProblem::new(5), settings).unwrap();
+    let mut small = other.new_iterate();
+    assert!(s.save_iterate(&mut small).is_err());
+    assert!(s.restore_iterate(&small).is_err());
+}

@@ -13,7 +13,7 @@ use crate::mpc::evaluate::{evaluate_into, rollout_into};
 use crate::mpc::problem::{bearing, MpcProblem};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
-use stageipm::{MuStrategy, Settings, Solver, Status};
+use stageipm::{Iterate, MuStrategy, Settings, Solver, Status};
 
 /// Largest row violation accepted at a plan reported `optimal` (spec §2).
 pub const FEASIBILITY_TOL: f64 = 1e-6;
@@ -104,6 +104,13 @@ pub struct Planner {
     /// Stance of the last cycle (a change means a step began).
     last_stance: Option<Stance>,
     buf: Buffers,
+    /// The best attempt's primal-dual point, once a later attempt is about to overwrite it:
+    /// the next cycle's warm start begins at the returned plan's multipliers and slacks, not
+    /// at those of the last attempt (after a failed rescue, a diverged cold start's).
+    best_iterate: Iterate,
+    /// The solver holds the best attempt's point (it ran last), and `best_iterate` holds it.
+    best_live: bool,
+    best_saved: bool,
 }
 
 /// How hard one planning cycle tries, with the defaults of a one-off `solve` (best answer).
@@ -129,8 +136,8 @@ pub struct PlannerOptions {
     /// the cycles that cost the most time, where more starts rarely help: near the goal the cost
     /// has no regular minimum, and a run of infeasible cycles is a robot in a tight spot. The
     /// first infeasible cycle still tries the cold starts once as a rescue, for a plan that
-    /// meets every row (hard rows only, [`RESCUE_ITER`] iterations each, one barrier rule, until
-    /// the cycle has spent [`RESCUE_BUDGET`]): a few of them find one.
+    /// meets every row (hard rows only, [`RESCUE_ITER`] iterations each, one barrier rule, in
+    /// [`RESCUE_ORDER`], until the cycle has spent [`RESCUE_BUDGET`]): a few of them find one.
     pub cold_retry: bool,
     /// Pad a warm start shifted by one step (the stance changed) with [`pace`], walking on,
     /// rather than with the last control repeated. Default false (a one-off solve has no warm
@@ -245,6 +252,9 @@ impl Planner {
             kept_age: None,
             last_stance: None,
             buf: Buffers::default(),
+            best_iterate: Iterate::default(),
+            best_live: false,
+            best_saved: false,
         })
     }
 
@@ -329,6 +339,7 @@ impl Planner {
         if !fits {
             let solver = Solver::new(&self.problem, self.settings.clone())
                 .map_err(|e| FieldError::new("obstacles", format!("solver cannot be sized: {e:?}")))?;
+            self.best_iterate = solver.new_iterate();
             self.solver = Some(solver);
             self.previous = None;
             // every buffer at its full size now, so that no later path allocates
@@ -343,6 +354,7 @@ impl Planner {
         let mut iterations = 0;
         let mut solve_time = 0.0;
         let mut best: Option<Attempt> = None;
+        (self.best_live, self.best_saved) = (false, false);
         let started = std::time::Instant::now();
         let budget = self.options.time_budget;
         let left = |started: std::time::Instant| budget - started.elapsed().as_secs_f64();
@@ -437,7 +449,11 @@ impl Planner {
                     continue;
                 }
                 solver.settings_mut().mu_strategy = strategy.unwrap_or(given);
-                for g in 0..self.guesses.len() {
+                // the guesses tried in this round (a rescue takes them in its own order)
+                let mut tried = 0u64;
+                for _ in 0..self.guesses.len() {
+                    let g = next_guess(tried, self.guesses.len(), in_rescue(&best));
+                    tried |= 1 << g;
                     let done = (best.as_ref().is_some_and(|a| a.status == Status::Optimal) && !self.options.multistart) || settles(&best);
                     let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
                     if done || spent {
@@ -457,12 +473,17 @@ impl Planner {
                     for (k, u) in self.guesses[g].iter().enumerate() {
                         solver.set_u(k, u);
                     }
+                    self.stash_best();
                     let a = self.attempt(req, false, &mut iterations, &mut solve_time);
                     self.solver.as_mut().expect("sized").settings_mut().elastic_fallback = self.settings.elastic_fallback;
                     self.keep(&mut best, a);
                 }
                 self.solver.as_mut().expect("sized above").settings_mut().mu_strategy = given;
             }
+        }
+        if self.best_saved && !self.best_live {
+            let solver = self.solver.as_mut().expect("sized above");
+            solver.restore_iterate(&self.best_iterate).expect("made by this solver");
         }
         let mut best = best.expect("at least one attempt");
         if !(best.objective.is_finite() && best.max_violation.is_finite()) {
@@ -516,9 +537,21 @@ impl Planner {
 
     /// Makes attempt `a` (its controls in `buf.cand`) the best when it beats `best`.
     fn keep(&mut self, best: &mut Option<Attempt>, a: Attempt) {
-        if best.as_ref().is_none_or(|b| a.better_than(b)) {
+        let better = best.as_ref().is_none_or(|b| a.better_than(b));
+        self.best_live = better;
+        if better {
             std::mem::swap(&mut self.buf.best, &mut self.buf.cand);
             *best = Some(a);
+        }
+    }
+
+    /// Before an attempt that overwrites the solver's point: saves it when it is the best
+    /// attempt's (see [`Planner::best_iterate`]), once per best attempt.
+    fn stash_best(&mut self) {
+        if self.best_live {
+            let solver = self.solver.as_ref().expect("sized");
+            solver.save_iterate(&mut self.best_iterate).expect("made by this solver");
+            (self.best_live, self.best_saved) = (false, true);
         }
     }
 
@@ -693,11 +726,30 @@ pub const ITER_AFTER_STOP: usize = 10;
 /// phase), and three barrier rules in turn made such a cycle spend its whole 600-iteration budget.
 pub const RESCUE_ITER: usize = 25;
 
-/// Iterations of a realtime rescue cycle, its warm start (or first cold start) included, after which no further cold
-/// start is tried: the rescue finds its plans mostly from the first cold starts (paper20 and
-/// cluttered20 with `--disturb --seed 1`: of 169 found, 143 from the first, 12 from the second,
-/// 12 from the fifth), and this bounds the cycle at about 2 ms.
-pub const RESCUE_BUDGET: usize = 200;
+/// Iterations of a realtime rescue cycle, its warm start (or first cold start) included, after
+/// which no further cold start is tried. The rescue rarely finds a plan, and mostly from the
+/// first starts of [`RESCUE_ORDER`]: lip-mpc and lip-mpc-original on paper20 and cluttered20,
+/// `--disturb --seed 0..=3`, found one in 74 of 2367 rescue cycles at a budget of 200 (the
+/// other 2293 spent all of it), 54 from the first start and 12 from the stopping one; with
+/// the stopping start second, a budget of 120 keeps 67 of them (in the old order 56, and 150
+/// kept 60) for 39 % fewer rescue iterations. On the undisturbed suites the longest cycles are
+/// such rescues (after a warm start's two phases, every start failing): 0.7-1.5 ms on the
+/// development host, where 200 iterations took 1.3-2.4 ms.
+pub const RESCUE_BUDGET: usize = 120;
+
+/// The order in which a rescue tries the [`cold_guesses`]: the first (velocity kept, turning
+/// towards the goal), then the stopping one (`kappa = c`, the fifth: a robot in a tight spot
+/// stops), then the others in their order.
+pub const RESCUE_ORDER: [usize; 2] = [0, 4];
+
+/// The next of `n` cold guesses not yet `tried` (a bit per guess): the first one in a rescue's
+/// [`RESCUE_ORDER`], else in their order.
+fn next_guess(tried: u64, n: usize, rescue: bool) -> usize {
+    debug_assert!(n <= 64, "a bit per guess");
+    let untried = |g: &usize| *g < n && tried & (1 << g) == 0;
+    let first = if rescue { RESCUE_ORDER.iter().copied().find(untried) } else { None };
+    first.or_else(|| (0..n).find(untried)).unwrap_or(0)
+}
 
 /// Acceptable KKT level (scaled dual infeasibility and complementarity) for a solve that ran
 /// into round-off before reaching the tight target tolerance.
@@ -860,5 +912,33 @@ fn guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, kappa: f64,
         let u = [x[0] + gain * x[1], x[2] + gain * x[3], omega];
         x = lip.step(&x, &u);
         out.push(u);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rescue takes the first guess, then the stopping one, then the rest in order, each once;
+    /// other cold starts take them in order.
+    #[test]
+    fn a_rescue_tries_the_stopping_start_second_and_every_start_once() {
+        let n = 10;
+        let order = |rescue: bool| {
+            let mut tried = 0u64;
+            (0..n)
+                .map(|_| {
+                    let g = next_guess(tried, n, rescue);
+                    tried |= 1 << g;
+                    g
+                })
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(order(true), [0, 4, 1, 2, 3, 5, 6, 7, 8, 9]);
+        assert_eq!(order(false), (0..n).collect::<Vec<_>>());
+        // a cycle that turns into a rescue after its first cold start goes on with the stopping one
+        assert_eq!(next_guess(1, n, true), 4);
+        // fewer guesses than the order names: the order's missing ones are skipped
+        assert_eq!(next_guess(1, 3, true), 1);
     }
 }

@@ -1,0 +1,139 @@
+//! A copy of the solver's primal-dual point to come back to. A caller that runs several solves
+//! of one problem from different starts and keeps the best one wants the next warm start to
+//! begin at that one's multipliers and slacks, not at those of whichever solve ran last (a
+//! diverged start's multipliers can be 1e13 and more).
+
+use crate::solver::Solver;
+
+/// One stage's part: variables, dynamics multipliers, and the rows' layout (user row ids, bound
+/// rows by variable and side) with their slacks and multipliers. The layout comes along so that
+/// the next solve's rows find theirs by id, as after any solve.
+#[derive(Clone, Debug, Default)]
+struct StageIterate {
+    z: Vec<f64>,
+    pi: Vec<f64>,
+    ng: usize,
+    m: usize,
+    ids: Vec<u64>,
+    bidx: Vec<usize>,
+    bsign: Vec<f64>,
+    s: Vec<f64>,
+    lam: Vec<f64>,
+    t: Vec<f64>,
+    zeta: Vec<f64>,
+}
+
+/// A saved primal-dual point of a [`Solver`] ([`Solver::save_iterate`],
+/// [`Solver::restore_iterate`]). Made by [`Solver::new_iterate`] at the solver's full size, so
+/// that saving and restoring only copy.
+#[derive(Clone, Debug, Default)]
+pub struct Iterate {
+    stages: Vec<StageIterate>,
+    /// whether it holds a point a warm start can use (the solver had one when it was saved)
+    valid: bool,
+}
+
+impl Iterate {
+    /// Whether a point is saved (a solve had run before [`Solver::save_iterate`]).
+    pub fn is_valid(&self) -> bool {
+        self.valid
+    }
+}
+
+/// Why an [`Iterate`] cannot be saved into or restored from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IterateShapeError;
+
+impl std::fmt::Display for IterateShapeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the iterate was made for a solver of another shape (use Solver::new_iterate)")
+    }
+}
+
+impl std::error::Error for IterateShapeError {}
+
+impl Solver {
+    /// An [`Iterate`] with room for this solver's point (the one allocation; see
+    /// [`Solver::save_iterate`]). It holds no point yet.
+    pub fn new_iterate(&self) -> Iterate {
+        let stages = self
+            .ws
+            .stages
+            .iter()
+            .map(|st| {
+                let r = &st.rows;
+                let cap = r.s.len();
+                StageIterate {
+                    z: vec![0.0; st.z.len()],
+                    pi: vec![0.0; st.pi.len()],
+                    ng: 0,
+                    m: 0,
+                    ids: vec![0; r.ids.len()],
+                    bidx: vec![0; r.bidx.len()],
+                    bsign: vec![0.0; r.bsign.len()],
+                    s: vec![0.0; cap],
+                    lam: vec![0.0; cap],
+                    t: vec![0.0; cap],
+                    zeta: vec![0.0; cap],
+                }
+            })
+            .collect();
+        Iterate { stages, valid: false }
+    }
+
+    /// Whether `it` was made by [`Solver::new_iterate`] of a solver of this shape.
+    fn iterate_fits(&self, it: &Iterate) -> bool {
+        it.stages.len() == self.ws.stages.len()
+            && it.stages.iter().zip(&self.ws.stages).all(|(a, st)| {
+                a.z.len() == st.z.len() && a.pi.len() == st.pi.len() && a.s.len() == st.rows.s.len() && a.ids.len() == st.rows.ids.len() && a.bidx.len() == st.rows.bidx.len()
+            })
+    }
+
+    /// Copies the current primal-dual point (variables, dynamics and row multipliers, slacks,
+    /// the rows' layout) into `into`, without allocating.
+    pub fn save_iterate(&self, into: &mut Iterate) -> Result<(), IterateShapeError> {
+        if !self.iterate_fits(into) {
+            return Err(IterateShapeError);
+        }
+        for (a, st) in into.stages.iter_mut().zip(&self.ws.stages) {
+            let r = &st.rows;
+            let (ng, m) = (r.ng, r.m);
+            a.z.copy_from_slice(&st.z);
+            a.pi.copy_from_slice(&st.pi);
+            (a.ng, a.m) = (ng, m);
+            a.ids[..ng].copy_from_slice(&r.ids[..ng]);
+            a.bidx[..m - ng].copy_from_slice(&r.bidx[..m - ng]);
+            a.bsign[..m - ng].copy_from_slice(&r.bsign[..m - ng]);
+            a.s[..m].copy_from_slice(&r.s[..m]);
+            a.lam[..m].copy_from_slice(&r.lam[..m]);
+            a.t[..m].copy_from_slice(&r.t[..m]);
+            a.zeta[..m].copy_from_slice(&r.zeta[..m]);
+        }
+        into.valid = self.has_iterate;
+        Ok(())
+    }
+
+    /// Makes the point in `from` the solver's current one, for [`Solver::solve_warm`] (which
+    /// matches its rows to the next problem's by id, as after a solve). Without allocating.
+    pub fn restore_iterate(&mut self, from: &Iterate) -> Result<(), IterateShapeError> {
+        if !self.iterate_fits(from) {
+            return Err(IterateShapeError);
+        }
+        for (a, st) in from.stages.iter().zip(self.ws.stages.iter_mut()) {
+            let r = &mut st.rows;
+            let (ng, m) = (a.ng, a.m);
+            st.z.copy_from_slice(&a.z);
+            st.pi.copy_from_slice(&a.pi);
+            (r.ng, r.m) = (ng, m);
+            r.ids[..ng].copy_from_slice(&a.ids[..ng]);
+            r.bidx[..m - ng].copy_from_slice(&a.bidx[..m - ng]);
+            r.bsign[..m - ng].copy_from_slice(&a.bsign[..m - ng]);
+            r.s[..m].copy_from_slice(&a.s[..m]);
+            r.lam[..m].copy_from_slice(&a.lam[..m]);
+            r.t[..m].copy_from_slice(&a.t[..m]);
+            r.zeta[..m].copy_from_slice(&a.zeta[..m]);
+        }
+        self.has_iterate = from.valid;
+        Ok(())
+    }
+}
