@@ -1,7 +1,7 @@
 //! The LIP-MPC planner's cycle (the realtime preset of the navigation loop) does not touch the
 //! heap after the first cycle: a counting global allocator, armed on this thread around the
 //! calls, sees no allocation over many closed-loop cycles (warm starts, shifted warm starts at
-//! each new step, cold fallbacks, starved cycles that fall back on the last plan). It also
+//! each new step, cold fallbacks, starved cycles that fall back on the last plan, rescues). It also
 //! measures the cycle's time outside the solver (printed, not asserted).
 
 use lipmpc::lip::Stance;
@@ -158,4 +158,25 @@ fn obstacles_coming_into_reach_do_not_allocate() {
     }
     assert!(!w.planner.problem().kept(2).is_empty(), "beside the obstacles, their rows are back");
     assert!(w.plan.max_violation <= 1e-6);
+}
+
+/// A rescue cycle (an obstacle moved in front: the warm start infeasible, the cold starts tried,
+/// the best attempt's point saved and restored) and the cycle after it allocate nothing.
+#[test]
+fn a_rescue_cycle_and_the_next_do_not_allocate() {
+    use lipmpc::mpc::planner::RESCUE_ITER;
+    let state = [0.0, 0.6, 0.0, 0.2, 0.0];
+    let blocked = PlanRequest { state, stance: Stance::Left, goal: [10.0, 0.0], obstacles: vec![Obstacle::Circle { center: [1.2, 0.0], radius: 0.3 }] };
+    let clear = PlanRequest { obstacles: vec![Obstacle::Circle { center: [1.2, -6.0], radius: 0.3 }], ..blocked.clone() };
+    let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    planner.set_options(PlannerOptions::realtime());
+    let mut plan = planner.plan(&clear).unwrap();
+    for cycle in 0..2 {
+        let (n, r) = count(|| planner.plan_into(&blocked, &mut plan));
+        r.unwrap();
+        assert_eq!(n, 0, "blocked cycle {cycle} allocated {n} times ({:?})", plan.status);
+        if cycle == 0 {
+            assert!(plan.iterations > 2 * RESCUE_ITER, "{} iterations: no rescue ran", plan.iterations);
+        }
+    }
 }
