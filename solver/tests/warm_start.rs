@@ -231,3 +231,31 @@ fn a_restored_iterate_warm_starts_as_the_saved_solve_would() {
     assert!(s.save_iterate(&mut small).is_err());
     assert!(s.restore_iterate(&small).is_err());
 }
+
+/// The same on random problems with bound rows and elastic rows (their layouts and `t, zeta`
+/// come back too), one of them infeasible (its least-violation point): after a cold solve from
+/// another start, the restored point warm-starts bit for bit as the saved one.
+#[test]
+fn a_restored_iterate_of_random_problems_warm_starts_as_the_saved_solve_would() {
+    use common::random::{RandomOptions, RandomProblem};
+    for seed in 0..8u64 {
+        let mut p = RandomProblem::new(seed, RandomOptions { horizon: 6, max_nx: 4, max_nu: 3, max_ng: 3, ..RandomOptions::default() });
+        if seed == 7 {
+            p.make_infeasible(3, 11);
+        }
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        let first = s.solve(&p);
+        let mut saved = s.new_iterate();
+        s.save_iterate(&mut saved).unwrap();
+        let mut direct = s.clone();
+        for k in 0..p.horizon() {
+            let nu = s.u(k).len();
+            s.set_u(k, &vec![0.7; nu]);
+        }
+        s.solve(&p);
+        s.restore_iterate(&saved).unwrap();
+        let (a, b) = (direct.solve_warm(&p), s.solve_warm(&p));
+        assert_eq!((a.status, a.iterations, a.objective.to_bits()), (b.status, b.iterations, b.objective.to_bits()), "seed {seed} (first {first:?}): {a:?} vs {b:?}");
+        assert_eq!(Trajectory::of(&s).distance(&Trajectory::of(&direct)), 0.0, "seed {seed}");
+    }
+}
