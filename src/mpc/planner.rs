@@ -108,8 +108,11 @@ pub struct Planner {
     /// the next cycle's warm start begins at the returned plan's multipliers and slacks, not
     /// at those of the last attempt (after a failed rescue, a diverged cold start's).
     best_iterate: Iterate,
-    /// The solver holds the best attempt's point (it ran last), and `best_iterate` holds it.
+    /// The best attempt so far ran last: its point is the solver's (saved only when another
+    /// attempt is about to run, so that a one-attempt cycle copies nothing).
     best_live: bool,
+    /// `best_iterate` holds the best attempt's point: restored at the end of the cycle unless
+    /// the best attempt ran last.
     best_saved: bool,
 }
 
