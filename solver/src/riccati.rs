@@ -45,32 +45,37 @@ pub fn factor(stages: &mut [Stage]) -> Result<(), usize> {
 #[inline(always)]
 fn factor_stage<S: Shape>(shape: S, st: &mut Stage, pnext: &[f64]) -> bool {
     let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    // every block cut to its size once: at a compile-time shape the loops below then unroll
+    // without a bounds check per entry
+    let (fjac, pnext) = (&st.fjac[..nx1 * nz], &pnext[..nx1 * nx1]);
+    let (pf, hred) = (&mut st.pf[..nx1 * nz], &mut st.hred[..nz * nz]);
     // pf = P_{k+1} F_k ; hred += F^T pf
-    gemm_nn(pnext, &st.fjac, nx1, nx1, nz, &mut st.pf, false);
-    gemm_tn_sym_acc_sparse(&st.fjac, &st.pf, nx1, nz, &mut st.hred);
+    gemm_nn(pnext, fjac, nx1, nx1, nz, pf, false);
+    gemm_tn_sym_acc_sparse(fjac, pf, nx1, nz, hred);
+    let (ruu, sux, gain, pmat) = (&mut st.ruu[..nu * nu], &mut st.sux[..nu * nx], &mut st.gain[..nx * nu], &mut st.pmat[..nx * nx]);
     // Ruu = hred[u,u], Sux = hred[u,x]
     for j in 0..nu {
         for i in 0..nu {
-            st.ruu[i + j * nu] = st.hred[(nx + i) + (nx + j) * nz];
+            ruu[i + j * nu] = hred[(nx + i) + (nx + j) * nz];
         }
     }
     for j in 0..nx {
         for i in 0..nu {
-            st.sux[i + j * nu] = st.hred[(nx + i) + j * nz];
+            sux[i + j * nu] = hred[(nx + i) + j * nz];
         }
     }
-    if !cholesky_in_place(&mut st.ruu, nu) {
+    if !cholesky_in_place(ruu, nu) {
         return false;
     }
     // K = -Ruu^{-1} Sux, kept transposed (`gain` = K^T): the solves of its nx columns side by
     // side, a row at a time
     for i in 0..nu {
         for l in 0..nx {
-            st.gain[l + i * nx] = st.sux[i + l * nu];
+            gain[l + i * nx] = sux[i + l * nu];
         }
     }
-    cholesky_solve_transposed_in_place(&st.ruu, nu, &mut st.gain, nx);
-    for g in st.gain.iter_mut() {
+    cholesky_solve_transposed_in_place(ruu, nu, gain, nx);
+    for g in gain.iter_mut() {
         *g = -*g;
     }
     // P_k = Mxx + Sux^T K, symmetrised (each sum in the order of a column dot product)
@@ -78,16 +83,16 @@ fn factor_stage<S: Shape>(shape: S, st: &mut Stage, pnext: &[f64]) -> bool {
         for i in 0..nx {
             let mut sum = 0.0;
             for k in 0..nu {
-                sum += st.sux[k + i * nu] * st.gain[j + k * nx];
+                sum += sux[k + i * nu] * gain[j + k * nx];
             }
-            st.pmat[i + j * nx] = st.hred[i + j * nz] + sum;
+            pmat[i + j * nx] = hred[i + j * nz] + sum;
         }
     }
     for j in 0..nx {
         for i in 0..j {
-            let a = 0.5 * (st.pmat[i + j * nx] + st.pmat[j + i * nx]);
-            st.pmat[i + j * nx] = a;
-            st.pmat[j + i * nx] = a;
+            let a = 0.5 * (pmat[i + j * nx] + pmat[j + i * nx]);
+            pmat[i + j * nx] = a;
+            pmat[j + i * nx] = a;
         }
     }
     true
@@ -122,55 +127,60 @@ pub fn solve(stages: &mut [Stage]) {
 #[inline(always)]
 fn backward_stage<S: Shape>(shape: S, st: &mut Stage, next: &Stage) {
     let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    // (each block cut to its size once, as in `factor_stage`)
+    let (pnext, pvec_next) = (&next.pmat[..nx1 * nx1], &next.pvec[..nx1]);
+    let (fjac, defect, qred) = (&st.fjac[..nx1 * nz], &st.defect[..nx1], &st.qred[..nz]);
+    let (ruu, sux) = (&st.ruu[..nu * nu], &st.sux[..nu * nx]);
+    let (v, tmp, ff, pvec) = (&mut st.v[..nx1], &mut st.tmp[..nz], &mut st.ff[..nu], &mut st.pvec[..nx]);
     // v = P b + p
-    gemv_n(&next.pmat, &st.defect, nx1, nx1, &mut st.v, false);
+    gemv_n(pnext, defect, nx1, nx1, v, false);
     for i in 0..nx1 {
-        st.v[i] += next.pvec[i];
+        v[i] += pvec_next[i];
     }
     // h = qred + F^T v
-    gemv_t(&st.fjac, &st.v, nx1, nz, &mut st.tmp, false);
+    gemv_t(fjac, v, nx1, nz, tmp, false);
     for i in 0..nz {
-        st.tmp[i] += st.qred[i];
+        tmp[i] += qred[i];
     }
     // ff = -Ruu^{-1} hu
     for i in 0..nu {
-        st.ff[i] = -st.tmp[nx + i];
+        ff[i] = -tmp[nx + i];
     }
-    cholesky_solve_in_place(&st.ruu, nu, &mut st.ff);
+    cholesky_solve_in_place(ruu, nu, ff);
     // p_k = hx + Sux^T ff
-    for i in 0..nx {
-        st.pvec[i] = st.tmp[i];
-    }
-    gemv_t(&st.sux, &st.ff, nu, nx, &mut st.pvec, true);
+    pvec.copy_from_slice(&tmp[..nx]);
+    gemv_t(sux, ff, nu, nx, pvec, true);
 }
 
 /// One step of [`solve`]'s forward pass: `du_k`, `dx_{k+1}` and `pi_{k+1}`.
 #[inline(always)]
 fn forward_stage<S: Shape>(shape: S, st: &mut Stage, next: &mut Stage) {
     let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    let (gain, fjac, defect) = (&st.gain[..nx * nu], &st.fjac[..nx1 * nz], &st.defect[..nx1]);
+    let dz = &mut st.dz[..nz];
     // du = K dx + ff (K's column l is row l of `gain`)
     {
-        let (dx, du) = st.dz.split_at_mut(nx);
-        let du = &mut du[..nu];
-        du.copy_from_slice(&st.ff);
-        for (l, &xl) in dx[..nx].iter().enumerate() {
+        let (dx, du) = dz.split_at_mut(nx);
+        du.copy_from_slice(&st.ff[..nu]);
+        for (l, &xl) in dx.iter().enumerate() {
             if xl != 0.0 {
                 for (i, d) in du.iter_mut().enumerate() {
-                    *d += st.gain[l + i * nx] * xl;
+                    *d += gain[l + i * nx] * xl;
                 }
             }
         }
     }
     // dx_{k+1} = F dz + b
     let dxn = &mut next.dz[..nx1];
-    gemv_n(&st.fjac, &st.dz, nx1, nz, dxn, false);
+    gemv_n(fjac, dz, nx1, nz, dxn, false);
     for i in 0..nx1 {
-        dxn[i] += st.defect[i];
+        dxn[i] += defect[i];
     }
     // pi_{k+1} = P dx + p
-    gemv_n(&next.pmat, &next.dz[..nx1], nx1, nx1, &mut next.pi_new, false);
+    let (pmat, pvec, pi_new) = (&next.pmat[..nx1 * nx1], &next.pvec[..nx1], &mut next.pi_new[..nx1]);
+    gemv_n(pmat, dxn, nx1, nx1, pi_new, false);
     for i in 0..nx1 {
-        next.pi_new[i] += next.pvec[i];
+        pi_new[i] += pvec[i];
     }
 }
 
@@ -179,12 +189,13 @@ fn forward_stage<S: Shape>(shape: S, st: &mut Stage, next: &mut Stage) {
 #[inline(always)]
 fn stationarity_residual<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
     let (nz, nx1) = (shape.nz(), shape.nx1());
-    gemv_n_shifted(&st.hbase, st.delta, &st.dz, nz, &mut st.tmp);
+    let (hbase, dz, qred, tmp) = (&st.hbase[..nz * nz], &st.dz[..nz], &st.qred[..nz], &mut st.tmp[..nz]);
+    gemv_n_shifted(hbase, st.delta, dz, nz, tmp);
     for i in 0..nz {
-        st.tmp[i] += st.qred[i];
+        tmp[i] += qred[i];
     }
     if !pi_next.is_empty() {
-        gemv_t(&st.fjac, pi_next, nx1, nz, &mut st.tmp, true);
+        gemv_t(&st.fjac[..nx1 * nz], &pi_next[..nx1], nx1, nz, tmp, true);
     }
 }
 
