@@ -3,8 +3,10 @@
 //! (every 8th step), each solved cold from the planner's guess at N = 3, 5, 10, 20 and 50.
 //!
 //! `cargo run --release --example cold_sweep` prints, per horizon, the iterations summed over
-//! the problems and the statuses. Knobs: `MU_INIT=..`, `BOUND_PUSH=..`, `ALPHA_MIN=..` and
-//! `MAX_ITER=..` set `mu_init`, `bound_push`, `alpha_min` and `max_iter`; `CASE=text` keeps the
+//! the problems and the statuses. Knobs: `MU_INIT=..`, `BOUND_PUSH=..`, `ALPHA_MIN=..`,
+//! `MAX_ITER=..`, `TAU_MIN=..` and `SAFEGUARD=..` set `mu_init`, `bound_push`, `alpha_min`,
+//! `max_iter`, `tau_min` and `corrector_safeguard` (the sweep's solves only: the closed-loop
+//! runs that pick the states keep the planner's settings); `CASE=text` keeps the
 //! problems whose label contains `text` (`VERBOSE=1`: their iteration logs); `HORIZON=n`
 //! solves at that horizon only; `OUT=file` writes one line per problem (horizon, case, status,
 //! iterations, objective), to compare the optima two settings reach. `IPOPT=k`: instead, IPOPT
@@ -65,6 +67,8 @@ fn main() {
     knob("BOUND_PUSH", &mut settings.bound_push);
     knob("ALPHA_MIN", &mut settings.alpha_min);
     knob("MAX_ITER", &mut settings.max_iter);
+    knob("TAU_MIN", &mut settings.tau_min);
+    knob("SAFEGUARD", &mut settings.corrector_safeguard);
     let mut out = std::env::var("OUT").ok().map(|f| std::fs::File::create(f).expect("OUT file"));
     if std::env::var("PLANNER").is_ok() {
         return through_planner(&robot, &cases, settings, &mut out);
