@@ -915,8 +915,9 @@ fn update_defects(stages: &mut [Stage]) {
     for k in 0..n {
         let (head, tail) = stages.split_at_mut(k + 1);
         let (st, next) = (&mut head[k], &tail[0]);
-        for i in 0..st.nx_next {
-            st.defect[i] = st.fval[i] - next.z[i];
+        let nx1 = st.nx_next;
+        for ((d, f), x) in st.defect[..nx1].iter_mut().zip(&st.fval[..nx1]).zip(&next.z[..nx1]) {
+            *d = f - x;
         }
     }
 }

@@ -794,9 +794,15 @@ impl StageProblem for MpcProblem {
         let sp = self.stage_point(k, x, u);
         let nz = x.len() + u.len();
         for ((gi, row), &kind) in g.iter_mut().zip(rows.chunks_exact_mut(nz)).zip(self.rows(k)) {
-            let mut grad = [0.0; NZ];
-            *gi = self.row_value(k, kind, &sp, Some(&mut grad));
-            copy_head(row, &grad);
+            // a full-width row is written in place; the last stage's (no controls) via a copy
+            if let Ok(full) = <&mut [f64; NZ]>::try_from(&mut *row) {
+                *full = [0.0; NZ];
+                *gi = self.row_value(k, kind, &sp, Some(full));
+            } else {
+                let mut grad = [0.0; NZ];
+                *gi = self.row_value(k, kind, &sp, Some(&mut grad));
+                copy_head(row, &grad);
+            }
         }
         true
     }
@@ -807,9 +813,14 @@ impl StageProblem for MpcProblem {
         let sp = self.stage_point(k, x, u);
         let nz = x.len() + u.len();
         for (row, &kind) in rows.chunks_exact_mut(nz).zip(self.rows(k)) {
-            let mut grad = [0.0; NZ];
-            self.row_value(k, kind, &sp, Some(&mut grad));
-            copy_head(row, &grad);
+            if let Ok(full) = <&mut [f64; NZ]>::try_from(&mut *row) {
+                *full = [0.0; NZ];
+                self.row_value(k, kind, &sp, Some(full));
+            } else {
+                let mut grad = [0.0; NZ];
+                self.row_value(k, kind, &sp, Some(&mut grad));
+                copy_head(row, &grad);
+            }
         }
         true
     }
