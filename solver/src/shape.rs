@@ -58,8 +58,29 @@ impl<const NX: usize, const NU: usize> Shape for Fixed<NX, NU> {
     }
 }
 
+/// The terminal stage: `NX` states, no controls and no stage after it (the refinement's and
+/// the KKT error's stationarity residuals run on it too).
+#[derive(Clone, Copy)]
+pub(crate) struct Last<const NX: usize>;
+
+impl<const NX: usize> Shape for Last<NX> {
+    #[inline(always)]
+    fn nx(self) -> usize {
+        NX
+    }
+    #[inline(always)]
+    fn nu(self) -> usize {
+        0
+    }
+    #[inline(always)]
+    fn nx1(self) -> usize {
+        0
+    }
+}
+
 /// Calls `$body` with `$shape` bound to the stage's [`Fixed`] shape when it is one of the small
-/// ones with `nx_next == nx` (states 2..=6, controls 1..=3: the robots' stages), else to [`Dyn`].
+/// ones with `nx_next == nx` (states 2..=6, controls 1..=3: the robots' stages), to [`Last`] for
+/// a terminal stage of 2..=6 states, else to [`Dyn`].
 macro_rules! with_shape {
     ($nx:expr, $nu:expr, $nx1:expr, |$shape:ident| $body:expr) => {{
         let (nx, nu, nx1) = ($nx, $nu, $nx1);
@@ -69,7 +90,18 @@ macro_rules! with_shape {
                 $body
             }};
         }
+        macro_rules! last {
+            ($a:literal) => {{
+                let $shape = $crate::shape::Last::<$a>;
+                $body
+            }};
+        }
         match (nx, nu) {
+            (2, 0) if nx1 == 0 => last!(2),
+            (3, 0) if nx1 == 0 => last!(3),
+            (4, 0) if nx1 == 0 => last!(4),
+            (5, 0) if nx1 == 0 => last!(5),
+            (6, 0) if nx1 == 0 => last!(6),
             _ if nx1 != nx => {
                 let $shape = $crate::shape::Dyn { nx, nu, nx1 };
                 $body
