@@ -40,10 +40,12 @@ impl Shape for Dyn {
     }
 }
 
+/// Compile-time sizes: `NX` states, `NU` controls, `NX1` states at the next stage (`NX` inside the
+/// horizon; 0 and no controls at the terminal stage, whose stationarity residuals run here too).
 #[derive(Clone, Copy)]
-pub(crate) struct Fixed<const NX: usize, const NU: usize>;
+pub(crate) struct Fixed<const NX: usize, const NU: usize, const NX1: usize>;
 
-impl<const NX: usize, const NU: usize> Shape for Fixed<NX, NU> {
+impl<const NX: usize, const NU: usize, const NX1: usize> Shape for Fixed<NX, NU, NX1> {
     #[inline(always)]
     fn nx(self) -> usize {
         NX
@@ -54,45 +56,25 @@ impl<const NX: usize, const NU: usize> Shape for Fixed<NX, NU> {
     }
     #[inline(always)]
     fn nx1(self) -> usize {
-        NX
-    }
-}
-
-/// The terminal stage: `NX` states, no controls and no stage after it (the refinement's and
-/// the KKT error's stationarity residuals run on it too).
-#[derive(Clone, Copy)]
-pub(crate) struct Last<const NX: usize>;
-
-impl<const NX: usize> Shape for Last<NX> {
-    #[inline(always)]
-    fn nx(self) -> usize {
-        NX
-    }
-    #[inline(always)]
-    fn nu(self) -> usize {
-        0
-    }
-    #[inline(always)]
-    fn nx1(self) -> usize {
-        0
+        NX1
     }
 }
 
 /// Calls `$body` with `$shape` bound to the stage's [`Fixed`] shape when it is one of the small
-/// ones with `nx_next == nx` (states 2..=6, controls 1..=3: the robots' stages), to [`Last`] for
-/// a terminal stage of 2..=6 states, else to [`Dyn`].
+/// ones with `nx_next == nx` (states 2..=6, controls 1..=3: the robots' stages) or a terminal
+/// stage of 2..=6 states, else to [`Dyn`].
 macro_rules! with_shape {
     ($nx:expr, $nu:expr, $nx1:expr, |$shape:ident| $body:expr) => {{
         let (nx, nu, nx1) = ($nx, $nu, $nx1);
         macro_rules! arm {
             ($a:literal, $b:literal) => {{
-                let $shape = $crate::shape::Fixed::<$a, $b>;
+                let $shape = $crate::shape::Fixed::<$a, $b, $a>;
                 $body
             }};
         }
         macro_rules! last {
             ($a:literal) => {{
-                let $shape = $crate::shape::Last::<$a>;
+                let $shape = $crate::shape::Fixed::<$a, 0, 0>;
                 $body
             }};
         }
