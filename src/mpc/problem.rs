@@ -620,6 +620,20 @@ impl MpcProblem {
         }
     }
 
+    /// [`MpcProblem::row_value`] with the gradient written to `row` (the stage's width): a
+    /// full-width row in place, the last stage's (no controls) through a copy.
+    #[inline(always)]
+    fn row_value_into(&self, k: usize, kind: Row, sp: &StagePoint, row: &mut [f64]) -> f64 {
+        if let Ok(full) = <&mut [f64; NZ]>::try_from(&mut *row) {
+            *full = [0.0; NZ];
+            return self.row_value(k, kind, sp, Some(full));
+        }
+        let mut grad = [0.0; NZ];
+        let value = self.row_value(k, kind, sp, Some(&mut grad));
+        copy_head(row, &grad);
+        value
+    }
+
     /// `h += P^T M P` for the position map `P = [m0 0 m1 0 0 m2 0 0; 0 0 m0 m1 0 0 m2 0]`
     /// (columns px, vx, py, vy, theta, fx, fy, omega) and a symmetric 2x2 `M`.
     fn add_map_hessian(msum: &[[f64; 2]; 2], map: [f64; 3], h: &mut [[f64; NZ]; NZ]) {
@@ -794,15 +808,7 @@ impl StageProblem for MpcProblem {
         let sp = self.stage_point(k, x, u);
         let nz = x.len() + u.len();
         for ((gi, row), &kind) in g.iter_mut().zip(rows.chunks_exact_mut(nz)).zip(self.rows(k)) {
-            // a full-width row is written in place; the last stage's (no controls) via a copy
-            if let Ok(full) = <&mut [f64; NZ]>::try_from(&mut *row) {
-                *full = [0.0; NZ];
-                *gi = self.row_value(k, kind, &sp, Some(full));
-            } else {
-                let mut grad = [0.0; NZ];
-                *gi = self.row_value(k, kind, &sp, Some(&mut grad));
-                copy_head(row, &grad);
-            }
+            *gi = self.row_value_into(k, kind, &sp, row);
         }
         true
     }
@@ -813,14 +819,7 @@ impl StageProblem for MpcProblem {
         let sp = self.stage_point(k, x, u);
         let nz = x.len() + u.len();
         for (row, &kind) in rows.chunks_exact_mut(nz).zip(self.rows(k)) {
-            if let Ok(full) = <&mut [f64; NZ]>::try_from(&mut *row) {
-                *full = [0.0; NZ];
-                self.row_value(k, kind, &sp, Some(full));
-            } else {
-                let mut grad = [0.0; NZ];
-                self.row_value(k, kind, &sp, Some(&mut grad));
-                copy_head(row, &grad);
-            }
+            self.row_value_into(k, kind, &sp, row);
         }
         true
     }
