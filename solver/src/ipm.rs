@@ -358,7 +358,7 @@ impl Solver {
                 }
                 self.mu = mu_new;
                 // the corrector: same factorisation, new right-hand side
-                resolve(&mut self.ws.stages, self.mu, set.slack_floor);
+                resolve(&mut self.ws.stages, self.mu);
                 self.work.back_substitutions += 1;
             }
             let mu = self.mu;
@@ -371,7 +371,7 @@ impl Solver {
             let f = set.corrector_safeguard;
             if predict && (lengths.0 < f * affine.0 || lengths.1 < f * affine.1) {
                 clear_corrections(&mut self.ws.stages);
-                resolve(&mut self.ws.stages, mu, set.slack_floor);
+                resolve(&mut self.ws.stages, mu);
                 self.work.back_substitutions += 1;
                 let Some(centred) = self.refined_row_steps(mu, tau) else {
                     return Outcome::Done(Status::NumericalError);
@@ -794,10 +794,10 @@ fn init_row(r: &mut crate::workspace::Rows, i: usize, push: f64, mu: f64) {
 }
 
 /// The Newton step for a new barrier parameter `mu` on the factorisation already made: the
-/// rows condensed again (with the stored second-order corrections), the right-hand side, the
-/// back-substitution.
-fn resolve(stages: &mut [Stage], mu: f64, slack_floor: f64) {
-    condense_rows(stages, mu, slack_floor);
+/// rows' terms `c` again (with the stored second-order corrections; the weights are the
+/// factorisation's), the right-hand side, the back-substitution.
+fn resolve(stages: &mut [Stage], mu: f64) {
+    condense_rows_rhs(stages, mu);
     build_rhs(stages);
     riccati::solve(stages);
 }
@@ -993,16 +993,29 @@ fn eval_hessian<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage]) -> bool {
 fn condense_rows(stages: &mut [Stage], mu: f64, slack_floor: f64) {
     for st in stages.iter_mut() {
         if st.rows.any_soft {
-            condense_stage_rows::<true>(&mut st.rows, mu, slack_floor);
+            condense_stage_rows::<true, true>(&mut st.rows, mu, slack_floor);
         } else {
-            condense_stage_rows::<false>(&mut st.rows, mu, slack_floor);
+            condense_stage_rows::<false, true>(&mut st.rows, mu, slack_floor);
         }
     }
 }
 
-/// [`condense_rows`] of one stage; `SOFT = false` when no row is elastic (no branch per row).
+/// [`condense_rows`]' terms `c` alone for a new `mu` or new second-order corrections: the
+/// weights `Sigma` depend on neither, and the factorisation already holds them.
+fn condense_rows_rhs(stages: &mut [Stage], mu: f64) {
+    for st in stages.iter_mut() {
+        if st.rows.any_soft {
+            condense_stage_rows::<true, false>(&mut st.rows, mu, 0.0);
+        } else {
+            condense_stage_rows::<false, false>(&mut st.rows, mu, 0.0);
+        }
+    }
+}
+
+/// [`condense_rows`] of one stage; `SOFT = false` when no row is elastic (no branch per row),
+/// `SIGMA = false` keeps the weights as they are.
 #[inline(always)]
-fn condense_stage_rows<const SOFT: bool>(r: &mut crate::workspace::Rows, mu: f64, slack_floor: f64) {
+fn condense_stage_rows<const SOFT: bool, const SIGMA: bool>(r: &mut crate::workspace::Rows, mu: f64, slack_floor: f64) {
     let m = r.m;
     // every row array cut to `m` once: no bounds checks in the loop
     let (g, s, t, lam, zeta) = (&r.g[..m], &r.s[..m], &r.t[..m], &r.lam[..m], &r.zeta[..m]);
@@ -1020,7 +1033,9 @@ fn condense_stage_rows<const SOFT: bool>(r: &mut crate::workspace::Rows, mu: f64
         } else {
             (0.0, 0.0)
         };
-        sigma[i] = 1.0 / (max_of(slack_floor, s) / lam + inv_dt);
+        if SIGMA {
+            sigma[i] = 1.0 / (max_of(slack_floor, s) / lam + inv_dt);
+        }
         c[i] = res + (mu - corr_s[i]) / lam - s - e;
     }
 }
@@ -1264,14 +1279,28 @@ fn accept_trial(stages: &mut [Stage], alpha: f64, alpha_d: f64, mu: f64) {
         let (lam, zeta) = (&mut r.lam[..m], &mut r.zeta[..m]);
         for i in 0..m {
             let l = lam[i] + alpha_d * dlam[i];
-            lam[i] = l.clamp(mu / (KAPPA_SIGMA * s[i]), KAPPA_SIGMA * mu / s[i]);
+            lam[i] = kappa_clamp(l, s[i], mu);
             if soft[i] {
                 let z = zeta[i] + alpha_d * dzeta[i];
-                zeta[i] = z.clamp(mu / (KAPPA_SIGMA * t[i]), KAPPA_SIGMA * mu / t[i]);
+                zeta[i] = kappa_clamp(z, t[i], mu);
             }
         }
     }
     update_defects(stages);
+}
+
+/// A row multiplier `l` of slack `s` kept within `[mu / (kappa s), kappa mu / s]`
+/// (`KAPPA_SIGMA`). The bounds take two divisions; a product `l s` well inside
+/// `[mu / kappa, kappa mu]` (a factor 2 from either end, far beyond rounding) shows `l` inside
+/// them, so only a multiplier near a bound pays for them (the result is the same bits).
+#[inline(always)]
+fn kappa_clamp(l: f64, s: f64, mu: f64) -> f64 {
+    let c = l * s;
+    if c >= 2.0 * (mu / KAPPA_SIGMA) && c <= 0.5 * (KAPPA_SIGMA * mu) {
+        l
+    } else {
+        l.clamp(mu / (KAPPA_SIGMA * s), KAPPA_SIGMA * mu / s)
+    }
 }
 
 /// `theta = |c|_1` at the current point: the defects and the rows' residuals `g + s - t`.

@@ -893,8 +893,14 @@ impl StageProblem for MpcProblem {
             // each DCBF Hessian is -P1^T M_j P1 + (1 - gamma) P0^T M_j P0
             let neg = msum.map(|r| r.map(|v| -v));
             Self::add_map_hessian(&neg, self.map1, &mut h);
+            // P0 = [1 0 0; 0 1 0] over (px, vx, fx; py, vy, fy) picks the position: its term is
+            // the four position entries alone (the map's other products are zeros)
             let w0 = 1.0 - self.mpc.gamma;
-            Self::add_map_hessian(&msum.map(|r| r.map(|v| w0 * v)), [1.0, 0.0, 0.0], &mut h);
+            for (a, &pa) in [PX, PY].iter().enumerate() {
+                for (c, &pc) in [PX, PY].iter().enumerate() {
+                    h[pa][pc] += w0 * msum[a][c];
+                }
+            }
         }
         // Mirror so both triangles are bitwise equal (rounding in the products differs).
         // (each width a constant in its arm: the loops unroll without bounds checks)
