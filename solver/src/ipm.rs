@@ -1680,7 +1680,42 @@ impl Solver {
 
 #[cfg(test)]
 mod tests {
-    use super::LogSum;
+    use super::{kappa_clamp, LogSum, KAPPA_SIGMA};
+
+    /// The clamp's shortcut returns the bits of the plain clamp everywhere, near either bound
+    /// (within a few ulps and a factor 2 of it) as well as well inside and far outside.
+    #[test]
+    fn kappa_clamp_is_bitwise_the_plain_clamp() {
+        let plain = |l: f64, s: f64, mu: f64| l.clamp(mu / (KAPPA_SIGMA * s), KAPPA_SIGMA * mu / s);
+        let mut checked = 0;
+        for &mu in &[1e-11, 3.7e-7, 1e-3, 0.9, 1e5] {
+            for &s in &[1e-13, 2.2e-9, 0.013, 1.0, 7.5e3] {
+                let (lo, hi) = (mu / (KAPPA_SIGMA * s), KAPPA_SIGMA * mu / s);
+                let mut ls = vec![0.0, 1e-300, 1.0, 1e300, f64::INFINITY];
+                for b in [lo, hi] {
+                    for f in [0.25, 0.5, 0.999, 1.0, 1.001, 2.0, 4.0] {
+                        ls.push(b * f);
+                    }
+                    let mut v = b;
+                    for _ in 0..4 {
+                        v = v.next_down();
+                        ls.push(v);
+                    }
+                    v = b;
+                    for _ in 0..4 {
+                        v = v.next_up();
+                        ls.push(v);
+                    }
+                }
+                ls.push((lo * hi).sqrt());
+                for l in ls {
+                    assert_eq!(kappa_clamp(l, s, mu).to_bits(), plain(l, s, mu).to_bits(), "l {l:e} s {s:e} mu {mu:e}");
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 25 * 36);
+    }
 
     fn log_sum(values: &[f64]) -> f64 {
         let mut l = LogSum::default();
