@@ -5,6 +5,26 @@
 
 use crate::solver::Solver;
 
+/// One stage's point copied from `$src` (variables `z`, `pi`) and `$src_rows` (the rows' counts,
+/// layout, slacks and multipliers) into `$dst` and `$dst_rows`: a [`StageIterate`] holds both
+/// parts, a workspace stage keeps the rows' in its `rows`. Saving and restoring copy the same
+/// fields, listed once here.
+macro_rules! copy_point {
+    (into $dst:expr, $dst_rows:expr; from $src:expr, $src_rows:expr) => {{
+        let (ng, m) = ($src_rows.ng, $src_rows.m);
+        $dst.z.copy_from_slice(&$src.z);
+        $dst.pi.copy_from_slice(&$src.pi);
+        ($dst_rows.ng, $dst_rows.m) = (ng, m);
+        $dst_rows.ids[..ng].copy_from_slice(&$src_rows.ids[..ng]);
+        $dst_rows.bidx[..m - ng].copy_from_slice(&$src_rows.bidx[..m - ng]);
+        $dst_rows.bsign[..m - ng].copy_from_slice(&$src_rows.bsign[..m - ng]);
+        $dst_rows.s[..m].copy_from_slice(&$src_rows.s[..m]);
+        $dst_rows.lam[..m].copy_from_slice(&$src_rows.lam[..m]);
+        $dst_rows.t[..m].copy_from_slice(&$src_rows.t[..m]);
+        $dst_rows.zeta[..m].copy_from_slice(&$src_rows.zeta[..m]);
+    }};
+}
+
 /// One stage's part: variables, dynamics multipliers, and the rows' layout (user row ids, bound
 /// rows by variable and side) with their slacks and multipliers. The layout comes along so that
 /// the next solve's rows find theirs by id, as after any solve.
@@ -96,18 +116,7 @@ impl Solver {
             return Err(IterateShapeError);
         }
         for (a, st) in into.stages.iter_mut().zip(&self.ws.stages) {
-            let r = &st.rows;
-            let (ng, m) = (r.ng, r.m);
-            a.z.copy_from_slice(&st.z);
-            a.pi.copy_from_slice(&st.pi);
-            (a.ng, a.m) = (ng, m);
-            a.ids[..ng].copy_from_slice(&r.ids[..ng]);
-            a.bidx[..m - ng].copy_from_slice(&r.bidx[..m - ng]);
-            a.bsign[..m - ng].copy_from_slice(&r.bsign[..m - ng]);
-            a.s[..m].copy_from_slice(&r.s[..m]);
-            a.lam[..m].copy_from_slice(&r.lam[..m]);
-            a.t[..m].copy_from_slice(&r.t[..m]);
-            a.zeta[..m].copy_from_slice(&r.zeta[..m]);
+            copy_point!(into a, a; from st, st.rows);
         }
         into.valid = self.has_iterate;
         Ok(())
@@ -120,18 +129,7 @@ impl Solver {
             return Err(IterateShapeError);
         }
         for (a, st) in from.stages.iter().zip(self.ws.stages.iter_mut()) {
-            let r = &mut st.rows;
-            let (ng, m) = (a.ng, a.m);
-            st.z.copy_from_slice(&a.z);
-            st.pi.copy_from_slice(&a.pi);
-            (r.ng, r.m) = (ng, m);
-            r.ids[..ng].copy_from_slice(&a.ids[..ng]);
-            r.bidx[..m - ng].copy_from_slice(&a.bidx[..m - ng]);
-            r.bsign[..m - ng].copy_from_slice(&a.bsign[..m - ng]);
-            r.s[..m].copy_from_slice(&a.s[..m]);
-            r.lam[..m].copy_from_slice(&a.lam[..m]);
-            r.t[..m].copy_from_slice(&a.t[..m]);
-            r.zeta[..m].copy_from_slice(&a.zeta[..m]);
+            copy_point!(into st, st.rows; from a, a);
         }
         self.has_iterate = from.valid;
         Ok(())

@@ -893,8 +893,8 @@ impl StageProblem for MpcProblem {
             // each DCBF Hessian is -P1^T M_j P1 + (1 - gamma) P0^T M_j P0
             let neg = msum.map(|r| r.map(|v| -v));
             Self::add_map_hessian(&neg, self.map1, &mut h);
-            // P0 = [1 0 0; 0 1 0] over (px, vx, fx; py, vy, fy) picks the position: its term is
-            // the four position entries alone (the map's other products are zeros)
+            // P0's map is [1, 0, 0] over each axis's (p, v, f): it picks the position, so its
+            // term is the four (px, py) entries alone (the general map's other products are zeros)
             let w0 = 1.0 - self.mpc.gamma;
             for (a, &pa) in [PX, PY].iter().enumerate() {
                 for (c, &pc) in [PX, PY].iter().enumerate() {
