@@ -4,8 +4,8 @@
 //!
 //! `cargo run --release --example cold_sweep` prints, per horizon, the iterations summed over
 //! the problems and the statuses. Knobs: `MU_INIT=..`, `BOUND_PUSH=..`, `ALPHA_MIN=..`,
-//! `MAX_ITER=..`, `TAU_MIN=..` and `SAFEGUARD=..` set `mu_init`, `bound_push`, `alpha_min`,
-//! `max_iter`, `tau_min` and `corrector_safeguard` (the sweep's solves only: the closed-loop
+//! `MAX_ITER=..`, `TAU_MIN=..`, `DUAL_FLOOR=..` and `SAFEGUARD=..` set `mu_init`, `bound_push`,
+//! `alpha_min`, `max_iter`, `tau_min`, `dual_floor_factor` and `corrector_safeguard` (the sweep's solves only: the closed-loop
 //! runs that pick the states keep the planner's settings); `CASE=text` keeps the
 //! problems whose label contains `text` (`VERBOSE=1`: their iteration logs); `HORIZON=n`
 //! solves at that horizon only; `OUT=file` writes one line per problem (horizon, case, status,
@@ -68,6 +68,7 @@ fn main() {
     knob("ALPHA_MIN", &mut settings.alpha_min);
     knob("MAX_ITER", &mut settings.max_iter);
     knob("TAU_MIN", &mut settings.tau_min);
+    knob("DUAL_FLOOR", &mut settings.dual_floor_factor);
     knob("SAFEGUARD", &mut settings.corrector_safeguard);
     let mut out = std::env::var("OUT").ok().map(|f| std::fs::File::create(f).expect("OUT file"));
     if std::env::var("PLANNER").is_ok() {

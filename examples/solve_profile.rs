@@ -11,7 +11,7 @@
 //! `KEEP_ALL=1`: every obstacle's rows on every stage; `SLACK_FLOOR=..`: `slack_floor`,
 //! `MU_PRIMAL=..`: `mu_primal_floor`, `REFINE=..`: `refinement_steps`, `MU_INIT=..`: `mu_init`,
 //! `BOUND_PUSH=..`: `bound_push`, `ACC_ITER=..`: `acceptable_iter`, `ACC_STALL=..`:
-//! `acceptable_stall_iter`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`:
+//! `acceptable_stall_iter`, `DUAL_FLOOR=..`: `dual_floor_factor`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`:
 //! `refine_mu_max`, `SOC_MIN=..`: `soc_min_step`, `AT_FLOOR=true|false`: `newton_at_floor`;
 //! `WARM_SLACK_RATIO=..`: `warm_slack_ratio` (`inf`: keep every stored slack);
 //! `NUDGE=i:d`: state component `i` moved by `d`; `DUMP=1`: the solution;
@@ -87,6 +87,7 @@ fn main() {
     knob("TOL", &mut settings.tol);
     knob("ACC_ITER", &mut settings.acceptable_iter);
     knob("ACC_STALL", &mut settings.acceptable_stall_iter);
+    knob("DUAL_FLOOR", &mut settings.dual_floor_factor);
     knob("SAFEGUARD", &mut settings.corrector_safeguard);
     knob("REFINE_MU", &mut settings.refine_mu_max);
     knob("SOC_MIN", &mut settings.soc_min_step);

@@ -555,7 +555,16 @@ fn moved_by_a_centimetre(x: [f64; 5]) -> [f64; 5] {
 /// [`moved_by_a_centimetre`], each with `settings` and with the planner's: `[cold, warm]`, each
 /// `(with settings, with the planner's)`.
 fn bench_cold_then_warm(n: usize, settings: Settings) -> [(stageipm::Info, stageipm::Info); 2] {
-    let (mut p, mut a, mut b, m, x, stance) = bench_cold_with(n, true, settings);
+    bench_cold_then_warm_pair(n, settings, Planner::default_settings())
+}
+
+/// [`bench_cold_then_warm`] with `first` and `second` in place of `settings` and the planner's.
+fn bench_cold_then_warm_pair(n: usize, first: Settings, second: Settings) -> [(stageipm::Info, stageipm::Info); 2] {
+    let (mut p, mut a, planners, m, x, stance) = bench_cold_with(n, true, first);
+    let mut b = Solver::new(&p, second).unwrap();
+    for k in 0..n {
+        b.set_u(k, planners.u(k));
+    }
     let cold = (a.solve(&p), b.solve(&p));
     p.set(&moved_by_a_centimetre(x), stance, m.goal, &m.obstacles);
     [cold, (a.solve_warm(&p), b.solve_warm(&p))]
@@ -585,11 +594,14 @@ fn the_corrector_safeguard_keeps_cold_steps_long() {
 /// `acceptable_iter` (10) runs out. With `acceptable_stall_iter` (the planner's 2) the solve
 /// stops after two full steps at an unchanged barrier parameter that did not halve the error, at
 /// the same point as far as the acceptable level tells; a solve that converges (N = 3) is not cut.
+/// (The precision-floor stop, which ends these solves sooner, is off in both: the stall rule
+/// is what remains for a floor that test does not see.)
 #[test]
 fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
-    let patient = Settings { acceptable_stall_iter: 0, ..Planner::default_settings() };
+    let stalling = Settings { dual_floor_factor: 0.0, ..Planner::default_settings() };
+    let patient = Settings { acceptable_stall_iter: 0, ..stalling.clone() };
     for (n, cut) in [(3, false), (50, true)] {
-        let runs = bench_cold_then_warm(n, patient.clone());
+        let runs = bench_cold_then_warm_pair(n, patient.clone(), stalling.clone());
         for (&(a, b), warm) in runs.iter().zip([false, true]) {
             eprintln!("N = {n}, warm {warm}: {} ({:?}) -> {} ({:?}) iterations", a.iterations, a.status, b.iterations, b.status);
             assert!(matches!(b.status, Status::Optimal | Status::Acceptable), "N = {n}, warm {warm}: {b:?}");
@@ -614,6 +626,7 @@ fn a_round_off_floor_ends_the_solve_at_the_acceptable_level() {
 /// without the stop); counting full steps at an unchanged `mu` it ends after 81. The case needs
 /// the bench's start to the bit as session 16's planner walked it: session 17's walk (its warm
 /// starts set stale slacks from their rows) ends 1e-15 away, where `mu` reaches the floor.
+/// (The precision-floor stop is off in both, as in the test above: with it, both end after 79.)
 #[test]
 fn the_round_off_stop_ends_a_barrier_problem_above_the_floor() {
     let robot = RobotParams::default();
@@ -624,8 +637,9 @@ fn the_round_off_stop_ends_a_barrier_problem_above_the_floor() {
     p.set(&x, stance, m.goal, &m.obstacles);
     let mut guess = Vec::new();
     cold_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
-    let patient = Settings { acceptable_stall_iter: 0, ..Planner::default_settings() };
-    let [a, b] = [patient, Planner::default_settings()].map(|settings| {
+    let stalling = Settings { dual_floor_factor: 0.0, ..Planner::default_settings() };
+    let patient = Settings { acceptable_stall_iter: 0, ..stalling.clone() };
+    let [a, b] = [patient, stalling].map(|settings| {
         let mut s = Solver::new(&p, settings).unwrap();
         for (k, u) in guess.iter().enumerate() {
             s.set_u(k, u);
@@ -636,6 +650,29 @@ fn the_round_off_stop_ends_a_barrier_problem_above_the_floor() {
     assert!(b.iterations < a.iterations, "without the stop {a:?}, with it {b:?}");
     assert!(b.mu > 1e-10 && b.primal_infeasibility <= 1e-8, "{b:?}");
     assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "{a:?} {b:?}");
+}
+
+/// The bench's solves with the planner's precision-floor stop (`Settings::dual_floor_factor`):
+/// at N = 50 the last stage ends 1.4 mm from the goal, where the heading term's curvature
+/// (4e7) times a rounding of the position (1.8e-15) is above `tol`, and the solve ends as soon
+/// as the dual residual is within ten times that floor: warm 9 -> 7 iterations, cold 77 -> 72,
+/// the same optima. Solves that reach `tol` (N = 3 to 20) keep their iterations and status.
+#[test]
+fn the_precision_floor_ends_the_bench_solves_sooner() {
+    let without = Settings { dual_floor_factor: 0.0, ..Planner::default_settings() };
+    for n in [3, 5, 10, 20, 50] {
+        for ((a, b), warm) in bench_cold_then_warm(n, without.clone()).into_iter().zip([false, true]) {
+            eprintln!("N = {n}, warm {warm}: {} ({:?}) -> {} ({:?}) iterations", a.iterations, a.status, b.iterations, b.status);
+            assert!(b.dual_infeasibility <= 1e-6 && b.complementarity <= 1e-6 && b.primal_infeasibility <= 1e-8, "{b:?}");
+            assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective.abs(), "N = {n}, warm {warm}: {a:?} {b:?}");
+            if n == 50 {
+                assert_eq!(b.status, Status::Acceptable, "N = {n}, warm {warm}: {b:?}");
+                assert!(b.iterations + 2 <= a.iterations, "N = {n}, warm {warm}: {a:?} {b:?}");
+            } else {
+                assert_eq!((a.status, a.iterations), (b.status, b.iterations), "N = {n}, warm {warm}: {a:?} {b:?}");
+            }
+        }
+    }
 }
 
 /// The planner refines Newton steps only once `mu <= 1e-4` (`Settings::refine_mu_max`): on the

@@ -7,7 +7,8 @@ pub enum Status {
     Optimal,
     /// KKT conditions met to `acceptable_tol` (and the primal tolerance) for
     /// `acceptable_iter` iterations in a row, or there for `acceptable_stall_iter` full steps
-    /// that did not halve the error (round-off), but not to `tol` (IPOPT's "solved to acceptable level").
+    /// that did not halve the error (round-off), but not to `tol` (IPOPT's "solved to acceptable level");
+    /// or met to `tol` but for a dual residual within `dual_floor_factor` of its precision floor.
     Acceptable,
     /// No point satisfies the hard rows (locally); the iterate is the least-violation point found.
     Infeasible,

@@ -232,6 +232,8 @@ impl Solver {
         // progress test at nearly feasible points: the KKT error to beat, and the number of such
         // iterations since it was set
         let (mut progress_best, mut no_progress) = (f64::INFINITY, 0usize);
+        // the stages' Hessians are this solve's (of the step before): the precision floor's
+        let mut hess_known = false;
         loop {
             let mut err = errors(&mut self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
@@ -241,6 +243,20 @@ impl Solver {
                     self.settled = Some(err);
                 }
                 return Outcome::Done(Status::Optimal);
+            }
+            // only the dual residual misses `tol`, and only by what rounding leaves of it
+            if set.dual_floor_factor > 0.0
+                && hess_known
+                && err.primal <= set.tol.min(set.tol_primal)
+                && err.compl0 / err.s_c <= set.tol
+                && dual_beyond_floor(&self.ws.stages, set.dual_floor_factor) / err.s_d <= set.tol
+            {
+                if set.polish {
+                    self.polish(p, err);
+                } else {
+                    self.settled = Some(err);
+                }
+                return Outcome::Done(Status::Acceptable);
             }
             if err.kkt(false) <= set.acceptable_tol && err.primal <= set.tol_primal {
                 acceptable += 1;
@@ -310,6 +326,7 @@ impl Solver {
             if !eval_hessian(p, &mut self.ws.stages) {
                 return Outcome::Done(Status::NumericalError);
             }
+            hess_known = true;
             let pc = strategy == MuStrategy::PredictorCorrector;
             // at the barrier's floor after a full step, Mehrotra's centring has nothing left to
             // choose (it would pick the floor again): the plain Newton step at the floor, one
@@ -1539,6 +1556,52 @@ fn errors(stages: &mut [Stage], mu: f64) -> Errors {
     e.s_d = (S_MAX.max(mult_sum / mult_cnt.max(1) as f64)) / S_MAX;
     e.s_c = (S_MAX.max(ineq_sum / ineq_cnt.max(1) as f64)) / S_MAX;
     e
+}
+
+/// How far the dual residual left in `gty` by [`errors`] exceeds `factor` times its precision
+/// floor, at worst over the components (scaled as [`Errors::dual`], NaN when it is): the floor of
+/// a component is `eps` times the absolute values of the terms it sums (the gradient, `G^T lam`,
+/// the dynamics multipliers `pi` and `F^T pi_next`) and of the change one rounding of the iterate
+/// makes in it (`|H| |z|`, `H` the Lagrangian Hessian in `hess`). Read only at the end of a solve.
+fn dual_beyond_floor(stages: &[Stage], factor: f64) -> f64 {
+    let n = stages.len() - 1;
+    let mut worst = 0.0_f64;
+    for (k, st) in stages.iter().enumerate() {
+        let (nx, nz, ng, nx1) = (st.dims.nx, st.dims.nz(), st.dims.ng, st.nx_next);
+        let pi_next: &[f64] = if k < n { &stages[k + 1].pi[..nx1] } else { &[] };
+        let r = &st.rows;
+        let (hess, z, grow, lam) = (&st.hess[..nz * nz], &st.z[..nz], &st.grow[..ng * nz], &r.lam[..r.m]);
+        for j in if k == 0 { nx } else { 0 }..nz {
+            if st.any_fixed && st.fixed[j] {
+                continue;
+            }
+            let mut terms = st.grad[j].abs();
+            for (h, zi) in hess[j * nz..(j + 1) * nz].iter().zip(z) {
+                terms += (h * zi).abs();
+            }
+            for (g, l) in grow.chunks_exact(nz.max(1)).zip(&lam[..ng]) {
+                terms += (g[j] * l).abs();
+            }
+            for (b, l) in r.bidx[..r.m - ng].iter().zip(&lam[ng..]) {
+                if *b == j {
+                    terms += l.abs();
+                }
+            }
+            if j < nx && k > 0 {
+                terms += st.pi[j].abs();
+            }
+            if !pi_next.is_empty() {
+                for (f, p) in st.fjac[j * nx1..(j + 1) * nx1].iter().zip(pi_next) {
+                    terms += (f * p).abs();
+                }
+            }
+            let excess = st.gty[j].abs() - factor * f64::EPSILON * terms;
+            if !(excess <= worst) {
+                worst = excess;
+            }
+        }
+    }
+    worst
 }
 
 /// [`errors`]' terms of one stage's rows: infeasibility, complementarity and the multipliers'

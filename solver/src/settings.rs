@@ -54,6 +54,16 @@ pub struct Settings {
     /// path, and the error may rise (a straight walk at N = 20 was stopped one step before its
     /// optimum). 0 turns it off. Default 0 (IPOPT has no such test).
     pub acceptable_stall_iter: usize,
+    /// Stop with [`crate::Status::Acceptable`] at once when the iterate meets `tol` in all but
+    /// the dual residual, and that residual is within this factor of its precision floor in
+    /// every component: `eps` times the absolute terms it sums (gradient, `G^T lam`, the
+    /// dynamics multipliers) plus the change one rounding of the iterate makes in it
+    /// (`eps |H| |z|`, with the Lagrangian Hessian of the step before). Near a singular
+    /// cost that floor is above `tol` and no step lowers the error: the LIP-MPC's heading term
+    /// at a stage that reaches the goal, whose curvature grows as `1 / d^2` (4e7 at 1.4 mm,
+    /// a floor of 1e-7 on positions near 10 m). 0 turns it off. Default 0 (IPOPT has no such
+    /// test).
+    pub dual_floor_factor: f64,
     /// Iteration limit. Default 200.
     pub max_iter: usize,
     /// Wall-time limit in seconds for one `solve`. Default: none (`f64::INFINITY`).
@@ -232,6 +242,9 @@ impl Settings {
         if !(self.warm_slack_ratio >= 1.0) {
             return Err("warm_slack_ratio must be at least 1 (infinite: keep every stored slack)");
         }
+        if !(self.dual_floor_factor >= 0.0 && self.dual_floor_factor.is_finite()) {
+            return Err("dual_floor_factor must be non-negative and finite");
+        }
         if !pos(self.elastic_penalty) {
             return Err("elastic_penalty must be positive and finite");
         }
@@ -247,6 +260,7 @@ impl Default for Settings {
             acceptable_tol: 1e-6,
             acceptable_iter: 10,
             acceptable_stall_iter: 0,
+            dual_floor_factor: 0.0,
             max_iter: 200,
             time_limit: f64::INFINITY,
             mu_init: 0.1,
@@ -293,6 +307,17 @@ mod tests {
         assert!(Settings { slack_floor: 1e-10, ..Settings::default() }.validate().is_ok());
         for bad in [-1e-12, f64::NAN, f64::INFINITY] {
             assert_eq!(Settings { slack_floor: bad, ..Settings::default() }.validate(), Err("slack_floor must be non-negative and finite"));
+        }
+    }
+
+    #[test]
+    fn dual_floor_factor_must_be_non_negative_and_finite() {
+        for ok in [0.0, 10.0] {
+            assert!(Settings { dual_floor_factor: ok, ..Settings::default() }.validate().is_ok());
+        }
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let s = Settings { dual_floor_factor: bad, ..Settings::default() };
+            assert_eq!(s.validate(), Err("dual_floor_factor must be non-negative and finite"));
         }
     }
 

@@ -326,8 +326,8 @@ impl StageProblem for FuzzProblem {
 /// elastic fallback, second-order correction, elastic start, progress test, slack floor, the
 /// barrier's floor at a fraction of the infeasibility (the iteration byte's high bit), the
 /// round-off stop at the acceptable level (its next bit), refinement only at small barrier
-/// parameters (the next), the second-order correction only of long steps (the next) and the
-/// plain Newton step at the barrier's floor (the next).
+/// parameters (the next), the second-order correction only of long steps (the next), the
+/// plain Newton step at the barrier's floor (the next) and the precision-floor stop (the next).
 fn settings(b: &mut Bytes) -> Settings {
     let flags = b.byte();
     let iterations = b.byte();
@@ -338,6 +338,7 @@ fn settings(b: &mut Bytes) -> Settings {
         refine_mu_max: if iterations & 32 != 0 { 1e-4 } else { f64::INFINITY },
         soc_min_step: if iterations & 16 != 0 { 0.5 } else { 0.0 },
         newton_at_floor: iterations & 8 != 0,
+        dual_floor_factor: if iterations & 4 != 0 { 10.0 } else { 0.0 },
         line_search: if flags & 1 == 0 { LineSearch::Filter } else { LineSearch::Merit },
         mu_strategy: match (flags & 2 == 0, flags & 64 == 0) {
             (true, _) => MuStrategy::Monotone,

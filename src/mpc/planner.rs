@@ -213,8 +213,14 @@ impl Planner {
         // At the acceptable level two full steps that do not halve the KKT error end the solve
         // (`acceptable_stall_iter`): at N = 50 the dual residual's round-off floor (1e-8) sits
         // above `tol`, and a warm solve took 16 iterations instead of 10 waiting for
-        // `acceptable_iter` (tests/planner.rs). Newton steps are refined once `mu <= 1e-4`
-        // (`refine_mu_max`): the same iterations, 4.6 % fewer instructions at N = 3 (cold).
+        // `acceptable_iter` (tests/planner.rs). That floor is the heading term's at the last
+        // stage, which reaches the goal there: its curvature grows as `1 / d^2` (4e7 at 1.4 mm),
+        // and one rounding of the position moves the gradient by 1e-7. Where the dual residual
+        // is within 10 times such a floor and the rest meets `tol`, the solve ends at once
+        // (`dual_floor_factor`): the bench's warm N = 50 solve in 7 iterations instead of 9,
+        // cold 72 instead of 77, the same optima (tests/planner.rs). Newton steps are refined
+        // once `mu <= 1e-4` (`refine_mu_max`): the same iterations, 4.6 % fewer instructions at
+        // N = 3 (cold).
         // The second-order correction is tried only for steps the boundary left at least half of
         // (`soc_min_step`): at N = 50 from the straight guess (every obstacle's rows) 41 of 42
         // corrections of shorter steps failed; 14 % fewer instructions there, 75 instead of 77
@@ -231,6 +237,7 @@ impl Planner {
             slack_floor: 1e-10,
             mu_primal_floor: 0.1,
             acceptable_stall_iter: 2,
+            dual_floor_factor: 10.0,
             refine_mu_max: 1e-4,
             soc_min_step: 0.5,
             newton_at_floor: true,
