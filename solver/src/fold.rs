@@ -6,7 +6,7 @@
 //! over the rows in the same order as the dot product of a column would, so the results are
 //! bitwise those of the column-wise products.
 
-use crate::shape::Width;
+use crate::shape::{Shape, Width};
 
 /// Entries of a column summed in one local array (registers) by the row kernels.
 const BLOCK: usize = 16;
@@ -48,28 +48,68 @@ pub(crate) fn fold_hessian<W: Width>(
         return;
     }
     let acc = &mut acc[..nz * nz];
-    // column by column from the diagonal down (the lower triangle, all that is read below), in
-    // blocks of a local array (which the compiler keeps in registers)
+    // column by column from the diagonal down (the lower triangle, all that is read below)
     for (b, col) in acc.chunks_exact_mut(nz).enumerate() {
-        for a0 in (b..nz).step_by(BLOCK) {
-            let len = BLOCK.min(nz - a0);
-            let mut sum = [0.0; BLOCK];
-            for (g, &s) in grow[..ng * nz].chunks_exact(nz).zip(&sigma[..ng]) {
-                let wb = s * g[b];
-                for (c, &ga) in sum[..len].iter_mut().zip(&g[a0..a0 + len]) {
-                    *c += ga * wb;
-                }
-            }
-            col[a0..a0 + len].copy_from_slice(&sum[..len]);
-        }
+        fold_column(grow, sigma, ng, nz, b, col);
     }
-    for b in 0..nz {
+    add_folded(hess, acc, hbase, nz, 0);
+}
+
+/// Column `b` of the rows' rank-one sums `G^T Sigma G` from the diagonal down, into `col`, in
+/// blocks of a local array (which the compiler keeps in registers).
+#[inline(always)]
+fn fold_column(grow: &[f64], sigma: &[f64], ng: usize, nz: usize, b: usize, col: &mut [f64]) {
+    for a0 in (b..nz).step_by(BLOCK) {
+        let len = BLOCK.min(nz - a0);
+        let mut sum = [0.0; BLOCK];
+        for (g, &s) in grow[..ng * nz].chunks_exact(nz).zip(&sigma[..ng]) {
+            let wb = s * g[b];
+            for (c, &ga) in sum[..len].iter_mut().zip(&g[a0..a0 + len]) {
+                *c += ga * wb;
+            }
+        }
+        col[a0..a0 + len].copy_from_slice(&sum[..len]);
+    }
+}
+
+/// `hbase = hess + acc` from the lower triangle of `acc`'s columns `from..nz`, into both
+/// triangles.
+#[inline(always)]
+fn add_folded(hess: &[f64], acc: &[f64], hbase: &mut [f64], nz: usize, from: usize) {
+    for b in from..nz {
         for a in b..nz {
             let v = acc[a + b * nz];
             hbase[a + b * nz] = hess[a + b * nz] + v;
             hbase[b + a * nz] = hess[b + a * nz] + v;
         }
     }
+}
+
+/// [`fold_hessian`] of the first stage's control block alone (rows and columns `nx..nz`): its
+/// state is given, and nothing reads the rest of its `hbase` (`riccati::factor_first_stage`).
+/// At the stage's [`Shape`], so that the loops keep compile-time bounds; the same sums, so the
+/// same bits in that block.
+#[inline(always)]
+pub(crate) fn fold_hessian_controls<S: Shape>(
+    shape: S,
+    grow: &[f64],
+    sigma: &[f64],
+    ng: usize,
+    hess: &[f64],
+    acc: &mut [f64],
+    hbase: &mut [f64],
+) {
+    let (nx, nz) = (shape.nx(), shape.nz());
+    let (hess, hbase) = (&hess[..nz * nz], &mut hbase[..nz * nz]);
+    if ng == 0 || nz == 0 {
+        hbase.copy_from_slice(hess);
+        return;
+    }
+    let acc = &mut acc[..nz * nz];
+    for b in nx..nz {
+        fold_column(grow, sigma, ng, nz, b, &mut acc[b * nz..(b + 1) * nz]);
+    }
+    add_folded(hess, acc, hbase, nz, nx);
 }
 
 /// `out = G^T y` over the first `ng` rows of `grow`.
@@ -173,6 +213,37 @@ mod tests {
             // without rows: the Hessian itself
             fold_hessian(DynWidth(nz), &grow, &sigma, 0, &hess, &mut acc, &mut got);
             assert_eq!(got, hess);
+        }
+    }
+
+    /// The first stage's fold: its control block is bitwise the full fold's, at a compile-time
+    /// shape (5 states, 3 controls) and a run-time one (wider than a block), and nothing
+    /// outside the block is written.
+    #[test]
+    fn control_fold_is_bitwise_the_full_folds_block() {
+        use crate::shape::{Dyn, Fixed};
+        for (ng, nx, nu) in [(7, 5, 3), (5, 13, 8)] {
+            let nz = nx + nu;
+            let (gjac, sigma, hess) = block(ng, nz);
+            let grow = by_rows(&gjac, ng, nz);
+            let (mut acc, mut want) = (vec![0.0; nz * nz], vec![0.0; nz * nz]);
+            fold_hessian(DynWidth(nz), &grow, &sigma, ng, &hess, &mut acc, &mut want);
+            let mut got = vec![f64::NAN; nz * nz];
+            if nz == 8 {
+                fold_hessian_controls(Fixed::<5, 3, 5>, &grow, &sigma, ng, &hess, &mut acc, &mut got);
+            } else {
+                fold_hessian_controls(Dyn { nx, nu, nx1: nx }, &grow, &sigma, ng, &hess, &mut acc, &mut got);
+            }
+            for b in 0..nz {
+                for a in 0..nz {
+                    let (g, w) = (got[a + b * nz], want[a + b * nz]);
+                    if a >= nx && b >= nx {
+                        assert_eq!(g.to_bits(), w.to_bits(), "({a}, {b}) of {nx} + {nu}");
+                    } else {
+                        assert!(g.is_nan(), "({a}, {b}) of {nx} + {nu} written");
+                    }
+                }
+            }
         }
     }
 

@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use crate::dense::*;
-use crate::fold::{copy_by_rows, fold_hessian, rows_times, rows_transposed_times};
+use crate::fold::{copy_by_rows, fold_hessian, fold_hessian_controls, rows_times, rows_transposed_times};
 use crate::info::{Info, Status, Work};
 use crate::problem::StageProblem;
 use crate::riccati;
@@ -1060,12 +1060,26 @@ fn condense_stage_rows<const SOFT: bool, const SIGMA: bool>(r: &mut crate::works
 /// `hred = H + G^T Sigma G + delta I` and the right-hand side ([`build_rhs`]): the stage's
 /// inequality rows folded into its block (bound rows touch the diagonal only).
 fn build_reduced(stages: &mut [Stage], delta: f64) {
-    for st in stages.iter_mut() {
+    let n = stages.len() - 1;
+    for (k, st) in stages.iter_mut().enumerate() {
         let nz = st.dims.nz();
         let ng = st.dims.ng;
         let r = &st.rows;
-        // `hred` is the fold's scratch: `regularise` writes it next
-        with_width!(nz, |w| fold_hessian(w, &st.grow, &r.sigma, ng, &st.hess, &mut st.hred, &mut st.hbase));
+        // `hred` is the fold's scratch: `regularise` writes it next; the first stage's control
+        // block alone (its state is given)
+        if k == 0 && n > 0 {
+            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| fold_hessian_controls(
+                shape,
+                &st.grow,
+                &r.sigma,
+                ng,
+                &st.hess,
+                &mut st.hred,
+                &mut st.hbase
+            ));
+        } else {
+            with_width!(nz, |w| fold_hessian(w, &st.grow, &r.sigma, ng, &st.hess, &mut st.hred, &mut st.hbase));
+        }
         for j in ng..r.m {
             let idx = r.bidx[j - ng];
             st.hbase[idx + idx * nz] += r.sigma[j];

@@ -33,12 +33,43 @@ pub fn factor(stages: &mut [Stage]) -> Result<(), usize> {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let next = &tail[0];
-        let ok = with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_stage(shape, st, &next.pmat));
+        let ok = if k > 0 {
+            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_stage(shape, st, &next.pmat))
+        } else {
+            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_first_stage(shape, st, &next.pmat))
+        };
         if !ok {
             return Err(k);
         }
     }
     Ok(())
+}
+
+/// [`factor_stage`] of the first stage, whose state is given (`dx_0 = 0`): its feedback gain and
+/// cost-to-go `P_0` act on `dx_0` only, so only `R + B^T P B` is formed, from the control columns
+/// of `P F` (each entry summed in the order of [`factor_stage`]: the same bits). At N = 3 the first
+/// of three stages.
+#[inline(always)]
+fn factor_first_stage<S: Shape>(shape: S, st: &mut Stage, pnext: &[f64]) -> bool {
+    let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    let (fu, pnext) = (&st.fjac[nx1 * nx..nx1 * nz], &pnext[..nx1 * nx1]);
+    let (pfu, hred, ruu) = (&mut st.pf[nx1 * nx..nx1 * nz], &st.hred[..nz * nz], &mut st.ruu[..nu * nu]);
+    // pf's control columns = P_1 B
+    gemm_nn(pnext, fu, nx1, nx1, nu, pfu, false);
+    // Ruu = hred[u,u] + B^T P_1 B, as `gemm_tn_sym_acc_sparse` sums each entry
+    for (i, bi) in fu.chunks_exact(nx1.max(1)).take(nu).enumerate() {
+        for j in 0..=i {
+            let mut sum = 0.0;
+            for (l, &bl) in bi.iter().enumerate() {
+                if bl != 0.0 {
+                    sum += bl * pfu[l + j * nx1];
+                }
+            }
+            ruu[i + j * nu] = hred[(nx + i) + (nx + j) * nz] + sum;
+            ruu[j + i * nu] = hred[(nx + j) + (nx + i) * nz] + sum;
+        }
+    }
+    cholesky_in_place(ruu, nu)
 }
 
 /// One step of [`factor`]: `false` when `R + B^T P B` is not positive definite.
@@ -107,11 +138,16 @@ pub fn solve(stages: &mut [Stage]) {
         let nx = last.dims.nx;
         last.pvec.copy_from_slice(&last.qred[..nx]);
     }
-    for k in (0..n).rev() {
+    for k in (1..n).rev() {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let next = &tail[0];
         with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| backward_stage(shape, st, next));
+    }
+    if n > 0 {
+        let (head, tail) = stages.split_at_mut(1);
+        let (st, next) = (&mut head[0], &tail[0]);
+        with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| backward_first_stage(shape, st, next));
     }
     // forward
     stages[0].dz[..stages[0].dims.nx].fill(0.0);
@@ -132,11 +168,7 @@ fn backward_stage<S: Shape>(shape: S, st: &mut Stage, next: &Stage) {
     let (fjac, defect, qred) = (&st.fjac[..nx1 * nz], &st.defect[..nx1], &st.qred[..nz]);
     let (ruu, sux) = (&st.ruu[..nu * nu], &st.sux[..nu * nx]);
     let (v, tmp, ff, pvec) = (&mut st.v[..nx1], &mut st.tmp[..nz], &mut st.ff[..nu], &mut st.pvec[..nx]);
-    // v = P b + p
-    gemv_n(pnext, defect, nx1, nx1, v, false);
-    for i in 0..nx1 {
-        v[i] += pvec_next[i];
-    }
+    next_cost_gradient(pnext, defect, pvec_next, nx1, v);
     // h = qred + F^T v
     gemv_t(fjac, v, nx1, nz, tmp, false);
     for i in 0..nz {
@@ -150,6 +182,36 @@ fn backward_stage<S: Shape>(shape: S, st: &mut Stage, next: &Stage) {
     // p_k = hx + Sux^T ff
     pvec.copy_from_slice(&tmp[..nx]);
     gemv_t(sux, ff, nu, nx, pvec, true);
+}
+
+/// `v = P_{k+1} b_k + p_{k+1}`: the next stage's cost-to-go gradient at the defect.
+#[inline(always)]
+fn next_cost_gradient(pnext: &[f64], defect: &[f64], pvec_next: &[f64], nx1: usize, v: &mut [f64]) {
+    gemv_n(pnext, defect, nx1, nx1, v, false);
+    for i in 0..nx1 {
+        v[i] += pvec_next[i];
+    }
+}
+
+/// [`backward_stage`] of the first stage (see [`factor_first_stage`]): `ff_0` alone, from the
+/// control rows (`p_0` would act on `dx_0 = 0`).
+#[inline(always)]
+fn backward_first_stage<S: Shape>(shape: S, st: &mut Stage, next: &Stage) {
+    let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    let (pnext, pvec_next) = (&next.pmat[..nx1 * nx1], &next.pvec[..nx1]);
+    let (fu, defect, qu) = (&st.fjac[nx1 * nx..nx1 * nz], &st.defect[..nx1], &st.qred[nx..nz]);
+    let (v, hu, ff) = (&mut st.v[..nx1], &mut st.tmp[nx..nz], &mut st.ff[..nu]);
+    next_cost_gradient(pnext, defect, pvec_next, nx1, v);
+    // hu = qred[u] + B^T v
+    gemv_t(fu, v, nx1, nu, hu, false);
+    for i in 0..nu {
+        hu[i] += qu[i];
+    }
+    // ff = -Ruu^{-1} hu
+    for i in 0..nu {
+        ff[i] = -hu[i];
+    }
+    cholesky_solve_in_place(&st.ruu[..nu * nu], nu, ff);
 }
 
 /// One step of [`solve`]'s forward pass: `du_k`, `dx_{k+1}` and `pi_{k+1}`.
@@ -199,6 +261,34 @@ fn stationarity_residual<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
     }
 }
 
+/// [`stationarity_residual`] of the first stage's control rows, the state rows zero (`x_0` is
+/// given: they are no residual). `dz`'s state part is zero there, so each sum is the full
+/// product's.
+#[inline(always)]
+fn stationarity_residual_first<S: Shape>(shape: S, st: &mut Stage, pi_next: &[f64]) {
+    let (nx, nu, nz, nx1) = (shape.nx(), shape.nu(), shape.nz(), shape.nx1());
+    let (hbase, dz, qred, tmp) = (&st.hbase[..nz * nz], &st.dz[..nz], &st.qred[..nz], &mut st.tmp[..nz]);
+    let delta = st.delta;
+    tmp.fill(0.0);
+    // as `gemv_n_shifted`: by columns, a zero entry of `dz` skipped
+    for l in nx..nz {
+        let xl = dz[l];
+        if xl != 0.0 {
+            for i in nx..nz {
+                let a = hbase[i + l * nz];
+                let a = if i == l && delta != 0.0 { a + delta } else { a };
+                tmp[i] += a * xl;
+            }
+        }
+    }
+    for i in nx..nz {
+        tmp[i] += qred[i];
+    }
+    if !pi_next.is_empty() {
+        gemv_t(&st.fjac[nx1 * nx..nx1 * nz], &pi_next[..nx1], nx1, nu, &mut tmp[nx..nz], true);
+    }
+}
+
 /// One step of iterative refinement of the Newton step against the unfactorised reduced
 /// system (`hbase + delta I`): when row weights `Sigma` reach 1e10 and more near convergence, the
 /// recursion loses digits; the residual is solved for with the same factorisation. Skipped
@@ -213,7 +303,11 @@ pub fn refine(stages: &mut [Stage]) -> f64 {
         let (nx, nz) = (st.dims.nx, st.dims.nz());
         // res = (hbase + delta I) dz + qred + F^T pi_{k+1} - [pi_k; 0]
         let pi_next: &[f64] = if k < n { &tail[0].pi_new } else { &[] };
-        with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| stationarity_residual(shape, st, pi_next));
+        if k > 0 || n == 0 {
+            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| stationarity_residual(shape, st, pi_next));
+        } else {
+            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| stationarity_residual_first(shape, st, pi_next));
+        }
         if k > 0 {
             for i in 0..nx {
                 st.tmp[i] -= st.pi_new[i];
