@@ -41,7 +41,14 @@ pub(crate) fn fold_hessian<W: Width>(
     acc: &mut [f64],
     hbase: &mut [f64],
 ) {
-    let nz = w.nz();
+    fold_block(w.nz(), 0, grow, sigma, ng, hess, acc, hbase);
+}
+
+/// [`fold_hessian`] in the trailing block of rows and columns `first..nz` (0: all of it). Its
+/// callers pass compile-time sizes, so the loops keep constant bounds.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn fold_block(nz: usize, first: usize, grow: &[f64], sigma: &[f64], ng: usize, hess: &[f64], acc: &mut [f64], hbase: &mut [f64]) {
     let (hess, hbase) = (&hess[..nz * nz], &mut hbase[..nz * nz]);
     if ng == 0 || nz == 0 {
         hbase.copy_from_slice(hess);
@@ -49,10 +56,10 @@ pub(crate) fn fold_hessian<W: Width>(
     }
     let acc = &mut acc[..nz * nz];
     // column by column from the diagonal down (the lower triangle, all that is read below)
-    for (b, col) in acc.chunks_exact_mut(nz).enumerate() {
-        fold_column(grow, sigma, ng, nz, b, col);
+    for b in first..nz {
+        fold_column(grow, sigma, ng, nz, b, &mut acc[b * nz..(b + 1) * nz]);
     }
-    add_folded(hess, acc, hbase, nz, 0);
+    add_folded(hess, acc, hbase, nz, first);
 }
 
 /// Column `b` of the rows' rank-one sums `G^T Sigma G` from the diagonal down, into `col`, in
@@ -99,17 +106,7 @@ pub(crate) fn fold_hessian_controls<S: Shape>(
     acc: &mut [f64],
     hbase: &mut [f64],
 ) {
-    let (nx, nz) = (shape.nx(), shape.nz());
-    let (hess, hbase) = (&hess[..nz * nz], &mut hbase[..nz * nz]);
-    if ng == 0 || nz == 0 {
-        hbase.copy_from_slice(hess);
-        return;
-    }
-    let acc = &mut acc[..nz * nz];
-    for b in nx..nz {
-        fold_column(grow, sigma, ng, nz, b, &mut acc[b * nz..(b + 1) * nz]);
-    }
-    add_folded(hess, acc, hbase, nz, nx);
+    fold_block(shape.nz(), shape.nx(), grow, sigma, ng, hess, acc, hbase);
 }
 
 /// `out = G^T y` over the first `ng` rows of `grow`.

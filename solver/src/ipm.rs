@@ -237,12 +237,7 @@ impl Solver {
         loop {
             let mut err = errors(&mut self.ws.stages, self.mu);
             if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
-                if set.polish {
-                    self.polish(p, err);
-                } else {
-                    self.settled = Some(err);
-                }
-                return Outcome::Done(Status::Optimal);
+                return self.settle(p, err, Status::Optimal);
             }
             // only the dual residual misses `tol`, and only by what rounding leaves of it
             if set.dual_floor_factor > 0.0
@@ -251,12 +246,7 @@ impl Solver {
                 && err.compl0 / err.s_c <= set.tol
                 && dual_beyond_floor(&self.ws.stages, set.dual_floor_factor) / err.s_d <= set.tol
             {
-                if set.polish {
-                    self.polish(p, err);
-                } else {
-                    self.settled = Some(err);
-                }
-                return Outcome::Done(Status::Acceptable);
+                return self.settle(p, err, Status::Acceptable);
             }
             if err.kkt(false) <= set.acceptable_tol && err.primal <= set.tol_primal {
                 acceptable += 1;
@@ -266,12 +256,7 @@ impl Solver {
                 acceptable_best = acceptable_best.min(err.kkt(false));
                 let flat_stop = set.acceptable_stall_iter > 0 && flat >= set.acceptable_stall_iter;
                 if flat_stop || (set.acceptable_iter > 0 && acceptable >= set.acceptable_iter) {
-                    if set.polish {
-                        self.polish(p, err);
-                    } else {
-                        self.settled = Some(err);
-                    }
-                    return Outcome::Done(Status::Acceptable);
+                    return self.settle(p, err, Status::Acceptable);
                 }
             } else {
                 (acceptable, flat, acceptable_best) = (0, 0, f64::INFINITY);
@@ -601,6 +586,17 @@ impl Solver {
             exchange_step(stages);
         }
         lengths
+    }
+
+    /// The end of a converged solve: polished (`Settings::polish`) or with its errors kept as
+    /// they are.
+    fn settle<P: StageProblem + ?Sized>(&mut self, p: &P, err: Errors, status: Status) -> Outcome {
+        if self.settings.polish {
+            self.polish(p, err);
+        } else {
+            self.settled = Some(err);
+        }
+        Outcome::Done(status)
     }
 
     /// At a converged point, one Newton step on the KKT conditions with `mu = 0` (the

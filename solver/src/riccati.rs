@@ -29,17 +29,19 @@ pub fn factor(stages: &mut [Stage]) -> Result<(), usize> {
         let nx = last.dims.nx;
         last.pmat.copy_from_slice(&last.hred[..nx * nx]);
     }
-    for k in (0..n).rev() {
+    for k in (1..n).rev() {
         let (head, tail) = stages.split_at_mut(k + 1);
         let st = &mut head[k];
         let next = &tail[0];
-        let ok = if k > 0 {
-            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_stage(shape, st, &next.pmat))
-        } else {
-            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_first_stage(shape, st, &next.pmat))
-        };
-        if !ok {
+        if !with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_stage(shape, st, &next.pmat)) {
             return Err(k);
+        }
+    }
+    if n > 0 {
+        let (head, tail) = stages.split_at_mut(1);
+        let (st, next) = (&mut head[0], &tail[0]);
+        if !with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| factor_first_stage(shape, st, &next.pmat)) {
+            return Err(0);
         }
     }
     Ok(())
