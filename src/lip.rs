@@ -120,6 +120,21 @@ impl Lip {
         [px, vx, py, vy, x[4] + u[2]]
     }
 
+    /// The step `u_ref` with its feet moved to put a state `x` that strayed from `x_ref` back on
+    /// the reference's divergent component of motion (`xi = p + v / beta`, which the step
+    /// multiplies by `e^(beta T)`): per axis `f = f_ref + e^(beta T) / (e^(beta T) - 1) (xi -
+    /// xi_ref)`, after which `xi` is `xi_ref`'s successor again. The convergent component
+    /// decays by `e^(-beta T)` and the heading does not grow, so following a planned trajectory
+    /// this way keeps a rollout within its round-off of the plan, where the open-loop rollout
+    /// multiplies the round-off by about 3.5 per step (default pendulum). Why: a plan is its
+    /// controls (spec section 4), rolled out from `x_0` in double precision.
+    pub fn track(&self, x: &[f64; NX], x_ref: &[f64; NX], u_ref: &[f64; NU]) -> [f64; NU] {
+        let e = self.c + self.s;
+        let gain = e / (e - 1.0);
+        let xi = |p: usize| (x[p] - x_ref[p]) + (x[p + 1] - x_ref[p + 1]) / self.beta;
+        [u_ref[0] + gain * xi(0), u_ref[1] + gain * xi(2), u_ref[2]]
+    }
+
     /// CoM position after one step, as a function of `x` and `u` (used by the DCBF rows).
     pub fn next_position(&self, x: &[f64], u: &[f64]) -> [f64; 2] {
         let (a, b) = (self.a_axis(), self.b_axis());
@@ -174,6 +189,42 @@ mod tests {
             let v: f64 = (0..NX).map(|j| a[i][j] * x[j]).sum::<f64>() + (0..NU).map(|j| b[i][j] * u[j]).sum::<f64>();
             assert!((v - d[i]).abs() < 1e-12);
         }
+    }
+
+    /// A reference trajectory whose first state is off by 1e-9 (as a solver's states are off
+    /// by their round-off and tolerance): the open-loop rollout of its controls leaves it by
+    /// about 3.5^k times that, the tracked one stays within the first deviation, and the
+    /// tracking changes neither a step on the reference nor the heading's control.
+    #[test]
+    fn tracking_keeps_a_rollout_on_its_reference() {
+        let lip = Lip::new(&RobotParams::default());
+        let n = 30;
+        let mut refs = vec![[0.3, 0.5, -0.2, 0.1, 0.7]];
+        let mut us = Vec::new();
+        for k in 0..n {
+            let x = refs[k];
+            // the foot placed to keep the velocity (c - 1)/(beta s) ahead of the CoM, turning
+            let g = (lip.c - 1.0) / (lip.beta * lip.s);
+            let u = [x[0] + g * x[1], x[2] + g * x[3], 0.01 * (k % 3) as f64];
+            refs.push(lip.step(&x, &u));
+            us.push(u);
+        }
+        let x0 = [refs[0][0] + 1e-9, refs[0][1] - 1e-9, refs[0][2], refs[0][3] + 1e-9, refs[0][4]];
+        let (mut open, mut tracked) = (x0, x0);
+        let (mut open_err, mut tracked_err) = (0.0_f64, 0.0_f64);
+        for k in 0..n {
+            let u = lip.track(&tracked, &refs[k], &us[k]);
+            assert_eq!(u[2], us[k][2]);
+            assert_eq!(lip.track(&refs[k], &refs[k], &us[k]), us[k]);
+            tracked = lip.step(&tracked, &u);
+            open = lip.step(&open, &us[k]);
+            for i in 0..4 {
+                open_err = open_err.max((open[i] - refs[k + 1][i]).abs());
+                tracked_err = tracked_err.max((tracked[i] - refs[k + 1][i]).abs());
+            }
+        }
+        assert!(open_err > 1e3, "open loop {open_err:.3e}");
+        assert!(tracked_err < 3e-9, "tracked {tracked_err:.3e}");
     }
 
     #[test]

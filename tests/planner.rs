@@ -245,15 +245,15 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
     (p, s, m, x, stance)
 }
 
-/// At long horizons the pendulum amplifies the rollout's round-off by about 3.5 per step
-/// (`e^(beta T)`), so the plan rolled out from a converged solve's controls can miss a row by
-/// 1e-5 at N = 20: paper20/env-04 after 16 closed-loop steps, where every cold start that
-/// converges does. Such a plan is reported `numerical_error`, and it must still be the plan
-/// returned: the planner used to rank it below every attempt that did not converge and returned
-/// one of those, `max_iterations` with objective 2.1e7 and a violation of 6.5e3, where the
-/// optimum is 1523.
+/// At long horizons the pendulum amplifies an open-loop rollout's round-off by about 3.5 per
+/// step (`e^(beta T)`): the converged solver's controls, rolled out alone, miss a row by 1e-5 at
+/// N = 20 (paper20/env-04 after 16 closed-loop steps). Before session 22 the plan was those
+/// controls, reported `numerical_error` (and before session 16 ranked below attempts that had
+/// not converged: `max_iterations`, objective 2.1e7, a violation of 6.5e3, where the optimum is
+/// 1523). The planner now reads the plan by tracking the solver's states ([`Lip::track`]): it is
+/// optimal, meets every row, and its rollout stays on the solver's trajectory.
 #[test]
-fn a_converged_long_plan_missing_a_row_by_round_off_is_still_the_plan() {
+fn a_converged_long_plan_survives_its_rollout() {
     let (m, x, stance) = walked("env-04.json", 16);
     let robot = RobotParams::default();
     let mpc = MpcParams { horizon: 20, ..MpcParams::default() };
@@ -268,16 +268,23 @@ fn a_converged_long_plan_missing_a_row_by_round_off_is_still_the_plan() {
     }
     let info = s.solve(&p);
     assert_eq!(info.status, Status::Optimal, "{info:?}");
+    // the premise: the solver's own controls, rolled out, miss a row
+    let raw: Vec<[f64; 3]> = (0..20).map(|k| s.u(k).try_into().unwrap()).collect();
+    let open = evaluate(&robot, &mpc, &x, stance, m.goal, &m.obstacles, &raw);
+    assert!(open.max_violation > FEASIBILITY_TOL, "the open-loop rollout meets every row now ({:.3e}): pick another case", open.max_violation);
     let req = PlanRequest { state: x, stance, goal: m.goal, obstacles: m.obstacles.clone() };
     let plan = Planner::new(robot, mpc).unwrap().plan(&req).unwrap();
-    let label_true = match plan.status {
-        Status::Optimal => plan.max_violation <= FEASIBILITY_TOL,
-        Status::NumericalError => plan.max_violation > FEASIBILITY_TOL,
-        _ => false,
-    };
-    assert!(label_true, "{:?}, violation {:.3e}, objective {}", plan.status, plan.max_violation, plan.objective);
-    assert!(plan.max_violation < 1e-4, "violation {:.3e}", plan.max_violation);
-    assert!(plan.objective <= 1.001 * info.objective, "{} against the optimum {}", plan.objective, info.objective);
+    assert_eq!(plan.status, Status::Optimal, "violation {:.3e}, objective {}", plan.max_violation, plan.objective);
+    assert!(plan.max_violation <= FEASIBILITY_TOL, "violation {:.3e}", plan.max_violation);
+    assert!(plan.objective <= info.objective * (1.0 + 1e-9), "{} against the optimum {}", plan.objective, info.objective);
+    // the plan's rollout is the solver's trajectory (when the plan is this solve's optimum)
+    if (plan.objective - info.objective).abs() <= 1e-9 * info.objective {
+        for (k, xs) in plan.states.iter().enumerate() {
+            for (a, b) in xs.iter().zip(s.x(k)) {
+                assert!((a - b).abs() < 1e-8, "stage {k}: {xs:?} against {:?}", s.x(k));
+            }
+        }
+    }
 }
 
 /// The bench's long-horizon cases without obstacles (paper20/env-01's start walked 4 steps, the

@@ -222,6 +222,24 @@ fn misspelt_fields_are_warned_about() {
     assert_eq!(sol["controls"].as_array().unwrap().len(), 3);
 }
 
+/// A long horizon (N = 20, no obstacles, facing 110 degrees away from the goal): nine steps of
+/// full-rate turning, and a speed row active on every step (forward speed at `vx_min`, then at
+/// the maneuverability bound, then at `vx_max`; the lateral one at a bound). The solver's own
+/// controls, rolled out, exceed `vx_max` at the last step by 1.3e-6 (round-off times 3.5 per
+/// step), and until session 22 the plan was reported `numerical_error` so; the plan that tracks
+/// the solver's states meets every row. Found by a random check of the spec's formats.
+#[test]
+fn a_long_horizon_plan_meets_its_rows_after_the_rollout() {
+    let p = json!({"robot": {"com_height": 0.9824673648770591, "step_duration": 0.39946746870848376},
+        "mpc": {"horizon": 20},
+        "state": [0.7825077907826499, -0.6294165029188517, 0.911828011433665, 0.5041266413526976, 2.705223217168621],
+        "stance": "right", "goal": [7.657031323247298, 7.655390676439093], "obstacles": []});
+    let (code, out, err) = run(&["solve", "-"], Some(&p.to_string()));
+    assert_eq!(code, 0, "{err}");
+    let sol = check_solution(&p, &out);
+    assert_eq!(sol["status"], "optimal", "max_violation {}", sol["max_violation"]);
+}
+
 #[test]
 fn infeasible_problem_reports_least_violation_plan() {
     // Already inside an inflated obstacle and pushed towards it: the DCBF rows cannot all hold.

@@ -22,9 +22,11 @@ pub const FEASIBILITY_TOL: f64 = 1e-6;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
     /// How the cycle ended, judged on the rolled-out plan: `Optimal` only when it meets every
-    /// row to [`FEASIBILITY_TOL`]. `NumericalError` with a small `max_violation` is a converged
-    /// solve whose rollout misses a row by round-off, which the pendulum amplifies by about 3.5
-    /// per step (1e-6 to 4e-5 at N = 20).
+    /// row to [`FEASIBILITY_TOL`]. The controls track the solver's states ([`Lip::track`]), so the
+    /// rollout stays on the trajectory the solver optimised; the open-loop rollout of the solver's
+    /// own controls multiplies their round-off by about 3.5 per step and missed rows by 1e-6 to
+    /// 4e-5 at N = 20. `NumericalError` with a small `max_violation` is a converged solve whose
+    /// rolled-out plan still misses a row.
     pub status: Status,
     /// `J` at the returned controls (recomputed from `controls` and `x_0`).
     pub objective: f64,
@@ -694,8 +696,7 @@ impl Planner {
     fn judge(&mut self, req: &PlanRequest, info: &stageipm::Info) -> Attempt {
         let solver = self.solver.as_ref().expect("sized");
         let n = self.mpc.horizon;
-        self.buf.cand.clear();
-        self.buf.cand.extend((0..n).map(|k| -> [f64; NU] { solver.u(k).try_into().expect("nu = 3") }));
+        read_plan(solver, self.problem.lip(), &req.state, n, &mut self.buf.cand);
         let ev = self.evaluate(req, true);
         let feasible = ev.max_violation <= FEASIBILITY_TOL;
         let acceptable = feasible
@@ -853,6 +854,23 @@ fn rank(s: Status) -> u8 {
         Status::Infeasible => 1,
         Status::MaxIterations | Status::Stalled | Status::TimeLimit => 2,
         Status::NumericalError => 3,
+    }
+}
+
+/// The solver's plan as controls into `out`: each step [`Lip::track`]s the solver's own states
+/// from the state the controls before it reach, so that the plan's rollout (which judges it)
+/// follows the trajectory the solver optimised. Its first step is the solver's (`x_0` is
+/// given). A step whose correction is not finite (a failed solve's states) is the solver's.
+fn read_plan(solver: &Solver, lip: &Lip, x0: &[f64; NX], n: usize, out: &mut Vec<[f64; NU]>) {
+    out.clear();
+    let mut x = *x0;
+    for k in 0..n {
+        let u_ref: [f64; NU] = solver.u(k).try_into().expect("nu = 3");
+        let x_ref: [f64; NX] = solver.x(k).try_into().expect("nx = 5");
+        let tracked = lip.track(&x, &x_ref, &u_ref);
+        let u = if tracked.iter().all(|v| v.is_finite()) { tracked } else { u_ref };
+        x = lip.step(&x, &u);
+        out.push(u);
     }
 }
 
