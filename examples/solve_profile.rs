@@ -14,7 +14,10 @@
 //! `acceptable_stall_iter`, `DUAL_FLOOR=..`: `dual_floor_factor`, `SAFEGUARD=..`: `corrector_safeguard`, `REFINE_MU=..`:
 //! `refine_mu_max`, `SOC_MIN=..`: `soc_min_step`, `AT_FLOOR=true|false`: `newton_at_floor`;
 //! `WARM_SLACK_RATIO=..`: `warm_slack_ratio` (`inf`: keep every stored slack);
-//! `NUDGE=i:d`: state component `i` moved by `d`; `DUMP=1`: the solution;
+//! `NUDGE=i:d`: state component `i` moved by `d`; `DUMP=1`: the solution; `DIMS=1`: each
+//! stage's rows (ids); `ELASTIC_START=1`: `elastic_start`, `ELASTIC_W=..`: `elastic_penalty`;
+//! `ORACLE=1`: instead, one warm solve from the cold guess's primal point with the cold
+//! optimum's multipliers and slacks (how far the duals alone are from a cold start's answer);
 //! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
 
 use lipmpc::lip::{Lip, Stance, NX};
@@ -93,6 +96,10 @@ fn main() {
     knob("SOC_MIN", &mut settings.soc_min_step);
     knob("AT_FLOOR", &mut settings.newton_at_floor);
     knob("WARM_SLACK_RATIO", &mut settings.warm_slack_ratio);
+    if std::env::var("ELASTIC_START").is_ok() {
+        settings.elastic_start = true;
+    }
+    knob("ELASTIC_W", &mut settings.elastic_penalty);
     if std::env::var("NOPOLISH").is_ok() {
         settings.polish = false;
     }
@@ -140,6 +147,24 @@ fn main() {
         println!("{}shifted: {} iterations, {}", if paced { "paced " } else { "" }, i.iterations, i.status.as_str());
         return;
     }
+    if std::env::var("ORACLE").is_ok() {
+        for (k, u) in guess.iter().enumerate() {
+            s.set_u(k, u);
+        }
+        let i = s.solve(&p);
+        eprintln!("cold: {} iterations", i.iterations);
+        let mut xr = x;
+        for (k, u) in guess.iter().enumerate() {
+            s.set_x(k, &xr);
+            s.set_u(k, u);
+            xr = lip.step(&xr, u);
+        }
+        s.set_x(n, &xr);
+        s.settings_mut().verbose = true;
+        let i = s.solve_warm(&p);
+        eprintln!("oracle duals, cold primal: {} iterations {}", i.iterations, i.status.as_str());
+        return;
+    }
     let start = std::time::Instant::now();
     let mut iters = 0;
     if warm {
@@ -157,6 +182,11 @@ fn main() {
             iters += s.solve(&p).iterations;
         } else {
             iters += s.solve_warm(if r % 2 == 0 { &q } else { &p }).iterations;
+        }
+    }
+    if std::env::var("DIMS").is_ok() {
+        for k in 0..=n {
+            eprintln!("stage {k}: rows {} ids {:?}", s.lambda(k).len(), s.row_ids(k));
         }
     }
     if std::env::var("DUMP").is_ok() {
