@@ -228,6 +228,15 @@ fn walked(name: &str, steps: usize) -> (Scenario, [f64; 5], Stance) {
     (m, x, stance)
 }
 
+/// The LIP-MPC of horizon `n` at the state [`walked`] reaches on map `name` after `steps`.
+fn walked_problem(name: &str, steps: usize, n: usize) -> (MpcProblem, MpcParams, Scenario, [f64; 5], Stance) {
+    let (m, x, stance) = walked(name, steps);
+    let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+    let mut p = MpcProblem::new(&RobotParams::default(), &mpc).unwrap();
+    p.set(&x, stance, m.goal, &m.obstacles);
+    (p, mpc, m, x, stance)
+}
+
 /// The LIP-MPC of horizon `n` at [`bench_start`] (with the map's obstacles or none) and a solver
 /// with the planner's settings, loaded with the planner's cold guess.
 fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64; 5], Stance) {
@@ -254,12 +263,9 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
 /// optimal, meets every row, and its rollout stays on the solver's trajectory.
 #[test]
 fn a_converged_long_plan_survives_its_rollout() {
-    let (m, x, stance) = walked("env-04.json", 16);
+    let (p, mpc, m, x, stance) = walked_problem("env-04.json", 16, 20);
     let robot = RobotParams::default();
-    let mpc = MpcParams { horizon: 20, ..MpcParams::default() };
     // the solver alone from the planner's first cold guess: the optimum
-    let mut p = MpcProblem::new(&robot, &mpc).unwrap();
-    p.set(&x, stance, m.goal, &m.obstacles);
     let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
     let mut guess = Vec::new();
     cold_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
@@ -879,4 +885,35 @@ fn fused_or_plain_evaluations_give_the_same_solves() {
             }
         }
     }
+}
+
+/// At N = 50 the cold guesses that put the feet under the CoM diverge over the horizon (the
+/// speed grows by `cosh(beta T)` per step, to states of 5e13), and from there the hard phase soon
+/// looks infeasible and the elastic phase's line search fails, at a barrier parameter of 1e21
+/// (a tenth of the infeasibility). Until session 22 such a solve ended `infeasible`, which the
+/// planner takes for a least-violation point and ranks above stalled plans: at N = 50 the plan
+/// of `lipmpc solve` could break a row by 3e13 where another start's broke one by 0.01
+/// (cold_sweep, paper20/env-01 step 16). The elastic problem is feasible by construction, so a
+/// failed line search there is a numerical error.
+#[test]
+fn a_failed_elastic_phase_is_not_an_infeasibility_verdict() {
+    let (p, mpc, m, x, _) = walked_problem("env-01.json", 4, 50);
+    let mut guesses = Vec::new();
+    lipmpc::mpc::planner::cold_guesses(p.lip(), &x, m.goal, &mpc, &mut guesses);
+    let mut diverged = 0;
+    for (g, guess) in guesses.iter().enumerate() {
+        let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
+        for (k, u) in guess.iter().enumerate() {
+            s.set_u(k, u);
+        }
+        let info = s.solve(&p);
+        // a 50-step walk to a goal 10 m away never leaves a few tens of metres
+        let far = (0..=50).flat_map(|k| s.x(k).to_vec()).fold(0.0_f64, |a, v| a.max(v.abs()));
+        if far > 1e6 {
+            diverged += 1;
+            assert_ne!(info.status, Status::Infeasible, "guess {g}: {info:?}, states up to {far:.3e}");
+        }
+    }
+    // the premise: the feet-under-the-CoM starts diverge at this horizon
+    assert!(diverged >= 2, "{diverged} solves from divergent starts");
 }

@@ -723,9 +723,12 @@ impl Solver {
         let outcome = self.iterate(p, start, iters);
         self.settings.infeasible_stall_iter = stall;
         self.settings.mu_strategy = strategy;
+        // The elastic problem is feasible by construction (its stall test is off): what ends it
+        // as `LooksInfeasible` is a line search that found no acceptable point while its own
+        // equalities are still violated. That is a failure, not a least-violation point.
         let status = match outcome {
             Outcome::Done(s) => s,
-            Outcome::LooksInfeasible => Status::Infeasible,
+            Outcome::LooksInfeasible => Status::NumericalError,
         };
         // back to the user's row kinds for honest classification
         if !self.ws.load_rows(p, None, false) || !eval_values(p, &mut self.ws.stages) {
