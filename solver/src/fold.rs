@@ -6,7 +6,7 @@
 //! over the rows in the same order as the dot product of a column would, so the results are
 //! bitwise those of the column-wise products.
 
-use crate::shape::{Shape, Width};
+use crate::shape::Width;
 
 /// Entries of a column summed in one local array (registers) by the row kernels.
 const BLOCK: usize = 16;
@@ -27,28 +27,16 @@ pub(crate) fn copy_by_rows<W: Width>(w: W, gjac: &[f64], ng: usize, grow: &mut [
     }
 }
 
-/// `hbase = hess + G^T diag(sigma) G` over the first `ng` rows of `grow`. The rows' rank-one
-/// terms are summed by columns in `acc` (`nz x nz` scratch: the vectorised part), only on
-/// and below the diagonal; that lower triangle is then added to both triangles of `hess`, so
-/// they stay bitwise equal.
-#[inline(always)]
-pub(crate) fn fold_hessian<W: Width>(
-    w: W,
-    grow: &[f64],
-    sigma: &[f64],
-    ng: usize,
-    hess: &[f64],
-    acc: &mut [f64],
-    hbase: &mut [f64],
-) {
-    fold_block(w.nz(), 0, grow, sigma, ng, hess, acc, hbase);
-}
-
-/// [`fold_hessian`] in the trailing block of rows and columns `first..nz` (0: all of it). Its
-/// callers pass compile-time sizes, so the loops keep constant bounds.
+/// `hbase = hess + G^T diag(sigma) G` over the first `ng` rows of `grow`, in the trailing block
+/// of rows and columns `first..nz` (0: all of it; the first stage's state is given, so only its
+/// control block `nx..nz` is read, `riccati::factor_first_stage`). The rows' rank-one terms are
+/// summed by columns in `acc` (`nz x nz` scratch: the vectorised part), only on and below the
+/// diagonal; that lower triangle is then added to both triangles of `hess`, so they stay bitwise
+/// equal. Callers pass a stage [`Width`]'s or [`Shape`](crate::shape::Shape)'s sizes: inlined,
+/// the loops keep compile-time bounds.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn fold_block(nz: usize, first: usize, grow: &[f64], sigma: &[f64], ng: usize, hess: &[f64], acc: &mut [f64], hbase: &mut [f64]) {
+pub(crate) fn fold_hessian(nz: usize, first: usize, grow: &[f64], sigma: &[f64], ng: usize, hess: &[f64], acc: &mut [f64], hbase: &mut [f64]) {
     let (hess, hbase) = (&hess[..nz * nz], &mut hbase[..nz * nz]);
     if ng == 0 || nz == 0 {
         hbase.copy_from_slice(hess);
@@ -90,23 +78,6 @@ fn add_folded(hess: &[f64], acc: &[f64], hbase: &mut [f64], nz: usize, from: usi
             hbase[b + a * nz] = hess[b + a * nz] + v;
         }
     }
-}
-
-/// [`fold_hessian`] of the first stage's control block alone (rows and columns `nx..nz`): its
-/// state is given, and nothing reads the rest of its `hbase` (`riccati::factor_first_stage`).
-/// At the stage's [`Shape`], so that the loops keep compile-time bounds; the same sums, so the
-/// same bits in that block.
-#[inline(always)]
-pub(crate) fn fold_hessian_controls<S: Shape>(
-    shape: S,
-    grow: &[f64],
-    sigma: &[f64],
-    ng: usize,
-    hess: &[f64],
-    acc: &mut [f64],
-    hbase: &mut [f64],
-) {
-    fold_block(shape.nz(), shape.nx(), grow, sigma, ng, hess, acc, hbase);
 }
 
 /// `out = G^T y` over the first `ng` rows of `grow`.
@@ -152,7 +123,7 @@ pub(crate) fn rows_times<W: Width>(w: W, grow: &[f64], v: &[f64], ng: usize, out
 mod tests {
     use super::*;
     use crate::dense::{gemm_tn_sym_acc, gemv_n, gemv_t};
-    use crate::shape::{Cols, DynWidth};
+    use crate::shape::{Cols, DynWidth, Shape};
 
     /// An `ng x nz` block with entries of many magnitudes (so any change of summation order
     /// shows), row weights and a symmetric Hessian.
@@ -200,15 +171,15 @@ mod tests {
             gemm_tn_sym_acc(&gjac, &wg, ng, nz, &mut want);
             let grow = by_rows(&gjac, ng, nz);
             let (mut acc, mut got) = (vec![f64::NAN; nz * nz], vec![f64::NAN; nz * nz]);
-            fold_hessian(DynWidth(nz), &grow, &sigma, ng, &hess, &mut acc, &mut got);
+            fold_hessian(DynWidth(nz).nz(), 0, &grow, &sigma, ng, &hess, &mut acc, &mut got);
             assert_eq!(bits(&got), bits(&want), "{ng} x {nz}");
             if nz == 4 {
                 got.fill(f64::NAN);
-                fold_hessian(Cols::<4>, &grow, &sigma, ng, &hess, &mut acc, &mut got);
+                fold_hessian(Cols::<4>.nz(), 0, &grow, &sigma, ng, &hess, &mut acc, &mut got);
                 assert_eq!(bits(&got), bits(&want), "{ng} x {nz} at a compile-time width");
             }
             // without rows: the Hessian itself
-            fold_hessian(DynWidth(nz), &grow, &sigma, 0, &hess, &mut acc, &mut got);
+            fold_hessian(DynWidth(nz).nz(), 0, &grow, &sigma, 0, &hess, &mut acc, &mut got);
             assert_eq!(got, hess);
         }
     }
@@ -224,12 +195,12 @@ mod tests {
             let (gjac, sigma, hess) = block(ng, nz);
             let grow = by_rows(&gjac, ng, nz);
             let (mut acc, mut want) = (vec![0.0; nz * nz], vec![0.0; nz * nz]);
-            fold_hessian(DynWidth(nz), &grow, &sigma, ng, &hess, &mut acc, &mut want);
+            fold_hessian(DynWidth(nz).nz(), 0, &grow, &sigma, ng, &hess, &mut acc, &mut want);
             let mut got = vec![f64::NAN; nz * nz];
             if nz == 8 {
-                fold_hessian_controls(Fixed::<5, 3, 5>, &grow, &sigma, ng, &hess, &mut acc, &mut got);
+                fold_hessian(Fixed::<5, 3, 5>.nz(), Fixed::<5, 3, 5>.nx(), &grow, &sigma, ng, &hess, &mut acc, &mut got);
             } else {
-                fold_hessian_controls(Dyn { nx, nu, nx1: nx }, &grow, &sigma, ng, &hess, &mut acc, &mut got);
+                fold_hessian(Dyn { nx, nu, nx1: nx }.nz(), nx, &grow, &sigma, ng, &hess, &mut acc, &mut got);
             }
             for b in 0..nz {
                 for a in 0..nz {

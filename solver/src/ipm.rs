@@ -5,12 +5,12 @@
 use std::time::Instant;
 
 use crate::dense::*;
-use crate::fold::{copy_by_rows, fold_hessian, fold_hessian_controls, rows_times, rows_transposed_times};
+use crate::fold::{copy_by_rows, fold_hessian, rows_times, rows_transposed_times};
 use crate::info::{Info, Status, Work};
 use crate::problem::StageProblem;
 use crate::riccati;
 use crate::settings::{LineSearch, MuStrategy, Settings};
-use crate::shape::{with_shape, with_width, Shape};
+use crate::shape::{with_shape, with_width, Shape, Width};
 use crate::solver::Solver;
 use crate::workspace::Stage;
 
@@ -1067,8 +1067,9 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
         // `hred` is the fold's scratch: `regularise` writes it next; the first stage's control
         // block alone (its state is given)
         if k == 0 && n > 0 {
-            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| fold_hessian_controls(
-                shape,
+            with_shape!(st.dims.nx, st.dims.nu, st.nx_next, |shape| fold_hessian(
+                shape.nz(),
+                shape.nx(),
                 &st.grow,
                 &r.sigma,
                 ng,
@@ -1077,7 +1078,7 @@ fn build_reduced(stages: &mut [Stage], delta: f64) {
                 &mut st.hbase
             ));
         } else {
-            with_width!(nz, |w| fold_hessian(w, &st.grow, &r.sigma, ng, &st.hess, &mut st.hred, &mut st.hbase));
+            with_width!(nz, |w| fold_hessian(w.nz(), 0, &st.grow, &r.sigma, ng, &st.hess, &mut st.hred, &mut st.hbase));
         }
         for j in ng..r.m {
             let idx = r.bidx[j - ng];
