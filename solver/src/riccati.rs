@@ -58,19 +58,11 @@ fn factor_first_stage<S: Shape>(shape: S, st: &mut Stage, pnext: &[f64]) -> bool
     let (pfu, hred, ruu) = (&mut st.pf[nx1 * nx..nx1 * nz], &st.hred[..nz * nz], &mut st.ruu[..nu * nu]);
     // pf's control columns = P_1 B
     gemm_nn(pnext, fu, nx1, nx1, nu, pfu, false);
-    // Ruu = hred[u,u] + B^T P_1 B, as `gemm_tn_sym_acc_sparse` sums each entry
-    for (i, bi) in fu.chunks_exact(nx1.max(1)).take(nu).enumerate() {
-        for j in 0..=i {
-            let mut sum = 0.0;
-            for (l, &bl) in bi.iter().enumerate() {
-                if bl != 0.0 {
-                    sum += bl * pfu[l + j * nx1];
-                }
-            }
-            ruu[i + j * nu] = hred[(nx + i) + (nx + j) * nz] + sum;
-            ruu[j + i * nu] = hred[(nx + j) + (nx + i) * nz] + sum;
-        }
+    // Ruu = hred[u,u] + B^T P_1 B: the control block of `factor_stage`'s product
+    for (j, col) in ruu.chunks_exact_mut(nu.max(1)).enumerate() {
+        col.copy_from_slice(&hred[nx + (nx + j) * nz..][..nu]);
     }
+    gemm_tn_sym_acc_sparse(fu, pfu, nx1, nu, ruu);
     cholesky_in_place(ruu, nu)
 }
 
