@@ -57,6 +57,12 @@ pub struct MpcParams {
     pub gamma: f64,
     /// Obstacle inflation `d` (default 0.4 m).
     pub safety_margin: f64,
+    /// Beyond the spec: the planned states' forward-speed limit is `vx_max - speed_margin`
+    /// (the velocity rows on `x_1..x_N` and the maneuverability rows on `x_1..x_{N-1}`); the
+    /// stage-0 maneuverability row, on the given `x_0`, keeps `vx_max`. A walking robot
+    /// overshoots the LIP's speed, and a measured `x_0` beyond `vx_max` breaks that row whatever
+    /// the controls; planning below the limit keeps the robot under it. Default 0, as the spec.
+    pub speed_margin: f64,
     /// Include the heading term `r * e_k^2` (modified LIP-MPC, default true).
     pub heading_cost: bool,
     /// Include the two maneuverability rows per stage (modified LIP-MPC, default true).
@@ -89,6 +95,7 @@ impl Default for MpcParams {
             alpha: 3.6,
             gamma: 0.3,
             safety_margin: 0.4,
+            speed_margin: 0.0,
             heading_cost: true,
             maneuverability: true,
             soft_dcbf: 0.0,
@@ -102,6 +109,11 @@ impl MpcParams {
     /// The paper's "original LIP-MPC": no heading term, no maneuverability rows.
     pub fn original() -> Self {
         MpcParams { heading_cost: false, maneuverability: false, ..MpcParams::default() }
+    }
+
+    /// The forward-speed limit of the planned states `x_1..x_N`: `vx_max - speed_margin`.
+    pub fn vx_max_planned(&self) -> f64 {
+        self.vx[1] - self.speed_margin
     }
 
     /// Heading weight actually used (`0` when the heading term is off).
@@ -211,6 +223,16 @@ impl MpcParams {
             return Err(FieldError::new("mpc.gamma", format!("must lie in (0, 1], got {}", self.gamma)));
         }
         non_negative("mpc.safety_margin", self.safety_margin)?;
+        non_negative("mpc.speed_margin", self.speed_margin)?;
+        if self.vx_max_planned() < self.vx[0] {
+            return Err(FieldError::new(
+                "mpc.speed_margin",
+                format!(
+                    "{} leaves no forward speed within vx = [{}, {}] (the planned states' limit vx_max - speed_margin falls below vx_min)",
+                    self.speed_margin, self.vx[0], self.vx[1]
+                ),
+            ));
+        }
         non_negative("mpc.soft_dcbf", self.soft_dcbf)?;
         if self.in_step_samples > MAX_IN_STEP_SAMPLES {
             return Err(FieldError::new(
@@ -233,6 +255,7 @@ impl MpcParams {
         Field::leaf("alpha"),
         Field::leaf("gamma"),
         Field::leaf("safety_margin"),
+        Field::leaf("speed_margin"),
         Field::leaf("heading_cost"),
         Field::leaf("maneuverability"),
         Field::leaf("soft_dcbf"),
@@ -256,6 +279,7 @@ impl MpcParams {
             ("alpha", &mut p.alpha),
             ("gamma", &mut p.gamma),
             ("safety_margin", &mut p.safety_margin),
+            ("speed_margin", &mut p.speed_margin),
             ("soft_dcbf", &mut p.soft_dcbf),
         ] {
             if let Some(x) = obj.get(key) {
@@ -300,7 +324,8 @@ mod tests {
         assert_eq!(m.turn_rate_max, PI / 16.0);
         assert_eq!((m.alpha, m.gamma, m.safety_margin, m.leg_reach), (3.6, 0.3, 0.4, 0.3));
         // the options beyond the spec are off by default
-        assert_eq!((m.soft_dcbf, m.in_step_samples), (0.0, 0));
+        assert_eq!((m.soft_dcbf, m.in_step_samples, m.speed_margin), (0.0, 0, 0.0));
+        assert_eq!(m.vx_max_planned(), m.vx[1]);
         let r = RobotParams::default();
         assert_eq!((r.com_height, r.step_duration, r.gravity), (1.0, 0.4, 9.81));
         assert!(m.validate().is_ok() && r.validate().is_ok());
@@ -335,6 +360,16 @@ mod tests {
         assert_eq!(e.field, "mpc.safety_margin");
         let e = MpcParams::from_json(&json!({"vy": [0.1, "a"]}), "mpc").unwrap_err();
         assert_eq!(e.field, "mpc.vy[1]");
+        let e = MpcParams::from_json(&json!({"speed_margin": -0.01}), "mpc").unwrap_err();
+        assert_eq!(e.field, "mpc.speed_margin");
+        // a margin that empties the forward-speed band [vx_min, vx_max - margin]
+        let e = MpcParams::from_json(&json!({"speed_margin": 0.5}), "mpc").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "mpc.speed_margin: 0.5 leaves no forward speed within vx = [0.4, 0.8] (the planned states' limit vx_max - speed_margin falls below vx_min)"
+        );
+        let m = MpcParams::from_json(&json!({"speed_margin": 0.05}), "mpc").unwrap();
+        assert_eq!((m.speed_margin, m.vx_max_planned()), (0.05, 0.8 - 0.05));
         let e = MpcParams::from_json(&json!({"soft_dcbf": -1.0}), "mpc").unwrap_err();
         assert_eq!(e.field, "mpc.soft_dcbf");
         let e = MpcParams::from_json(&json!({"in_step_samples": 51}), "mpc").unwrap_err();

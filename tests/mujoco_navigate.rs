@@ -97,6 +97,44 @@ fn lip_mpc_safe_reaches_the_goal_on_a_cluttered_map_without_contact_or_fall() {
     check_footsteps(&r);
 }
 
+/// `lip-mpc-safe`'s margins (`SafeOptions::speed_margin`, `extra_margin`) on the robot: without
+/// them, paper20/env-01 has cycles whose measured `x_0` already walks faster than `vx_max`, so
+/// no plan meets the stage-0 maneuverability row; with the defaults the planned speeds stay
+/// under the limit by enough that no cycle of the run is without a plan meeting every row, and
+/// the CoM stays out of the inflated regions.
+#[test]
+fn lip_mpc_safe_margins_keep_the_robot_under_the_speed_limit() {
+    use lipmpc::nav::safe::SafeOptions;
+    let job = Job { suite: "paper20".into(), scenario: map("env-01"), planner: "lip-mpc-safe".into() };
+    let runs: Vec<RunResult> = std::thread::scope(|s| {
+        let h: Vec<_> = [SafeOptions::default(), SafeOptions { speed_margin: 0.0, extra_margin: 0.0, ..SafeOptions::default() }]
+            .into_iter()
+            .map(|safe| {
+                let job = &job;
+                s.spawn(move || {
+                    let mut cfg = SuiteConfig::new(RobotParams::default(), MpcParams::default());
+                    cfg.sim = Sim::Mujoco;
+                    cfg.safe = safe;
+                    suite::run_job(job, &cfg)
+                })
+            })
+            .collect();
+        h.into_iter().map(|h| h.join().expect("run thread")).collect()
+    });
+    let vx_max = MpcParams::default().vx[1];
+    let lon = |x: &[f64; 5]| x[4].cos() * x[1] + x[4].sin() * x[3];
+    let overshoots = |r: &RunResult| r.trace.cycles.iter().filter(|c| !c.feasible && lon(&c.state) > vx_max).count();
+    for r in &runs {
+        completed(r);
+        assert_eq!(r.metrics.outcome, Outcome::Finished, "{:?}", r.metrics.reason);
+        assert!(!r.metrics.collide && !r.metrics.fell && !r.metrics.enter, "{:?}", r.metrics);
+    }
+    let (with, without) = (&runs[0].metrics, &runs[1].metrics);
+    println!("env-01 lip-mpc-safe violating cycles: {} with the margins, {} without", with.violating_cycles, without.violating_cycles);
+    assert_eq!(with.violating_cycles, 0, "{with:?}");
+    assert!(overshoots(&runs[1]) > 0, "without the margins: {} violating cycles, none from x_0's speed", without.violating_cycles);
+}
+
 #[test]
 fn dd_mpc_and_original_lip_mpc_run_on_the_same_maps() {
     let jobs: Vec<(&str, &str)> = MAPS.iter().flat_map(|n| [(*n, "dd-mpc"), (*n, "lip-mpc-original")]).collect();

@@ -119,6 +119,56 @@ fn the_iteration_log_changes_no_plan() {
     }
 }
 
+/// `MpcParams::speed_margin` (lip-mpc-safe's, beyond the spec) holds the planned states below
+/// `vx_max - speed_margin` and leaves the stage-0 row, on the given `x_0`, at `vx_max`: walked
+/// on env-03 every plan is optimal with every planned forward speed under the lower limit
+/// (without the margin some exceed it), the independent evaluation judges the planned states
+/// by the lower limit, and an `x_0` between the two limits is no violation.
+#[test]
+fn a_speed_margin_holds_the_planned_states_below_the_limit_but_not_x0() {
+    let robot = RobotParams::default();
+    let scen = map("env-03.json");
+    let lon = |x: &[f64; 5]| x[4].cos() * x[1] + x[4].sin() * x[3];
+    let margin = 0.05;
+    let plain = MpcParams::default();
+    let tight = MpcParams { speed_margin: margin, ..plain };
+    let limit = tight.vx[1] - margin;
+    let mut fastest = [0.0_f64; 2];
+    for (i, mpc) in [plain, tight].into_iter().enumerate() {
+        let mut planner = Planner::new(robot, mpc).unwrap();
+        closed_loop(&mut planner, &scen, 30, |step, cycle, req, plan| {
+            assert_eq!(plan.status, Status::Optimal, "step {step} cycle {cycle}: {}", problem_json(&mpc, req));
+            let planned = plan.states[1..].iter().map(|x| lon(x)).fold(f64::NEG_INFINITY, f64::max);
+            fastest[i] = fastest[i].max(planned);
+            let ev = evaluate(&robot, &tight, &req.state, req.stance, req.goal, &req.obstacles, &plan.controls);
+            if i == 1 {
+                assert!(planned <= limit + 1e-6, "step {step} cycle {cycle}: {planned} > {limit}");
+                assert!(ev.max_violation <= FEASIBILITY_TOL, "step {step} cycle {cycle}: {}", ev.max_violation);
+            } else if planned > limit + 1e-3 {
+                // judged by the tight rows, the plain plan breaks exactly the lowered speed limit
+                assert!(ev.max_violation >= planned - limit - 1e-9, "{} < {}", ev.max_violation, planned - limit);
+            }
+        });
+    }
+    assert!(fastest[0] > limit + 0.01 && fastest[1] <= limit + 1e-6, "{fastest:?}");
+
+    // x_0 faster than the planned limit but within vx_max: no row is broken by x_0
+    let (th, speed) = (0.6_f64, 0.78);
+    let x0 = [scen.start.position[0], speed * th.cos(), scen.start.position[1], speed * th.sin(), th];
+    let req = PlanRequest { state: x0, stance: Stance::Left, goal: scen.goal, obstacles: scen.obstacles.clone() };
+    let mut problem = MpcProblem::new(&robot, &tight).unwrap();
+    problem.set(&req.state, req.stance, req.goal, &req.obstacles);
+    assert_eq!(problem.x0_violation(), 0.0);
+    assert!(problem.omega_bound(0) > 0.0);
+    let plan = Planner::new(robot, tight).unwrap().plan(&req).unwrap();
+    assert_eq!(plan.status, Status::Optimal, "{}", problem_json(&tight, &req));
+    assert!(plan.states[1..].iter().all(|x| lon(x) <= limit + 1e-6));
+    // and one beyond vx_max is x_0's own violation, with the margin or without
+    let x0 = [x0[0], 0.85 * th.cos(), x0[2], 0.85 * th.sin(), th];
+    problem.set(&x0, req.stance, req.goal, &req.obstacles);
+    assert!((problem.x0_violation() - 0.05).abs() < 1e-12, "{}", problem.x0_violation());
+}
+
 #[test]
 fn obstacle_count_may_change_between_cycles() {
     let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();

@@ -102,8 +102,8 @@ pub struct NavigateArgs {
 }
 
 /// Options of `lip-mpc-safe` (ignored by the other planners). Unset ones keep the defaults of
-/// `lipmpc::nav::safe::SafeOptions`; `--safe-horizon 3 --guide off --soft-dcbf 0 --in-step 0`
-/// is the paper's `lip-mpc`.
+/// `lipmpc::nav::safe::SafeOptions`; `--safe-horizon 3 --guide off --soft-dcbf 0 --in-step 0
+/// --safe-speed-margin 0 --safe-extra-margin 0` is the paper's `lip-mpc`.
 #[derive(clap::Args, Debug, Default)]
 pub struct SafeArgs {
     /// lip-mpc-safe: MPC horizon in steps [default: 3].
@@ -137,6 +137,13 @@ pub struct SafeArgs {
     /// `off` [default: on].
     #[arg(long)]
     pub pace_shift: Option<String>,
+    /// lip-mpc-safe: forward-speed margin of the planned states below vx_max, m/s [default: 0.05].
+    #[arg(long)]
+    pub safe_speed_margin: Option<f64>,
+    /// lip-mpc-safe: added to the safety margin of the planner's obstacle rows (not the guide's
+    /// or the judge's), m [default: 0.02].
+    #[arg(long)]
+    pub safe_extra_margin: Option<f64>,
 }
 
 impl SafeArgs {
@@ -176,6 +183,8 @@ impl SafeArgs {
         metres("guide-lookahead", self.guide_lookahead, &mut o.guide_params.lookahead, true)?;
         metres("guide-resolution", self.guide_resolution, &mut o.guide_params.resolution, true)?;
         metres("soft-dcbf", self.soft_dcbf, &mut o.soft_dcbf, false)?;
+        metres("safe-speed-margin", self.safe_speed_margin, &mut o.speed_margin, false)?;
+        metres("safe-extra-margin", self.safe_extra_margin, &mut o.extra_margin, false)?;
         if let Some(n) = self.in_step {
             if n > lipmpc::params::MAX_IN_STEP_SAMPLES {
                 return Err(format!("--in-step: at most {}, got {n}", lipmpc::params::MAX_IN_STEP_SAMPLES));
@@ -202,6 +211,8 @@ impl SafeArgs {
         add("soft-dcbf", self.soft_dcbf.map(|v| v.to_string()));
         add("in-step", self.in_step.map(|v| v.to_string()));
         add("pace-shift", self.pace_shift.clone());
+        add("safe-speed-margin", self.safe_speed_margin.map(|v| v.to_string()));
+        add("safe-extra-margin", self.safe_extra_margin.map(|v| v.to_string()));
         parts.join(" ")
     }
 }

@@ -86,7 +86,7 @@ pub fn evaluate_into(
     };
     for k in 1..=n {
         let x = &xs[k];
-        let (lo, hi) = (mpc.vx[0] - lon(x), lon(x) - mpc.vx[1]);
+        let (lo, hi) = (mpc.vx[0] - lon(x), lon(x) - mpc.vx_max_planned());
         viol(lo);
         viol(hi);
         let l = lat(x);
@@ -102,7 +102,9 @@ pub fn evaluate_into(
         viol((x[0] - u[0]).powi(2) + (x[2] - u[1]).powi(2) - mpc.leg_reach.powi(2));
         viol(u[2].abs() - mpc.turn_rate_max);
         if mpc.maneuverability {
-            viol(mpc.alpha / PI * u[2].abs() + lon(x) - mpc.vx[1]);
+            // on the given x_0 the spec's limit; on planned states less `speed_margin`
+            let vx_max = if k == 0 { mpc.vx[1] } else { mpc.vx_max_planned() };
+            viol(mpc.alpha / PI * u[2].abs() + lon(x) - vx_max);
         }
         for b in obstacles.iter().map(|o| o.barrier(mpc.safety_margin)) {
             viol(-(b.value([next[0], next[2]]) + (mpc.gamma - 1.0) * b.value([x[0], x[2]])));

@@ -10,6 +10,9 @@
 //! | `k = 0` | reach, DCBF and in-step rows; the maneuverability rows depend on `omega_0` only and become its bound |
 //! | bounds | turning rate `|omega_k| <= Omega_max` on `u_k`; on `u_0` also the maneuverability rows ([`MpcProblem::omega_bound`]) |
 //!
+//! With [`MpcParams::speed_margin`] (beyond the spec) the rows on planned states (stages
+//! `1..N`) use `vx_max - speed_margin`; the stage-0 bound, on the given `x_0`, keeps `vx_max`.
+//!
 //! The report (objective, `max_violation`) never relies on this placement: it is recomputed
 //! on every row of the spec by [`crate::mpc::evaluate()`].
 //!
@@ -550,13 +553,15 @@ impl MpcProblem {
     fn velocity_row(&self, k: usize, row: Row) -> Option<VelocityRow> {
         let m = &self.mpc;
         let r = |w_lon, w_lat, w_om, c| Some(VelocityRow { w_lon, w_lat, w_om, c });
+        // (these rows are on planned states `x_1..x_N`: the limit less `speed_margin`)
+        let vx_max = m.vx_max_planned();
         match row {
             Row::LonLow => r(-1.0, 0.0, 0.0, m.vx[0]),
-            Row::LonHigh => r(1.0, 0.0, 0.0, -m.vx[1]),
+            Row::LonHigh => r(1.0, 0.0, 0.0, -vx_max),
             Row::LatLow => r(0.0, -self.lateral_sign(k), 0.0, m.vy[0]),
             Row::LatHigh => r(0.0, self.lateral_sign(k), 0.0, -m.vy[1]),
-            Row::ManeuverPlus => r(1.0, 0.0, m.alpha / PI, -m.vx[1]),
-            Row::ManeuverMinus => r(1.0, 0.0, -m.alpha / PI, -m.vx[1]),
+            Row::ManeuverPlus => r(1.0, 0.0, m.alpha / PI, -vx_max),
+            Row::ManeuverMinus => r(1.0, 0.0, -m.alpha / PI, -vx_max),
             Row::Reach | Row::Dcbf(_) | Row::InStep { .. } => None,
         }
     }

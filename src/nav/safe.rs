@@ -15,9 +15,16 @@
 //! - in-step CoM rows ([`MpcParams::in_step_samples`]): the barrier is also imposed at instants
 //!   inside each step, where the CoM swings between the constrained step ends;
 //! - a feasible shifted warm start ([`SafeOptions::pace_shift`]): fewer iterations per cycle
-//!   (since session 17 the paper's planners' realtime options walk on too).
+//!   (since session 17 the paper's planners' realtime options walk on too);
+//! - margins for a robot that tracks the LIP only approximately ([`SafeOptions::speed_margin`],
+//!   [`SafeOptions::extra_margin`]): the planned states stay a little below the speed limit and
+//!   a little further from the obstacles than the rows ask, so that the walking robot's
+//!   overshoot of the planned speed does not leave the next cycle's `x_0` beyond the limit (a
+//!   row no control can then meet) and its tracking error does not take its CoM inside the
+//!   inflated region.
 //!
-//! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0` (and `pace_shift: true`,
+//! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0, speed_margin: 0,
+//! extra_margin: 0` (and `pace_shift: true`,
 //! as [`PlannerOptions::realtime`] has it) it is the paper's (modified) `lip-mpc` exactly, so
 //! each idea can be measured alone against it.
 
@@ -52,6 +59,12 @@ pub struct SafeOptions {
     /// both suites, LIP and MuJoCo, with about a third fewer iterations per cycle (p99 30 -> 14
     /// per cycle on the LIP, 0.52 -> 0.23 ms on paper20; on MuJoCo p99 3.6 -> 1.9 ms).
     pub pace_shift: bool,
+    /// Forward-speed margin of the planned states, m/s ([`MpcParams::speed_margin`]). Default
+    /// [`SafeOptions::SPEED_MARGIN`].
+    pub speed_margin: f64,
+    /// Added to the safety margin `d` of the planner's DCBF and in-step rows, m (the guide and
+    /// the run's judge keep `d`). Default [`SafeOptions::EXTRA_MARGIN`].
+    pub extra_margin: f64,
 }
 
 impl SafeOptions {
@@ -61,16 +74,38 @@ impl SafeOptions {
     pub const SOFT_DCBF: f64 = 1e4;
     /// Default number of in-step samples.
     pub const IN_STEP_SAMPLES: usize = 2;
+    /// Default [`SafeOptions::speed_margin`], m/s: on the MuJoCo robot the planner's `x_0`
+    /// exceeded `vx_max` in most runs' violating cycles without it (README).
+    pub const SPEED_MARGIN: f64 = 0.05;
+    /// Default [`SafeOptions::extra_margin`], m: a few times the MuJoCo robot's CoM entries into
+    /// the inflated region with the speed margin alone (2-7 mm, README).
+    pub const EXTRA_MARGIN: f64 = 0.02;
 
     /// The paper's modified LIP-MPC (`lip-mpc`): every idea off but the walking-on warm start,
     /// which `lip-mpc`'s realtime options share.
     pub fn paper() -> SafeOptions {
-        SafeOptions { horizon: 3, guide: false, soft_dcbf: 0.0, in_step_samples: 0, pace_shift: true, ..SafeOptions::default() }
+        SafeOptions {
+            horizon: 3,
+            guide: false,
+            soft_dcbf: 0.0,
+            in_step_samples: 0,
+            pace_shift: true,
+            speed_margin: 0.0,
+            extra_margin: 0.0,
+            ..SafeOptions::default()
+        }
     }
 
     /// The MPC parameters these options give, from the base ones.
     pub fn mpc(&self, base: &MpcParams) -> MpcParams {
-        MpcParams { horizon: self.horizon, soft_dcbf: self.soft_dcbf, in_step_samples: self.in_step_samples, ..*base }
+        MpcParams {
+            horizon: self.horizon,
+            soft_dcbf: self.soft_dcbf,
+            in_step_samples: self.in_step_samples,
+            speed_margin: base.speed_margin + self.speed_margin,
+            safety_margin: base.safety_margin + self.extra_margin,
+            ..*base
+        }
     }
 }
 
@@ -83,6 +118,8 @@ impl Default for SafeOptions {
             soft_dcbf: 0.0,
             in_step_samples: SafeOptions::IN_STEP_SAMPLES,
             pace_shift: true,
+            speed_margin: SafeOptions::SPEED_MARGIN,
+            extra_margin: SafeOptions::EXTRA_MARGIN,
         }
     }
 }
@@ -164,6 +201,12 @@ mod tests {
         let m = d.mpc(&base);
         assert_eq!((m.horizon, m.soft_dcbf, m.in_step_samples), (d.horizon, 0.0, SafeOptions::IN_STEP_SAMPLES));
         assert!(d.guide && m.in_step_samples > 0);
+        assert_eq!((m.speed_margin, m.safety_margin), (SafeOptions::SPEED_MARGIN, base.safety_margin + SafeOptions::EXTRA_MARGIN));
+        // the guide and the judge keep the base margin
+        let p = SafePlanner::new(&RobotParams::default(), &base, d).unwrap();
+        assert_eq!(p.margin, base.safety_margin);
+        let e = SafePlanner::new(&RobotParams::default(), &base, SafeOptions { speed_margin: 0.5, ..d }).err().unwrap();
+        assert!(e.contains("mpc.speed_margin"), "{e}");
         assert!(SafePlanner::new(&RobotParams::default(), &base, SafeOptions { horizon: 0, ..d }).is_err());
         let e = SafePlanner::new(&RobotParams::default(), &base, SafeOptions { soft_dcbf: f64::NAN, ..d }).err().unwrap();
         assert!(e.contains("mpc.soft_dcbf"), "{e}");
