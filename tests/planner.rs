@@ -2,7 +2,7 @@
 //! refusal of bad requests, and robustness near the goal.
 
 use lipmpc::lip::{Lip, Stance};
-use lipmpc::mpc::planner::{cold_guess, PlannerOptions, FEASIBILITY_TOL, ITER_AFTER_STOP, RESCUE_BUDGET, RESCUE_ITER};
+use lipmpc::mpc::planner::{cold_guess, velocity_guess, walking_guess, PlannerOptions, FEASIBILITY_TOL, ITER_AFTER_STOP, RESCUE_BUDGET, RESCUE_ITER};
 use lipmpc::mpc::{evaluate, MpcProblem, Plan, PlanRequest, Planner};
 use lipmpc::obstacle::Obstacle;
 use lipmpc::params::{MpcParams, RobotParams};
@@ -288,7 +288,9 @@ fn walked_problem(name: &str, steps: usize, n: usize) -> (MpcProblem, MpcParams,
 }
 
 /// The LIP-MPC of horizon `n` at [`bench_start`] (with the map's obstacles or none) and a solver
-/// with the planner's settings, loaded with the planner's cold guess.
+/// with the planner's settings, loaded with the velocity-kept guess ([`velocity_guess`], the
+/// planner's first cold guess and the bench's cold start until session 23): the tests on it pin
+/// the solver's behaviour from that start, which breaks the speed rows (the harder start).
 fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64; 5], Stance) {
     let robot = RobotParams::default();
     let (m, x, stance) = bench_start();
@@ -297,11 +299,66 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
     p.set(&x, stance, m.goal, if obstacles { &m.obstacles } else { &[] });
     let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
     let mut guess = Vec::new();
-    cold_guess(&Lip::new(&robot), &x, m.goal, &mpc, &mut guess);
+    velocity_guess(&Lip::new(&robot), &x, m.goal, &mpc, &mut guess);
     for (k, u) in guess.iter().enumerate() {
         s.set_u(k, u);
     }
     (p, s, m, x, stance)
+}
+
+/// The planner's first cold guess up to N = 5 ([`walking_guess`], session 23) is a walk that
+/// meets the speed rows: along closed-loop states of five paper20 maps, every planned state's forward speed lies
+/// in `[vx_min, vx_max]` and its lateral speed in the band the stance foot asks for, at N = 3 and
+/// 10 (the velocity-kept guess breaks them). From it the bench's N = 3 cold solve reaches the
+/// same optimum as from the velocity-kept guess in fewer iterations (5 against 8).
+#[test]
+fn the_walking_guess_meets_the_speed_rows_and_shortens_the_cold_solve() {
+    let robot = RobotParams::default();
+    let lip = Lip::new(&robot);
+    let mpc0 = MpcParams::default();
+    let speed_rows_hold = |x0: &[f64; 5], stance: Stance, guess: &[[f64; 3]]| {
+        let mut x = *x0;
+        guess.iter().enumerate().all(|(k, u)| {
+            x = lip.step(&x, u);
+            let (sn, cs) = x[4].sin_cos();
+            let (lon, lat) = (cs * x[1] + sn * x[3], -sn * x[1] + cs * x[3]);
+            let side = if stance.at_step(k) == Stance::Right { 1.0 } else { -1.0 };
+            let tol = 1e-12;
+            lon >= mpc0.vx[0] - tol && lon <= mpc0.vx[1] + tol && side * lat >= mpc0.vy[0] - tol && side * lat <= mpc0.vy[1] + tol
+        })
+    };
+    let (mut walking, mut kept) = (0, 0);
+    let mut states = 0;
+    for name in ["env-01.json", "env-02.json", "env-03.json", "env-04.json", "env-05.json"] {
+        for steps in [3, 6, 9] {
+            let (m, x, stance) = walked(name, steps);
+            for n in [3, 10] {
+                let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+                let mut g = Vec::new();
+                walking_guess(&lip, &x, m.goal, &mpc, &mut g);
+                assert_eq!(g.len(), n);
+                walking += speed_rows_hold(&x, stance, &g) as usize;
+                velocity_guess(&lip, &x, m.goal, &mpc, &mut g);
+                kept += speed_rows_hold(&x, stance, &g) as usize;
+                states += 1;
+            }
+        }
+    }
+    assert_eq!(walking, states, "the walking guess broke a speed row on {} of {states} starts", states - walking);
+    assert!(kept < states / 2, "the velocity-kept guess met the speed rows on {kept} of {states} starts");
+
+    let (mut p, mut s, m, x, stance) = bench_cold(3, true);
+    let from_kept = s.solve(&p);
+    let mut g = Vec::new();
+    cold_guess(p.lip(), &x, m.goal, p.params(), &mut g);
+    for (k, u) in g.iter().enumerate() {
+        s.set_u(k, u);
+    }
+    p.set(&x, stance, m.goal, &m.obstacles);
+    let from_walking = s.solve(&p);
+    assert_eq!((from_kept.status, from_walking.status), (Status::Optimal, Status::Optimal));
+    assert!((from_kept.objective - from_walking.objective).abs() <= 1e-9 * from_kept.objective, "{from_kept:?} {from_walking:?}");
+    assert_eq!((from_kept.iterations, from_walking.iterations), (8, 5));
 }
 
 /// At long horizons the pendulum amplifies an open-loop rollout's round-off by about 3.5 per
@@ -315,10 +372,10 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
 fn a_converged_long_plan_survives_its_rollout() {
     let (p, mpc, m, x, stance) = walked_problem("env-04.json", 16, 20);
     let robot = RobotParams::default();
-    // the solver alone from the planner's first cold guess: the optimum
+    // the solver alone from the velocity-kept guess: the optimum
     let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
     let mut guess = Vec::new();
-    cold_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
+    velocity_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
     for (k, u) in guess.iter().enumerate() {
         s.set_u(k, u);
     }
@@ -371,7 +428,7 @@ fn a_long_straight_walk_converges() {
             let (mut p, mut s, ..) = bench_cold(n, false);
             p.set(&xc, stance, m.goal, &[]);
             let mut guess = Vec::new();
-            cold_guess(p.lip(), &xc, m.goal, p.params(), &mut guess);
+            velocity_guess(p.lip(), &xc, m.goal, p.params(), &mut guess);
             for (k, u) in guess.iter().enumerate() {
                 s.set_u(k, u);
             }
@@ -402,7 +459,7 @@ fn near_goal_degenerate() -> (MpcProblem, [f64; 5], Stance, [f64; 2]) {
 fn a_solve_without_progress_stops_as_stalled_at_a_feasible_point() {
     let (p, state, _, goal) = near_goal_degenerate();
     let mut guess = Vec::new();
-    cold_guess(p.lip(), &state, goal, &MpcParams::default(), &mut guess);
+    velocity_guess(p.lip(), &state, goal, &MpcParams::default(), &mut guess);
     let run = |stall_iter: usize| {
         let settings = Settings { stall_iter, max_iter: 200, ..Planner::default_settings() };
         let mut s = Solver::new(&p, settings).unwrap();
@@ -455,7 +512,7 @@ fn blocked() -> (MpcProblem, PlanRequest) {
 fn an_elastic_start_reaches_the_least_violation_point_of_the_fallback() {
     let (p, req) = blocked();
     let mut guess = Vec::new();
-    cold_guess(p.lip(), &req.state, req.goal, &MpcParams::default(), &mut guess);
+    velocity_guess(p.lip(), &req.state, req.goal, &MpcParams::default(), &mut guess);
     let mut s = Solver::new(&p, Planner::default_settings()).unwrap();
     for (k, u) in guess.iter().enumerate() {
         s.set_u(k, u);
@@ -699,7 +756,7 @@ fn the_round_off_stop_ends_a_barrier_problem_above_the_floor() {
     let mut p = MpcProblem::new(&robot, &mpc).unwrap();
     p.set(&x, stance, m.goal, &m.obstacles);
     let mut guess = Vec::new();
-    cold_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
+    velocity_guess(p.lip(), &x, m.goal, &mpc, &mut guess);
     let stalling = Settings { dual_floor_factor: 0.0, ..Planner::default_settings() };
     let patient = Settings { acceptable_stall_iter: 0, ..stalling.clone() };
     let [a, b] = [patient, stalling].map(|settings| {

@@ -464,7 +464,7 @@ impl Planner {
                 // the guesses tried in this round (a rescue takes them in its own order)
                 let mut tried = 0u64;
                 for _ in 0..self.guesses.len() {
-                    let g = next_guess(tried, self.guesses.len(), in_rescue(&best));
+                    let g = next_guess(tried, self.guesses.len(), in_rescue(&best), rescue_order(&self.mpc));
                     tried |= 1 << g;
                     let done = (best.as_ref().is_some_and(|a| a.status == Status::Optimal) && !self.options.multistart) || settles(&best);
                     let spent = best.is_some() && (left(started) <= 0.0 || iterations >= iter_budget);
@@ -748,17 +748,28 @@ pub const RESCUE_ITER: usize = 25;
 /// development host, where 200 iterations took 1.3-2.4 ms.
 pub const RESCUE_BUDGET: usize = 120;
 
-/// The order in which a rescue tries the [`cold_guesses`]: the first (velocity kept, turning
-/// towards the goal), then the stopping one (`kappa = c`, the fifth: a robot in a tight spot
-/// stops), then the others in their order.
+/// The order in which a rescue tries the [`cold_guesses`] at horizons beyond
+/// [`WALKING_FIRST_MAX_HORIZON`]: the velocity-kept one turning towards the goal (the first),
+/// then the stopping one (`kappa = c`, the fifth: a robot in a tight spot stops), then the others
+/// in their order. Up to it the walking guess comes first and these two are the second and the
+/// sixth ([`rescue_order`]): session 18's order, measured before the walking guess (session 23).
 pub const RESCUE_ORDER: [usize; 2] = [0, 4];
 
+/// [`RESCUE_ORDER`] for the horizon of `mpc`: the same guesses wherever the walking one stands.
+pub fn rescue_order(mpc: &MpcParams) -> [usize; 2] {
+    if walking_first(mpc) {
+        RESCUE_ORDER.map(|g| g + 1)
+    } else {
+        RESCUE_ORDER
+    }
+}
+
 /// The next of `n` cold guesses not yet `tried` (a bit per guess): the first one in a rescue's
-/// [`RESCUE_ORDER`], else in their order.
-fn next_guess(tried: u64, n: usize, rescue: bool) -> usize {
+/// `order` ([`rescue_order`]), else in their order.
+fn next_guess(tried: u64, n: usize, rescue: bool, order: [usize; 2]) -> usize {
     debug_assert!(n <= 64, "a bit per guess");
     let untried = |g: &usize| *g < n && tried & (1 << g) == 0;
-    let first = if rescue { RESCUE_ORDER.iter().copied().find(untried) } else { None };
+    let first = if rescue { order.iter().copied().find(untried) } else { None };
     first.or_else(|| (0..n).find(untried)).unwrap_or(0)
 }
 
@@ -889,7 +900,8 @@ enum Turn {
     Full(f64),
 }
 
-/// Cold-start guesses, each rolled out from `x0`. Feet are placed at
+/// Cold-start guesses, each rolled out from `x0`: first the walking one ([`cold_guess`]), then
+/// guesses whose feet are placed at
 /// `f = p + kappa v / (beta s)`: `kappa = c - 1` keeps the CoM velocity (`v_{k+1} = v_k`),
 /// `kappa = c` stops it, `kappa = 0` puts the foot under the CoM; the heading turns towards
 /// the goal, stays, or turns at the largest rate either way. Several starts make it less
@@ -906,21 +918,81 @@ pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, 
         (lip.c - 1.0, Turn::Full(1.0)),
         (lip.c - 1.0, Turn::Full(-1.0)),
     ];
-    out.resize(kinds.len() + 3, Vec::new());
-    for (g, &(kappa, turn)) in out.iter_mut().zip(kinds.iter()) {
+    let n = kinds.len() + 4;
+    out.resize(n, Vec::new());
+    // the walking guess first up to WALKING_FIRST_MAX_HORIZON, last beyond
+    let (walking, rest) = if walking_first(mpc) { (0, 1) } else { (n - 1, 0) };
+    walking_guess(lip, x0, goal, mpc, &mut out[walking]);
+    let rest = &mut out[rest..rest + n - 1];
+    for (g, &(kappa, turn)) in rest.iter_mut().zip(kinds.iter()) {
         guess(lip, x0, goal, mpc, kappa, turn, g);
     }
     // full-rate turns with the feet under the CoM, and every control zero (a generic NLP
     // solver's default start, far from the robot: it sometimes reaches another basin)
-    guess(lip, x0, goal, mpc, 0.0, Turn::Full(1.0), &mut out[kinds.len()]);
-    guess(lip, x0, goal, mpc, 0.0, Turn::Full(-1.0), &mut out[kinds.len() + 1]);
-    let zero = &mut out[kinds.len() + 2];
+    guess(lip, x0, goal, mpc, 0.0, Turn::Full(1.0), &mut rest[kinds.len()]);
+    guess(lip, x0, goal, mpc, 0.0, Turn::Full(-1.0), &mut rest[kinds.len() + 1]);
+    let zero = &mut rest[kinds.len() + 2];
     zero.clear();
     zero.resize(mpc.horizon, [0.0; NU]);
 }
 
-/// The first of [`cold_guesses`]: velocity kept, turning towards the goal.
+/// Longest horizon whose first cold guess is the walking one ([`walking_guess`]); beyond it the
+/// velocity-kept guess stays first and the walking one comes last. Over `examples/cold_sweep`'s
+/// 325 closed-loop states the walking guess takes fewer iterations at every horizon, but on the
+/// bench's problems only up to N = 5: from it N = 10 without obstacles takes 28 iterations
+/// instead of 13, N = 20 with 8 obstacles 44 instead of 15, and N = 50 with 8 obstacles does not
+/// converge in 200 (72), which the bench's warm solves from that point then inherit (README,
+/// Against IPOPT).
+pub const WALKING_FIRST_MAX_HORIZON: usize = 5;
+
+fn walking_first(mpc: &MpcParams) -> bool {
+    mpc.horizon <= WALKING_FIRST_MAX_HORIZON
+}
+
+/// The first of [`cold_guesses`]: [`walking_guess`] up to [`WALKING_FIRST_MAX_HORIZON`],
+/// [`velocity_guess`] beyond.
 pub fn cold_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
+    if walking_first(mpc) {
+        walking_guess(lip, x0, goal, mpc, out);
+    } else {
+        velocity_guess(lip, x0, goal, mpc, out);
+    }
+}
+
+/// A cold guess that walks and meets the speed rows: each step turns towards the
+/// goal (within `Omega_max`) and places the foot where the next state's velocity, in the new
+/// heading's frame, keeps the forward speed (clamped into `[vx_min, vx_max - speed_margin]`)
+/// and mirrors the lateral one (its size clamped into `[vy_min, vy_max]`), as the alternating
+/// stance asks: the foot solves `v_{k+1} = beta s (p_k - f_k) + c v_k` per axis. A guess whose
+/// states break those rows (the velocity kept in the world frame, the second guess) starts the
+/// interior-point method far from its central path: over `examples/cold_sweep`'s 325
+/// closed-loop states, 16.2 -> 14.7 iterations per cold solve at N = 3, 44.2 -> 36.0 at N = 10,
+/// 170.8 -> 145.4 at N = 50 (README, Against IPOPT).
+pub fn walking_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
+    use std::f64::consts::PI;
+    out.clear();
+    let bs = lip.beta * lip.s;
+    let mut x = *x0;
+    for _ in 0..mpc.horizon {
+        let (phi, _, _) = bearing(goal, x[0], x[2]);
+        let err = (phi - x[4] + PI).rem_euclid(2.0 * PI) - PI;
+        let omega = err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max);
+        let (sn, cs) = (x[4] + omega).sin_cos();
+        let (lon, lat) = (cs * x[1] + sn * x[3], -sn * x[1] + cs * x[3]);
+        let lon_next = lon.clamp(mpc.vx[0], mpc.vx_max_planned());
+        let lat_next = -lat.signum() * lat.abs().clamp(mpc.vy[0], mpc.vy[1]);
+        let (vx_next, vy_next) = (cs * lon_next - sn * lat_next, sn * lon_next + cs * lat_next);
+        let u = [x[0] + (lip.c * x[1] - vx_next) / bs, x[2] + (lip.c * x[3] - vy_next) / bs, omega];
+        x = lip.step(&x, &u);
+        out.push(u);
+    }
+}
+
+/// The first of [`cold_guesses`] beyond [`WALKING_FIRST_MAX_HORIZON`] and the second up to it
+/// (the first at every horizon until session 23): the CoM velocity kept in the world frame,
+/// turning towards the goal. Its states break the speed rows wherever the heading
+/// turns or the stance asks the lateral sway to flip.
+pub fn velocity_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
     guess(lip, x0, goal, mpc, lip.c - 1.0, Turn::Towards, out);
 }
 
@@ -947,26 +1019,56 @@ fn guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, kappa: f64,
 mod tests {
     use super::*;
 
-    /// A rescue takes the first guess, then the stopping one, then the rest in order, each once;
+    /// A rescue takes the velocity-kept guess, then the stopping one, then the rest in order, each once;
     /// other cold starts take them in order.
     #[test]
     fn a_rescue_tries_the_stopping_start_second_and_every_start_once() {
-        let n = 10;
-        let order = |rescue: bool| {
+        let n = 11;
+        let order = |rescue: bool, horizon: usize| {
+            let o = rescue_order(&MpcParams { horizon, ..MpcParams::default() });
             let mut tried = 0u64;
             (0..n)
                 .map(|_| {
-                    let g = next_guess(tried, n, rescue);
+                    let g = next_guess(tried, n, rescue, o);
                     tried |= 1 << g;
                     g
                 })
                 .collect::<Vec<_>>()
         };
-        assert_eq!(order(true), [0, 4, 1, 2, 3, 5, 6, 7, 8, 9]);
-        assert_eq!(order(false), (0..n).collect::<Vec<_>>());
-        // a cycle that turns into a rescue after its first cold start goes on with the stopping one
-        assert_eq!(next_guess(1, n, true), 4);
+        // the walking guess first (N <= WALKING_FIRST_MAX_HORIZON): the rescue's two are one on
+        assert_eq!(order(true, 3), [1, 5, 0, 2, 3, 4, 6, 7, 8, 9, 10]);
+        assert_eq!(order(true, 10), [0, 4, 1, 2, 3, 5, 6, 7, 8, 9, 10]);
+        assert_eq!(order(false, 3), (0..n).collect::<Vec<_>>());
+        let o = rescue_order(&MpcParams::default());
+        // a cycle that turns into a rescue after its first cold start (the walking guess) goes on
+        // with the velocity-kept one, then the stopping one
+        assert_eq!(next_guess(1, n, true, o), 1);
+        assert_eq!(next_guess(0b11, n, true, o), 5);
         // fewer guesses than the order names: the order's missing ones are skipped
-        assert_eq!(next_guess(1, 3, true), 1);
+        assert_eq!(next_guess(0b11, 3, true, o), 2);
+    }
+
+    /// The guesses are the same set at every horizon, the walking one first up to
+    /// `WALKING_FIRST_MAX_HORIZON` and last beyond, and `cold_guess` is the first.
+    #[test]
+    fn the_walking_guess_is_first_up_to_its_horizon_and_last_beyond() {
+        let lip = Lip::new(&crate::params::RobotParams::default());
+        let x0 = [0.0, 0.5, 0.0, 0.2, 0.6];
+        let goal = [8.0, 6.0];
+        for (horizon, walking_at) in [(3, 0), (WALKING_FIRST_MAX_HORIZON, 0), (WALKING_FIRST_MAX_HORIZON + 1, 10), (20, 10)] {
+            let mpc = MpcParams { horizon, ..MpcParams::default() };
+            let mut all = Vec::new();
+            cold_guesses(&lip, &x0, goal, &mpc, &mut all);
+            assert_eq!(all.len(), 11);
+            let (mut walking, mut kept, mut first) = (Vec::new(), Vec::new(), Vec::new());
+            walking_guess(&lip, &x0, goal, &mpc, &mut walking);
+            velocity_guess(&lip, &x0, goal, &mpc, &mut kept);
+            cold_guess(&lip, &x0, goal, &mpc, &mut first);
+            assert_eq!(all[walking_at], walking, "N = {horizon}");
+            assert_eq!(all[if walking_at == 0 { 1 } else { 0 }], kept, "N = {horizon}");
+            assert_eq!(all[0], first);
+            assert_ne!(walking, kept);
+            assert!(all.iter().all(|g| g.len() == horizon));
+        }
     }
 }

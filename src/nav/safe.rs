@@ -78,7 +78,7 @@ impl SafeOptions {
     /// exceeded `vx_max` in most runs' violating cycles without it (README).
     pub const SPEED_MARGIN: f64 = 0.05;
     /// Default [`SafeOptions::extra_margin`], m: a few times the MuJoCo robot's CoM entries into
-    /// the inflated region with the speed margin alone (2-7 mm, README).
+    /// the inflated region with the speed margin alone (1.6-7.3 mm, README).
     pub const EXTRA_MARGIN: f64 = 0.02;
 
     /// The paper's modified LIP-MPC (`lip-mpc`): every idea off but the walking-on warm start,
