@@ -900,8 +900,8 @@ enum Turn {
     Full(f64),
 }
 
-/// Cold-start guesses, each rolled out from `x0`: first the walking one ([`cold_guess`]), then
-/// guesses whose feet are placed at
+/// Cold-start guesses, each rolled out from `x0`: the walking one ([`walking_guess`]; first up to
+/// [`WALKING_FIRST_MAX_HORIZON`], last beyond) and guesses whose feet are placed at
 /// `f = p + kappa v / (beta s)`: `kappa = c - 1` keeps the CoM velocity (`v_{k+1} = v_k`),
 /// `kappa = c` stops it, `kappa = 0` puts the foot under the CoM; the heading turns towards
 /// the goal, stays, or turns at the largest rate either way. Several starts make it less
