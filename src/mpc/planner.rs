@@ -900,6 +900,22 @@ enum Turn {
     Full(f64),
 }
 
+impl Turn {
+    /// The heading change of one step from `x`.
+    fn omega(self, goal: [f64; 2], x: &[f64; NX], mpc: &MpcParams) -> f64 {
+        use std::f64::consts::PI;
+        match self {
+            Turn::Towards => {
+                let (phi, _, _) = bearing(goal, x[0], x[2]);
+                let err = (phi - x[4] + PI).rem_euclid(2.0 * PI) - PI;
+                err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max)
+            }
+            Turn::Straight => 0.0,
+            Turn::Full(side) => side * mpc.turn_rate_max,
+        }
+    }
+}
+
 /// Cold-start guesses, each rolled out from `x0`: the walking one ([`walking_guess`]; first up to
 /// [`WALKING_FIRST_MAX_HORIZON`], last beyond) and guesses whose feet are placed at
 /// `f = p + kappa v / (beta s)`: `kappa = c - 1` keeps the CoM velocity (`v_{k+1} = v_k`),
@@ -969,14 +985,11 @@ pub fn cold_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, ou
 /// closed-loop states, 16.2 -> 14.7 iterations per cold solve at N = 3, 44.2 -> 36.0 at N = 10,
 /// 170.8 -> 145.4 at N = 50 (README, Against IPOPT).
 pub fn walking_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
-    use std::f64::consts::PI;
     out.clear();
     let bs = lip.beta * lip.s;
     let mut x = *x0;
     for _ in 0..mpc.horizon {
-        let (phi, _, _) = bearing(goal, x[0], x[2]);
-        let err = (phi - x[4] + PI).rem_euclid(2.0 * PI) - PI;
-        let omega = err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max);
+        let omega = Turn::Towards.omega(goal, &x, mpc);
         let (sn, cs) = (x[4] + omega).sin_cos();
         let (lon, lat) = (cs * x[1] + sn * x[3], -sn * x[1] + cs * x[3]);
         let lon_next = lon.clamp(mpc.vx[0], mpc.vx_max_planned());
@@ -997,19 +1010,11 @@ pub fn velocity_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams
 }
 
 fn guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, kappa: f64, turn: Turn, out: &mut Vec<[f64; NU]>) {
-    use std::f64::consts::PI;
     out.clear();
     let gain = kappa / (lip.beta * lip.s);
     let mut x = *x0;
     for _ in 0..mpc.horizon {
-        let (phi, _, _) = bearing(goal, x[0], x[2]);
-        let err = (phi - x[4] + PI).rem_euclid(2.0 * PI) - PI;
-        let omega = match turn {
-            Turn::Towards => err.clamp(-mpc.turn_rate_max, mpc.turn_rate_max),
-            Turn::Straight => 0.0,
-            Turn::Full(side) => side * mpc.turn_rate_max,
-        };
-        let u = [x[0] + gain * x[1], x[2] + gain * x[3], omega];
+        let u = [x[0] + gain * x[1], x[2] + gain * x[3], turn.omega(goal, &x, mpc)];
         x = lip.step(&x, &u);
         out.push(u);
     }
