@@ -342,7 +342,7 @@ fn lip_case(c: &mut Criterion, map: &Scenario, state: ([f64; NX], Stance), n: us
     let safety = obs.iter().map(|o| o.barrier(mpc.safety_margin).value([x0[0], x0[2]])).fold(f64::INFINITY, f64::min);
     assert!(safety > 0.0, "the benchmark state lies inside an inflated obstacle");
     let mut guess = Vec::new();
-    cold_guess(&Lip::new(&robot), &x0, map.goal, &mpc, &mut guess);
+    cold_guess(&Lip::new(&robot), &x0, stance, map.goal, &mpc, &mut guess);
     let guess: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
     // the next step's problem: x_0 moved by the solution's first step, the other stance foot
     let mut first = Solver::new(&pa, Planner::default_settings()).expect("solver fits the problem");

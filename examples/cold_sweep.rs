@@ -110,7 +110,7 @@ fn knob<T: std::str::FromStr>(name: &str, slot: &mut T) {
 fn cold_solve(p: &mut MpcProblem, lip: &Lip, req: &PlanRequest, settings: &stageipm::Settings, guess: &mut Vec<[f64; 3]>) -> stageipm::Info {
     p.set(&req.state, req.stance, req.goal, &req.obstacles);
     let mut s = Solver::new(p, settings.clone()).expect("solver");
-    cold_guess(lip, &req.state, req.goal, p.params(), guess);
+    cold_guess(lip, &req.state, req.stance, req.goal, p.params(), guess);
     for (k, u) in guess.iter().enumerate() {
         s.set_u(k, u);
     }

@@ -72,7 +72,7 @@ fn main() {
     }
     q.set(&xq, stance, map.goal, &map.obstacles);
     let mut guess = Vec::new();
-    cold_guess(&lip, &x, map.goal, &mpc, &mut guess);
+    cold_guess(&lip, &x, stance, map.goal, &mpc, &mut guess);
     // the planner's settings (what the LIP-MPC ships); MONOTONE=1 for the monotone rule
     let mut settings = Planner::default_settings();
     // numeric knobs: a setting taken from the environment variable, when it parses

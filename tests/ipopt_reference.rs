@@ -135,7 +135,7 @@ fn agrees_with_ipopt_on_paper20_states() {
         our_time += ours.solve_time_s;
         let problem = planner.problem();
         let mut guess: Vec<[f64; NU]> = Vec::new();
-        cold_guess(problem.lip(), &case.request.state, case.request.goal, &case.mpc, &mut guess);
+        cold_guess(problem.lip(), &case.request.state, case.request.stance, case.request.goal, &case.mpc, &mut guess);
         let guess: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
         let t1 = std::time::Instant::now();
         let mut runs = vec![

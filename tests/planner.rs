@@ -309,7 +309,9 @@ fn bench_cold(n: usize, obstacles: bool) -> (MpcProblem, Solver, Scenario, [f64;
 /// The planner's first cold guess up to N = 5 ([`walking_guess`], session 23) is a walk that
 /// meets the speed rows: along closed-loop states of five paper20 maps, every planned state's forward speed lies
 /// in `[vx_min, vx_max]` and its lateral speed in the band the stance foot asks for, at N = 3 and
-/// 10 (the velocity-kept guess breaks them). From it the bench's N = 3 cold solve reaches the
+/// 10 (the velocity-kept guess breaks them); also from rest with either foot landing first, and
+/// when the state sways the wrong way for the landing foot (until session 24 the guess mirrored
+/// the sway instead of reading the stance, and broke every lateral row there). From it the bench's N = 3 cold solve reaches the
 /// same optimum as from the velocity-kept guess in fewer iterations (5 against 8).
 #[test]
 fn the_walking_guess_meets_the_speed_rows_and_shortens_the_cold_solve() {
@@ -332,15 +334,20 @@ fn the_walking_guess_meets_the_speed_rows_and_shortens_the_cold_solve() {
     for name in ["env-01.json", "env-02.json", "env-03.json", "env-04.json", "env-05.json"] {
         for steps in [3, 6, 9] {
             let (m, x, stance) = walked(name, steps);
-            for n in [3, 10] {
-                let mpc = MpcParams { horizon: n, ..MpcParams::default() };
-                let mut g = Vec::new();
-                walking_guess(&lip, &x, m.goal, &mpc, &mut g);
-                assert_eq!(g.len(), n);
-                walking += speed_rows_hold(&x, stance, &g) as usize;
-                velocity_guess(&lip, &x, m.goal, &mpc, &mut g);
-                kept += speed_rows_hold(&x, stance, &g) as usize;
-                states += 1;
+            // besides the walked state: the same place at rest (every run's first cycle), and the
+            // other foot landing next (a sway the wrong way, as after a disturbance)
+            let rest = [x[0], 0.0, x[2], 0.0, x[4]];
+            for (x, stance) in [(x, stance), (rest, stance), (rest, stance.other()), (x, stance.other())] {
+                for n in [3, 10] {
+                    let mpc = MpcParams { horizon: n, ..MpcParams::default() };
+                    let mut g = Vec::new();
+                    walking_guess(&lip, &x, stance, m.goal, &mpc, &mut g);
+                    assert_eq!(g.len(), n);
+                    walking += speed_rows_hold(&x, stance, &g) as usize;
+                    velocity_guess(&lip, &x, m.goal, &mpc, &mut g);
+                    kept += speed_rows_hold(&x, stance, &g) as usize;
+                    states += 1;
+                }
             }
         }
     }
@@ -350,7 +357,7 @@ fn the_walking_guess_meets_the_speed_rows_and_shortens_the_cold_solve() {
     let (mut p, mut s, m, x, stance) = bench_cold(3, true);
     let from_kept = s.solve(&p);
     let mut g = Vec::new();
-    cold_guess(p.lip(), &x, m.goal, p.params(), &mut g);
+    cold_guess(p.lip(), &x, stance, m.goal, p.params(), &mut g);
     for (k, u) in g.iter().enumerate() {
         s.set_u(k, u);
     }
@@ -1004,9 +1011,9 @@ fn fused_or_plain_evaluations_give_the_same_solves() {
 /// failed line search there is a numerical error.
 #[test]
 fn a_failed_elastic_phase_is_not_an_infeasibility_verdict() {
-    let (p, mpc, m, x, _) = walked_problem("env-01.json", 4, 50);
+    let (p, mpc, m, x, stance) = walked_problem("env-01.json", 4, 50);
     let mut guesses = Vec::new();
-    lipmpc::mpc::planner::cold_guesses(p.lip(), &x, m.goal, &mpc, &mut guesses);
+    lipmpc::mpc::planner::cold_guesses(p.lip(), &x, stance, m.goal, &mpc, &mut guesses);
     let mut diverged = 0;
     for (g, guess) in guesses.iter().enumerate() {
         let mut s = Solver::new(&p, Planner::default_settings()).unwrap();

@@ -144,7 +144,7 @@ fn leaving_rows_out_keeps_the_optimum() {
             let at = format!("{} step {step}", map.name);
             let full = problem(&mpc, &x, stance, map.goal, &map.obstacles, false);
             let pruned = problem(&mpc, &x, stance, map.goal, &map.obstacles, true);
-            cold_guess(&lip, &x, map.goal, &mpc, &mut guess);
+            cold_guess(&lip, &x, stance, map.goal, &mpc, &mut guess);
             let plan_of = |s: &Solver| -> Vec<[f64; NU]> { (0..mpc.horizon).map(|k| s.u(k).try_into().unwrap()).collect() };
             let judge = |controls: &[[f64; NU]]| evaluate(&robot, &mpc, &x, stance, map.goal, &map.obstacles, controls);
             let cold = |p: &MpcProblem| {

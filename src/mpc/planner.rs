@@ -360,7 +360,7 @@ impl Planner {
                 v.reserve(n);
             }
             b.states.reserve(n + 1);
-            cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
+            cold_guesses(self.problem.lip(), &req.state, req.stance, req.goal, &self.mpc, &mut self.guesses);
         }
         let n = self.mpc.horizon;
         let mut iterations = 0;
@@ -441,7 +441,7 @@ impl Planner {
                 })
         };
         if !settled && best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
-            cold_guesses(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.guesses);
+            cold_guesses(self.problem.lip(), &req.state, req.stance, req.goal, &self.mpc, &mut self.guesses);
             // First with the given settings, then with the monotone barrier rule (the most
             // robust), then with the adaptive rule, which copes better with the heading term
             // near the goal. With multistart every rule runs, since they reach different local
@@ -501,7 +501,7 @@ impl Planner {
         if !(best.objective.is_finite() && best.max_violation.is_finite()) {
             // Every attempt diverged: report the (finite) first cold guess rather than NaN,
             // which JSON cannot carry.
-            cold_guess(self.problem.lip(), &req.state, req.goal, &self.mpc, &mut self.buf.best);
+            cold_guess(self.problem.lip(), &req.state, req.stance, req.goal, &self.mpc, &mut self.buf.best);
             let ev = self.evaluate(req, false);
             if !(ev.objective.is_finite() && ev.max_violation.is_finite()) {
                 // not even a plain walk toward the goal has a finite cost and violation: the
@@ -924,7 +924,7 @@ impl Turn {
 /// likely that a poor local optimum of the nonconvex problem (the heading term, the DCBF rows)
 /// is returned; on the `paper20` states different ones win (near the goal the bearing swings
 /// as the CoM passes it, and the optima are many).
-pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<Vec<[f64; NU]>>) {
+pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], stance: Stance, goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<Vec<[f64; NU]>>) {
     let kinds = [
         (lip.c - 1.0, Turn::Towards),
         (lip.c - 1.0, Turn::Straight),
@@ -938,7 +938,7 @@ pub fn cold_guesses(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, 
     out.resize(n, Vec::new());
     // the walking guess first up to WALKING_FIRST_MAX_HORIZON, last beyond
     let (walking, rest) = if walking_first(mpc) { (0, 1) } else { (n - 1, 0) };
-    walking_guess(lip, x0, goal, mpc, &mut out[walking]);
+    walking_guess(lip, x0, stance, goal, mpc, &mut out[walking]);
     let rest = &mut out[rest..rest + n - 1];
     for (g, &(kappa, turn)) in rest.iter_mut().zip(kinds.iter()) {
         guess(lip, x0, goal, mpc, kappa, turn, g);
@@ -967,9 +967,9 @@ fn walking_first(mpc: &MpcParams) -> bool {
 
 /// The first of [`cold_guesses`]: [`walking_guess`] up to [`WALKING_FIRST_MAX_HORIZON`],
 /// [`velocity_guess`] beyond.
-pub fn cold_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
+pub fn cold_guess(lip: &Lip, x0: &[f64; NX], stance: Stance, goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
     if walking_first(mpc) {
-        walking_guess(lip, x0, goal, mpc, out);
+        walking_guess(lip, x0, stance, goal, mpc, out);
     } else {
         velocity_guess(lip, x0, goal, mpc, out);
     }
@@ -978,22 +978,30 @@ pub fn cold_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, ou
 /// A cold guess that walks and meets the speed rows: each step turns towards the
 /// goal (within `Omega_max`) and places the foot where the next state's velocity, in the new
 /// heading's frame, keeps the forward speed (clamped into `[vx_min, vx_max - speed_margin]`)
-/// and mirrors the lateral one (its size clamped into `[vy_min, vy_max]`), as the alternating
-/// stance asks: the foot solves `v_{k+1} = beta s (p_k - f_k) + c v_k` per axis. A guess whose
+/// and the size of the lateral one (clamped into `[vy_min, vy_max]`) on the side the landing
+/// foot asks (`u_k` the right foot: `lat_{k+1} > 0`; `u_0` is `stance`): the foot solves
+/// `v_{k+1} = beta s (p_k - f_k) + c v_k` per axis. The side comes from the stance, not from
+/// mirroring `lat_k` (session 23): mirrored, a start at rest (`lat_0 = 0` mirrors to the left
+/// foot's side) with the right foot landing, or one that sways the wrong way after a
+/// disturbance, broke every lateral row of the rollout. A guess whose
 /// states break those rows (the velocity kept in the world frame, the second guess) starts the
 /// interior-point method far from its central path: over `examples/cold_sweep`'s 325
 /// closed-loop states, 16.2 -> 14.7 iterations per cold solve at N = 3, 44.2 -> 36.0 at N = 10,
 /// 170.8 -> 145.4 at N = 50 (README, Against IPOPT).
-pub fn walking_guess(lip: &Lip, x0: &[f64; NX], goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
+pub fn walking_guess(lip: &Lip, x0: &[f64; NX], stance: Stance, goal: [f64; 2], mpc: &MpcParams, out: &mut Vec<[f64; NU]>) {
     out.clear();
     let bs = lip.beta * lip.s;
     let mut x = *x0;
-    for _ in 0..mpc.horizon {
+    for k in 0..mpc.horizon {
         let omega = Turn::Towards.omega(goal, &x, mpc);
         let (sn, cs) = (x[4] + omega).sin_cos();
         let (lon, lat) = (cs * x[1] + sn * x[3], -sn * x[1] + cs * x[3]);
         let lon_next = lon.clamp(mpc.vx[0], mpc.vx_max_planned());
-        let lat_next = -lat.signum() * lat.abs().clamp(mpc.vy[0], mpc.vy[1]);
+        let side = match stance.at_step(k) {
+            Stance::Right => 1.0,
+            Stance::Left => -1.0,
+        };
+        let lat_next = side * lat.abs().clamp(mpc.vy[0], mpc.vy[1]);
         let (vx_next, vy_next) = (cs * lon_next - sn * lat_next, sn * lon_next + cs * lat_next);
         let u = [x[0] + (lip.c * x[1] - vx_next) / bs, x[2] + (lip.c * x[3] - vy_next) / bs, omega];
         x = lip.step(&x, &u);
@@ -1063,12 +1071,12 @@ mod tests {
         for (horizon, walking_at) in [(3, 0), (WALKING_FIRST_MAX_HORIZON, 0), (WALKING_FIRST_MAX_HORIZON + 1, 10), (20, 10)] {
             let mpc = MpcParams { horizon, ..MpcParams::default() };
             let mut all = Vec::new();
-            cold_guesses(&lip, &x0, goal, &mpc, &mut all);
+            cold_guesses(&lip, &x0, Stance::Right, goal, &mpc, &mut all);
             assert_eq!(all.len(), 11);
             let (mut walking, mut kept, mut first) = (Vec::new(), Vec::new(), Vec::new());
-            walking_guess(&lip, &x0, goal, &mpc, &mut walking);
+            walking_guess(&lip, &x0, Stance::Right, goal, &mpc, &mut walking);
             velocity_guess(&lip, &x0, goal, &mpc, &mut kept);
-            cold_guess(&lip, &x0, goal, &mpc, &mut first);
+            cold_guess(&lip, &x0, Stance::Right, goal, &mpc, &mut first);
             assert_eq!(all[walking_at], walking, "N = {horizon}");
             assert_eq!(all[if walking_at == 0 { 1 } else { 0 }], kept, "N = {horizon}");
             assert_eq!(all[0], first);
