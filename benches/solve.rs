@@ -165,6 +165,7 @@ fn timed(f: impl FnOnce()) -> Duration {
 }
 
 /// Benchmarks one case: `pa` cold and both warm directions for ours, `pa` for IPOPT.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn run_case<P: StageProblem>(
     c: &mut Criterion,
     case: &str,

@@ -232,7 +232,7 @@ impl Guide {
         let res = params.resolution.max(0.02).max(extent[0].max(extent[1]) / (MAX_CELLS - 1) as f64);
         let nx = ((extent[0] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
         let ny = ((extent[1] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
-        if !(nx > 1 && ny > 1) || !start.iter().chain(goal.iter()).all(|v| v.is_finite()) {
+        if !(nx > 1 && ny > 1 && start.iter().chain(goal.iter()).all(|v| v.is_finite())) {
             return straight;
         }
         for clearance in [params.clearance, 0.5 * params.clearance, 0.0] {

@@ -31,7 +31,7 @@ impl Stance {
 
     /// Foot of `u_k` when `u_0` is `self` (feet alternate).
     pub fn at_step(self, k: usize) -> Stance {
-        if k % 2 == 0 {
+        if k.is_multiple_of(2) {
             self
         } else {
             self.other()

@@ -13,6 +13,8 @@ struct Cli {
     command: Command,
 }
 
+// (parsed once per process: the size of the navigate variant's options does not matter)
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Solve one LIP-MPC problem file and print the solution as JSON.

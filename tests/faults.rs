@@ -149,7 +149,7 @@ fn starved_cycles_in_the_loop_fall_back_and_stay_safe() {
         let cycle = (t * 20.0).round() as usize;
         // exact world: the new x_0 is the stored plan's x_1 (first cycle of a step) or its x_0
         // (same step); the fallback's predicted path is the stored one from there on
-        let shift = if cycle % 8 == 0 { 1 } else { 0 };
+        let shift = if cycle.is_multiple_of(8) { 1 } else { 0 };
         let n = prev.predicted.len() - 1;
         assert_eq!(c.landing, [prev.footsteps[shift][0], prev.footsteps[shift][1]], "t = {t}: the executed step");
         assert_eq!(c.footsteps[..n - shift], prev.footsteps[shift..], "t = {t}");

@@ -84,6 +84,8 @@ fn generate() -> Vec<Case> {
             // Near the goal: the last state with the goal moved to 0.05 .. 0.5 m from the CoM.
             for j in 0..2 {
                 let dist = rng.range(0.05, 0.5);
+                // (a range that the reference set was drawn with, not pi: the set stays the same)
+                #[allow(clippy::approx_constant)]
                 let ang = rng.range(-3.14, 3.14);
                 let goal = [x[0] + dist * ang.cos(), x[2] + dist * ang.sin()];
                 let req = PlanRequest { state: x, stance, goal, obstacles: map.obstacles.clone() };

@@ -138,7 +138,7 @@ fn a_speed_margin_holds_the_planned_states_below_the_limit_but_not_x0() {
         let mut planner = Planner::new(robot, mpc).unwrap();
         closed_loop(&mut planner, &scen, 30, |step, cycle, req, plan| {
             assert_eq!(plan.status, Status::Optimal, "step {step} cycle {cycle}: {}", problem_json(&mpc, req));
-            let planned = plan.states[1..].iter().map(|x| lon(x)).fold(f64::NEG_INFINITY, f64::max);
+            let planned = plan.states[1..].iter().map(lon).fold(f64::NEG_INFINITY, f64::max);
             fastest[i] = fastest[i].max(planned);
             let ev = evaluate(&robot, &tight, &req.state, req.stance, req.goal, &req.obstacles, &plan.controls);
             if i == 1 {

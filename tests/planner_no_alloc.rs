@@ -76,7 +76,7 @@ impl Walk {
     /// Cycle `i`: at the first cycle of a step the state moves to the plan's `x_1` and the
     /// stance switches; within a step `x_0` is nudged (a refined prediction).
     fn prepare(&mut self, i: usize) {
-        if i % 8 == 0 {
+        if i.is_multiple_of(8) {
             self.req.state = self.plan.states[1];
             self.req.stance = self.req.stance.other();
         } else {

@@ -29,7 +29,7 @@ fn spec_example() -> Value {
               "vx": [0.4, 0.8], "vy": [0.15, 0.35], "leg_reach": 0.3,
               "turn_rate_max": 0.19634954084936207, "alpha": 3.6, "gamma": 0.3,
               "safety_margin": 0.4, "heading_cost": true, "maneuverability": true},
-      "state": [0.0, 0.45, 0.0, 0.2, 0.7853981633974483],
+      "state": [0.0, 0.45, 0.0, 0.2, std::f64::consts::FRAC_PI_4],
       "stance": "right",
       "goal": [10.0, 10.0],
       "obstacles": [

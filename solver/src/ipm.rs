@@ -93,11 +93,11 @@ impl Solver {
         self.work = Work::default();
         self.settled = None;
         let elastic_start = self.settings.elastic_start && self.settings.elastic_fallback;
-        let outcome = self.prepare(p, warm, elastic_start).and_then(|_| {
+        let outcome = self.prepare(p, warm, elastic_start).map(|_| {
             let mu0 = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
             self.mu = mu0;
             self.nu = 1.0;
-            Ok(if elastic_start { Outcome::LooksInfeasible } else { self.iterate(p, start, &mut info.iterations) })
+            if elastic_start { Outcome::LooksInfeasible } else { self.iterate(p, start, &mut info.iterations) }
         });
         let mut status = match outcome {
             Ok(Outcome::Done(s)) => s,
@@ -110,7 +110,7 @@ impl Solver {
             // (its errors were of the elastic problem)
             self.settled = None;
         }
-        self.has_iterate = !matches!(outcome, Err(_));
+        self.has_iterate = outcome.is_ok();
         self.fill_info(p, &mut info, status, start);
         self.info = info;
         info

@@ -129,6 +129,7 @@ pub trait StageProblem {
     /// `sigma * l_k + pi_next^T f_k + lambda^T g_k`, dense `nz x nz` column-major (both
     /// triangles). `pi_next` is empty at `k == N`. The solver adds, it never reads old content:
     /// implementations must overwrite `hess` fully.
+    #[allow(clippy::too_many_arguments)] // the stage's point and every multiplier, as plain slices
     fn lagrangian_hessian(
         &self,
         k: usize,

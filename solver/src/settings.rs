@@ -218,10 +218,10 @@ impl Settings {
         if !pos(self.mu_init) || !pos(self.mu_init_warm) {
             return Err("mu_init and mu_init_warm must be positive and finite");
         }
-        if !frac(self.kappa_mu) || !(self.theta_mu > 1.0 && self.theta_mu < 2.0) || !pos(self.kappa_epsilon) {
+        if !(frac(self.kappa_mu) && self.theta_mu > 1.0 && self.theta_mu < 2.0 && pos(self.kappa_epsilon)) {
             return Err("barrier decrease: need 0 < kappa_mu < 1, 1 < theta_mu < 2, kappa_epsilon > 0");
         }
-        if !frac(self.tau_min) || !(self.armijo > 0.0 && self.armijo < 0.5) || !frac(self.alpha_min) {
+        if !(frac(self.tau_min) && self.armijo > 0.0 && self.armijo < 0.5 && frac(self.alpha_min)) {
             return Err("line search: need 0 < tau_min < 1, 0 < armijo < 0.5, 0 < alpha_min < 1");
         }
         if !(self.delta_w_min >= 0.0 && pos(self.delta_w_first) && self.delta_w_max > self.delta_w_first) {

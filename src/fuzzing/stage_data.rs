@@ -49,7 +49,7 @@ impl Bytes<'_> {
 
     /// A bound: mostly absent (`absent`), sometimes a number.
     fn bound(&mut self, absent: f64) -> f64 {
-        if self.byte() % 4 == 0 {
+        if self.byte().is_multiple_of(4) {
             self.number()
         } else {
             absent
@@ -92,7 +92,7 @@ impl FuzzProblem {
             .map(|k| {
                 let nx = b.upto(3);
                 // the terminal stage has no controls, except now and then (a shape error)
-                let nu = if k < n { b.upto(2) } else if b.byte() % 8 == 0 { 1 } else { 0 };
+                let nu = if k < n { b.upto(2) } else if b.byte().is_multiple_of(8) { 1 } else { 0 };
                 StageDims { nx, nu, ng: b.upto(3) }
             })
             .collect();
@@ -111,7 +111,7 @@ impl FuzzProblem {
                     }
                 }
                 let kinds = (0..ng)
-                    .map(|_| if b.byte() % 4 == 0 { RowKind::Soft { l1: b.number(), l2: b.number() } } else { RowKind::Hard })
+                    .map(|_| if b.byte().is_multiple_of(4) { RowKind::Soft { l1: b.number(), l2: b.number() } } else { RowKind::Hard })
                     .collect();
                 StageData {
                     dims: d,
