@@ -157,7 +157,7 @@ pub struct PlannerOptions {
     /// cluttered20, session 16's realtime start (repeated control, stored slacks) against
     /// session 17's (paced, stale slacks set from the rows, `warm_slack_ratio`): 27 / 21 against
     /// 28 / 17 over eight disturbed seeds (160 runs each; paced alone 26 / 18), 4 / 5 against
-    /// 6 / 5 undisturbed, 5 / 6 against 4 / 5 on MuJoCo; 11-35 % fewer iterations (README).
+    /// 6 / 5 undisturbed, 5 / 6 against 4 / 5 on MuJoCo; 11-35 % fewer iterations (docs/results-history.md, session 17).
     pub pace_shift: bool,
 }
 
