@@ -18,7 +18,8 @@
 //! stage's rows (ids); `ELASTIC_START=1`: `elastic_start`, `ELASTIC_W=..`: `elastic_penalty`;
 //! `ORACLE=1`: instead, one warm solve from the cold guess's primal point with the cold
 //! optimum's multipliers and slacks (how far the duals alone are from a cold start's answer);
-//! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start).
+//! `IPOPT=1`: instead, IPOPT's own iteration log on the same problem from the same start;
+//! `GUESS=walking|velocity`: that cold guess instead of the planner's first at this horizon).
 
 use lipmpc::lip::{Lip, Stance, NX};
 use lipmpc::mpc::planner::cold_guess;
@@ -72,7 +73,12 @@ fn main() {
     }
     q.set(&xq, stance, map.goal, &map.obstacles);
     let mut guess = Vec::new();
-    cold_guess(&lip, &x, stance, map.goal, &mpc, &mut guess);
+    // GUESS=walking|velocity: that cold guess instead of the planner's first at this horizon
+    match std::env::var("GUESS").as_deref() {
+        Ok("walking") => lipmpc::mpc::planner::walking_guess(&lip, &x, stance, map.goal, &mpc, &mut guess),
+        Ok("velocity") => lipmpc::mpc::planner::velocity_guess(&lip, &x, map.goal, &mpc, &mut guess),
+        _ => cold_guess(&lip, &x, stance, map.goal, &mpc, &mut guess),
+    }
     // the planner's settings (what the LIP-MPC ships); MONOTONE=1 for the monotone rule
     let mut settings = Planner::default_settings();
     // numeric knobs: a setting taken from the environment variable, when it parses
