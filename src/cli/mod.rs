@@ -12,6 +12,15 @@ pub fn exit_input_error(source: &str, msg: &str) -> ! {
     std::process::exit(2)
 }
 
+/// A refused option value (out of range, unknown name, not finite) or a combination of options
+/// that has no meaning: the message on stderr, nothing on stdout, exit code 2, as for refused
+/// input files (clap's own usage errors exit 2 too). Exit code 1 is left for what goes wrong
+/// while running (an output that cannot be written, a simulation that fails).
+pub fn exit_usage_error(msg: &str) -> ! {
+    eprintln!("lipmpc: error: {msg}");
+    std::process::exit(2)
+}
+
 /// One warning line per field of an input file that was not read (the spec allows extra
 /// fields; a misspelt one would otherwise go unnoticed with its default taken).
 pub fn warn_unknown(source: &str, unknown: &[lipmpc::input::UnknownField]) {

@@ -1,7 +1,7 @@
 //! `lipmpc navigate`: closed-loop runs of the planners on scenario files or directories
 //! (default: the built-in paper20 suite with all three planners).
 
-use crate::cli::warn_unknown;
+use crate::cli::{exit_usage_error, warn_unknown};
 use lipmpc::input::Field;
 use lipmpc::nav::builtin;
 use lipmpc::nav::faults::{Faults, Push};
@@ -361,45 +361,43 @@ fn draw_progress(done: usize, total: usize, start: Instant) {
 }
 
 pub fn run(args: NavigateArgs) -> Result<(), String> {
+    // Everything up to the first run checks the input files and the options: a refusal exits
+    // with code 2 before any run, as for `solve`; errors while running or writing return (1).
+    let refuse = |e: String| -> ! { exit_usage_error(&e) };
     let sim = match args.sim.as_str() {
         "lip" => Sim::Lip,
         "mujoco" if cfg!(feature = "mujoco") => Sim::Mujoco,
-        "mujoco" => return Err("--sim mujoco: this lipmpc was built without MuJoCo (rebuild with `--features mujoco`)".into()),
-        other => return Err(format!("--sim: unknown world `{other}` (expected lip or mujoco)")),
-    };
-    // refused input files exit with code 2, as for `solve`
-    let refuse = |e: String| -> ! {
-        eprintln!("lipmpc: error: {e}");
-        std::process::exit(2)
+        "mujoco" => refuse("--sim mujoco: this lipmpc was built without MuJoCo (rebuild with `--features mujoco`)".into()),
+        other => refuse(format!("--sim: unknown world `{other}` (expected lip or mujoco)")),
     };
     let (robot, mpc) = load_params(&args.params).unwrap_or_else(|e| refuse(e));
     let groups = load_inputs(&args.inputs).unwrap_or_else(|e| refuse(e));
-    let planners = planners_asked(&args)?;
-    let safe = args.safe.options()?;
+    let planners = planners_asked(&args).unwrap_or_else(|e| refuse(e));
+    let safe = args.safe.options().unwrap_or_else(|e| refuse(e));
     for p in &planners {
-        planners::make(p, &robot, &mpc, &safe).map_err(|e| format!("planner {p}: {e}"))?;
+        planners::make(p, &robot, &mpc, &safe).unwrap_or_else(|e| refuse(format!("planner {p}: {e}")));
     }
     let mut cfg = SuiteConfig::new(robot, mpc);
     cfg.safe = safe;
     cfg.sim = sim;
-    cfg.disturbances = disturbances(&args, robot.com_height)?;
+    cfg.disturbances = disturbances(&args, robot.com_height).unwrap_or_else(|e| refuse(e));
     if sim == Sim::Mujoco && cfg.disturbances.any() {
-        return Err("--disturb and the disturbance options apply to --sim lip only".into());
+        refuse("--disturb and the disturbance options apply to --sim lip only".into());
     }
-    cfg.faults = faults(&args)?;
+    cfg.faults = faults(&args).unwrap_or_else(|e| refuse(e));
     for (_, list) in &groups {
         for s in list {
-            suite::world_supports(sim, s, &cfg.faults)?;
+            suite::world_supports(sim, s, &cfg.faults).unwrap_or_else(|e| refuse(e));
         }
     }
     let mut jobs = suite::jobs(&groups, &planners);
     let total_all = jobs.len();
     if let Some(s) = &args.shard {
-        let (i, n) = suite::parse_shard(s)?;
+        let (i, n) = suite::parse_shard(s).unwrap_or_else(|e| refuse(e));
         jobs = suite::shard(jobs, i, n);
     }
     let threads = match args.jobs {
-        Some(0) => return Err("--jobs must be at least 1".into()),
+        Some(0) => refuse("--jobs must be at least 1".into()),
         Some(n) => n,
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };

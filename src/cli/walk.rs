@@ -2,7 +2,7 @@
 //! law (straight, curved, in place) and reports falls, landing errors and the real-time factor.
 use lipmpc::sim::mujoco::gait::{walk, WalkCommand, WalkRun};
 use lipmpc::sim::mujoco::{DigitSim, Scenario, SceneSpec, WalkParams};
-use crate::cli::warn_unknown;
+use crate::cli::{exit_usage_error, warn_unknown};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -42,10 +42,10 @@ pub struct WalkArgs {
 
 pub fn run(args: WalkArgs) -> Result<(), String> {
     if !args.speed.is_finite() || args.speed.abs() > 1.0 {
-        return Err(format!("--speed {} must be within -1..1 m/s", args.speed));
+        exit_usage_error(&format!("--speed {} must be within -1..1 m/s", args.speed));
     }
     if !args.turn.is_finite() || args.turn.abs() > 30.0 {
-        return Err(format!("--turn {} must be within -30..30 degrees per step", args.turn));
+        exit_usage_error(&format!("--turn {} must be within -30..30 degrees per step", args.turn));
     }
     let scenario = match &args.scenario {
         // a refused scenario file exits with code 2, as for `solve` and `navigate`
@@ -73,7 +73,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     run.record = args.out.is_some();
     if let Some(f) = args.push {
         if !f.is_finite() {
-            return Err("--push must be finite".into());
+            exit_usage_error("--push must be finite");
         }
         run.push = Some(([0.0, f, 0.0], args.push_at, 0.1));
     }
