@@ -1,6 +1,7 @@
 //! `lipmpc report DIR...`: merge the results of several `navigate --out` directories (e.g. the
 //! shards of one suite) into one Table I and one report.
 
+use crate::cli::exit_usage_error;
 use lipmpc::nav::planners::PLANNERS;
 use lipmpc::params::MpcParams;
 use lipmpc::report::write::{read_runs, tables, tables_text, write_summary};
@@ -18,8 +19,9 @@ pub struct ReportArgs {
 
 pub fn run(args: ReportArgs) -> Result<(), String> {
     let mut results = Vec::new();
+    // a directory that holds no readable runs is refused input (exit 2), as in `navigate`
     for d in &args.dirs {
-        results.extend(read_runs(d)?);
+        results.extend(read_runs(d).unwrap_or_else(|e| exit_usage_error(&e)));
     }
     // the same run present twice (e.g. a directory given twice) counts once
     let mut seen = std::collections::HashSet::new();
@@ -29,7 +31,7 @@ pub fn run(args: ReportArgs) -> Result<(), String> {
             .cmp(&(&b.metrics.suite, &b.metrics.scenario, PLANNERS.iter().position(|p| *p == b.metrics.planner)))
     });
     if results.is_empty() {
-        return Err("no run results found".into());
+        exit_usage_error("no run results found");
     }
     let planners: Vec<String> = PLANNERS.iter().map(|s| s.to_string()).collect();
     println!("{}", tables_text(&tables(&results, &planners)));
