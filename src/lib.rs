@@ -17,3 +17,8 @@ pub mod report;
 pub mod sim;
 #[doc(hidden)]
 pub mod fuzzing;
+
+/// The README's Rust code, compiled and run as a doctest so that it follows the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
