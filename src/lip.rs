@@ -38,6 +38,15 @@ impl Stance {
         }
     }
 
+    /// Side of the lateral speed `lat_{k+1}` after `u_k` lands this foot (spec §2): `+1` for
+    /// the right foot (`vy_min <= lat <= vy_max`), `-1` for the left (`-vy_max <= lat <= -vy_min`).
+    pub fn lateral_side(self) -> f64 {
+        match self {
+            Stance::Right => 1.0,
+            Stance::Left => -1.0,
+        }
+    }
+
     /// Parses `"left"` / `"right"`.
     pub fn parse(s: &str) -> Option<Stance> {
         match s {
@@ -249,5 +258,7 @@ mod tests {
         assert_eq!(Stance::Right.at_step(1), Stance::Left);
         assert_eq!(Stance::parse("left"), Some(Stance::Left));
         assert_eq!(Stance::parse("Left"), None);
+        // the spec's lateral rows: after the right foot lands the sway is positive
+        assert_eq!((Stance::Right.lateral_side(), Stance::Left.lateral_side()), (1.0, -1.0));
     }
 }

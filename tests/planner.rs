@@ -324,7 +324,7 @@ fn the_walking_guess_meets_the_speed_rows_and_shortens_the_cold_solve() {
             x = lip.step(&x, u);
             let (sn, cs) = x[4].sin_cos();
             let (lon, lat) = (cs * x[1] + sn * x[3], -sn * x[1] + cs * x[3]);
-            let side = if stance.at_step(k) == Stance::Right { 1.0 } else { -1.0 };
+            let side = stance.at_step(k).lateral_side();
             let tol = 1e-12;
             lon >= mpc0.vx[0] - tol && lon <= mpc0.vx[1] + tol && side * lat >= mpc0.vy[0] - tol && side * lat <= mpc0.vy[1] + tol
         })

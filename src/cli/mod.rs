@@ -8,14 +8,13 @@ pub mod walk;
 
 /// Refused input: the message (naming the field) on stderr, nothing on stdout, exit code 2.
 pub fn exit_input_error(source: &str, msg: &str) -> ! {
-    eprintln!("lipmpc: error: {source}: {msg}");
-    std::process::exit(2)
+    exit_usage_error(&format!("{source}: {msg}"))
 }
 
-/// A refused option value (out of range, unknown name, not finite) or a combination of options
-/// that has no meaning: the message on stderr, nothing on stdout, exit code 2, as for refused
-/// input files (clap's own usage errors exit 2 too). Exit code 1 is left for what goes wrong
-/// while running (an output that cannot be written, a simulation that fails).
+/// A refused input file, option value (out of range, unknown name, not finite) or combination
+/// of options: the message on stderr, nothing on stdout, exit code 2 (clap's own usage errors
+/// exit 2 too). Exit code 1 is left for what goes wrong while running (an output that cannot
+/// be written, a simulation that fails).
 pub fn exit_usage_error(msg: &str) -> ! {
     eprintln!("lipmpc: error: {msg}");
     std::process::exit(2)

@@ -50,10 +50,7 @@ pub fn run(args: WalkArgs) -> Result<(), String> {
     let scenario = match &args.scenario {
         // a refused scenario file exits with code 2, as for `solve` and `navigate`
         Some(p) => {
-            let (scenario, unknown) = lipmpc::scenario::Scenario::read(p).unwrap_or_else(|e| {
-                eprintln!("lipmpc: error: {e}");
-                std::process::exit(2)
-            });
+            let (scenario, unknown) = lipmpc::scenario::Scenario::read(p).unwrap_or_else(|e| exit_usage_error(&e.to_string()));
             warn_unknown(&p.display().to_string(), &unknown);
             if !scenario.appear.is_empty() {
                 // the scene is built once: obstacles that appear during a run are `navigate`'s

@@ -981,7 +981,7 @@ pub fn cold_guess(lip: &Lip, x0: &[f64; NX], stance: Stance, goal: [f64; 2], mpc
 /// and the size of the lateral one (clamped into `[vy_min, vy_max]`) on the side the landing
 /// foot asks (`u_k` the right foot: `lat_{k+1} > 0`; `u_0` is `stance`): the foot solves
 /// `v_{k+1} = beta s (p_k - f_k) + c v_k` per axis. The side comes from the stance, not from
-/// mirroring `lat_k` (session 23): mirrored, a start at rest (`lat_0 = 0` mirrors to the left
+/// mirroring `lat_k` as until session 24: mirrored, a start at rest (`lat_0 = 0` mirrors to the left
 /// foot's side) with the right foot landing, or one that sways the wrong way after a
 /// disturbance, broke every lateral row of the rollout. A guess whose
 /// states break those rows (the velocity kept in the world frame, the second guess) starts the
@@ -997,11 +997,7 @@ pub fn walking_guess(lip: &Lip, x0: &[f64; NX], stance: Stance, goal: [f64; 2], 
         let (sn, cs) = (x[4] + omega).sin_cos();
         let (lon, lat) = (cs * x[1] + sn * x[3], -sn * x[1] + cs * x[3]);
         let lon_next = lon.clamp(mpc.vx[0], mpc.vx_max_planned());
-        let side = match stance.at_step(k) {
-            Stance::Right => 1.0,
-            Stance::Left => -1.0,
-        };
-        let lat_next = side * lat.abs().clamp(mpc.vy[0], mpc.vy[1]);
+        let lat_next = stance.at_step(k).lateral_side() * lat.abs().clamp(mpc.vy[0], mpc.vy[1]);
         let (vx_next, vy_next) = (cs * lon_next - sn * lat_next, sn * lon_next + cs * lat_next);
         let u = [x[0] + (lip.c * x[1] - vx_next) / bs, x[2] + (lip.c * x[3] - vy_next) / bs, omega];
         x = lip.step(&x, &u);

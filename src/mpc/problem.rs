@@ -490,10 +490,7 @@ impl MpcProblem {
 
     /// `+1` when `u_{k-1}` is the right foot, `-1` when it is the left one.
     fn lateral_sign(&self, k: usize) -> f64 {
-        match self.stance.at_step(k - 1) {
-            Stance::Right => 1.0,
-            Stance::Left => -1.0,
-        }
+        self.stance.at_step(k - 1).lateral_side()
     }
 
     /// `z = [x; u]`, `u` zero-padded at stage N.
