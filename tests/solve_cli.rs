@@ -251,7 +251,34 @@ fn infeasible_problem_reports_least_violation_plan() {
     assert_eq!(code, 0, "{err}");
     let sol = check_solution(&p, &out);
     assert_eq!(sol["status"], "infeasible");
-    assert!(sol["max_violation"].as_f64().unwrap() > 1e-6);
+    let v = sol["max_violation"].as_f64().unwrap();
+    assert!(v > 1e-6);
+    // the exit code is 0 (the answer is the plan and its status), and stderr says what was printed
+    assert_eq!(
+        err.lines().collect::<Vec<_>>(),
+        [format!(
+            "lipmpc: warning: -: no plan meets every constraint; printed the least-violating plan found, \
+             and it breaks a constraint by {v:.2e}"
+        )]
+    );
+}
+
+/// A plan stopped by the iteration limit is printed with its status, and stderr says so, with
+/// whether it meets every row (a script reading the exit code alone would otherwise take it for
+/// an optimum).
+#[test]
+fn a_plan_short_of_optimal_says_so_on_stderr() {
+    let p = json!({"mpc": {"horizon": 20}, "state": [0.0, 0.6, 0.0, 0.2, 0.0], "stance": "right", "goal": [3.0, 0.0]});
+    let (code, out, err) = run(&["solve", "-", "--max-iter", "5"], Some(&p.to_string()));
+    assert_eq!(code, 0, "{err}");
+    let sol = check_solution(&p, &out);
+    assert_eq!(sol["status"], "max_iterations");
+    let meets = sol["max_violation"].as_f64().unwrap() <= 1e-6;
+    let rows = if meets { "it meets every constraint".to_string() } else { format!("it breaks a constraint by {:.2e}", sol["max_violation"].as_f64().unwrap()) };
+    assert_eq!(
+        err.lines().collect::<Vec<_>>(),
+        [format!("lipmpc: warning: -: the solver stopped before optimality (max_iterations); printed its best plan, and {rows}")]
+    );
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! on stdout, and exits with code 2 (as clap does for bad arguments).
 
 use crate::cli::{exit_input_error, warn_unknown};
+use lipmpc::mpc::planner::FEASIBILITY_TOL;
 use lipmpc::mpc::{Plan, Planner, ProblemFile};
 use serde::Serialize;
 use std::io::Read;
@@ -51,6 +52,25 @@ impl<'a> Solution<'a> {
     }
 }
 
+/// A plan that is not `optimal` is still printed (spec §4: the status says so, exit code 0), and
+/// one line on stderr says what was printed instead, so a script that reads only the exit code or
+/// a person reading the terminal is not handed an unsafe plan unnoticed.
+fn warn_unmet(source: &str, plan: &Plan) {
+    let (status, reported) = (plan.status.as_str(), plan.status_str());
+    let why = match reported {
+        "optimal" => return,
+        "infeasible" => "no plan meets every constraint; printed the least-violating plan found".to_string(),
+        _ if status == reported => format!("the solver stopped before optimality ({status}); printed its best plan"),
+        _ => format!("the solver stopped before optimality ({status}, reported as `{reported}`); printed its best plan"),
+    };
+    let rows = if plan.max_violation <= FEASIBILITY_TOL {
+        "it meets every constraint".to_string()
+    } else {
+        format!("it breaks a constraint by {:.2e}", plan.max_violation)
+    };
+    eprintln!("lipmpc: warning: {source}: {why}, and {rows}");
+}
+
 pub fn run(args: SolveArgs) -> Result<(), String> {
     // The planner contains a panic inside the solver (that attempt is discarded); say so in
     // one line instead of the default panic report.
@@ -85,6 +105,7 @@ pub fn run(args: SolveArgs) -> Result<(), String> {
     let mut planner = Planner::with_settings(file.robot, file.mpc, settings)
         .unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
     let plan = planner.plan(&file.request).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
+    warn_unmet(&args.problem, &plan);
     let v = Solution::new(&plan);
     let out = if args.pretty { serde_json::to_string_pretty(&v) } else { serde_json::to_string(&v) }
         .map_err(|e| format!("writing the solution: {e}"))?;
