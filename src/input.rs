@@ -19,6 +19,7 @@ pub struct FieldError {
 }
 
 impl FieldError {
+    /// A refusal of `field` (dotted path; `""` for the input as a whole) with `message`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         FieldError { field: field.into(), message: message.into() }
     }
@@ -120,7 +121,9 @@ pub fn parse_text(text: &str) -> Result<Value, FieldError> {
 /// array of objects), the fields inside. Leaves have none.
 #[derive(Clone, Copy, Debug)]
 pub struct Field {
+    /// The field's JSON key.
     pub key: &'static str,
+    /// The fields inside its object (or inside each object of its array); empty for a leaf.
     pub inner: &'static [Field],
 }
 

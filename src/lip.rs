@@ -16,7 +16,9 @@ pub const NU: usize = 3;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Stance {
+    /// The left foot.
     Left,
+    /// The right foot.
     Right,
 }
 
@@ -56,6 +58,7 @@ impl Stance {
         }
     }
 
+    /// `"left"` / `"right"`, the inverse of [`Stance::parse`].
     pub fn as_str(self) -> &'static str {
         match self {
             Stance::Left => "left",
@@ -67,9 +70,13 @@ impl Stance {
 /// The pendulum's constants: `beta = sqrt(g/H)`, `c = cosh(beta T)`, `s = sinh(beta T)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lip {
+    /// `beta = sqrt(g/H)` (1/s).
     pub beta: f64,
+    /// Step duration `T` (s).
     pub step_duration: f64,
+    /// `cosh(beta T)`.
     pub c: f64,
+    /// `sinh(beta T)`.
     pub s: f64,
 }
 

@@ -18,9 +18,22 @@ pub const MAX_SIZE: f64 = 1e6;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Obstacle {
-    Circle { center: [f64; 2], radius: f64 },
+    /// A disk of radius `radius` about `center`.
+    Circle {
+        /// Centre `[x, y]` (m), global frame.
+        center: [f64; 2],
+        /// Radius `R` (m), the true size (without the safety margin).
+        radius: f64,
+    },
     /// `a = semi_axes[0]` lies along the body x axis, rotated by `angle` from the global x axis.
-    Ellipse { center: [f64; 2], semi_axes: [f64; 2], angle: f64 },
+    Ellipse {
+        /// Centre `[x, y]` (m), global frame.
+        center: [f64; 2],
+        /// Semi-axes `[a, b]` (m), the true size: `a` along the body x axis, `b` across it.
+        semi_axes: [f64; 2],
+        /// Angle `phi` (rad) of the body x axis from the global x axis.
+        angle: f64,
+    },
 }
 
 impl Obstacle {
@@ -129,9 +142,11 @@ impl Obstacle {
 /// `h(p) = 1/2 (p - c)^T M (p - c) - k`: negative inside the inflated obstacle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Barrier {
+    /// Centre `c` of the obstacle (m).
     pub center: [f64; 2],
     /// The (constant) Hessian of `h`.
     pub m: [[f64; 2]; 2],
+    /// The constant `k` (m^2): `(R + d)^2` for a circle, `a' b'` for an ellipse.
     pub k: f64,
 }
 

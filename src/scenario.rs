@@ -10,7 +10,9 @@ use std::path::Path;
 /// Where a run starts: CoM position and heading, at rest.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Start {
+    /// CoM start position `[x, y]` (m).
     pub position: [f64; 2],
+    /// Start heading `theta` (rad, from the global x axis).
     pub heading: f64,
 }
 
@@ -19,9 +21,13 @@ pub struct Start {
 /// format, which files without it keep).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
+    /// Name of the map (e.g. `env-01`), carried into run results and reports.
     pub name: String,
+    /// Start pose of a run.
     pub start: Start,
+    /// Goal position `[gx, gy]` (m).
     pub goal: [f64; 2],
+    /// Obstacles present from the start, at their true sizes (without the safety margin).
     pub obstacles: Vec<Obstacle>,
     /// In time order. The world and the planner have each from its time on; in collision
     /// reports they are numbered after `obstacles`, in this order.
@@ -33,8 +39,10 @@ pub struct Scenario {
 /// `"ellipse"`), the obstacle object of `obstacles` with a time.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Appearing {
+    /// Simulated time (s, `>= 0`) from which the obstacle is present.
     pub time: f64,
     #[serde(flatten)]
+    /// The obstacle, at its true size.
     pub obstacle: Obstacle,
 }
 

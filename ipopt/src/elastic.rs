@@ -5,7 +5,9 @@ use stageipm::{RowKind, StageProblem};
 /// The problem with every row elastic at penalty `l1` (no quadratic part): the formulation
 /// the solver's elastic fallback minimises when the problem has no simple bounds.
 pub struct AllElastic<'a, P: StageProblem> {
+    /// The problem whose rows are all made elastic; everything else is passed through.
     pub inner: &'a P,
+    /// L1 penalty of every row's elastic variable (`RowKind::Soft { l1, l2: 0.0 }`).
     pub l1: f64,
 }
 

@@ -23,8 +23,11 @@ pub struct IpoptOptions {
 /// A typed IPOPT option value (IPOPT rejects a value of the wrong type).
 #[derive(Clone, Debug, PartialEq)]
 pub enum OptionValue {
+    /// A string value, set with IPOPT's `AddIpoptStrOption` (e.g. `mu_strategy`).
     Str(String),
+    /// An integer value, set with IPOPT's `AddIpoptIntOption` (e.g. `max_iter`).
     Int(i32),
+    /// A real value, set with IPOPT's `AddIpoptNumOption` (e.g. `bound_relax_factor`).
     Num(f64),
 }
 
@@ -65,24 +68,55 @@ impl Default for IpoptOptions {
 /// IPOPT's `ApplicationReturnStatus`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum IpoptStatus {
+    /// `Solve_Succeeded` (0): a (locally) optimal point within the desired tolerances.
     SolveSucceeded,
+    /// `Solved_To_Acceptable_Level` (1): the desired tolerances were not met, but the "acceptable"
+    /// ones of the `acceptable_*` options were (e.g. when `tol` is too small for the problem).
     SolvedToAcceptableLevel,
+    /// `Infeasible_Problem_Detected` (2): the restoration phase converged to a minimiser of the
+    /// constraint violation (l1 norm) that is not feasible: the problem may be (locally) infeasible.
     InfeasibleProblemDetected,
+    /// `Search_Direction_Becomes_Too_Small` (3): very small steps with little progress, e.g. at a point
+    /// already as accurate as the problem's scaling allows.
     SearchDirectionBecomesTooSmall,
+    /// `Diverging_Iterates` (4): the max-norm of the iterates exceeded `diverging_iterates_tol`; the
+    /// problem may be unbounded below.
     DivergingIterates,
+    /// `User_Requested_Stop` (5): the intermediate callback returned false (this binding's does only
+    /// after a `StageProblem` callback panicked, and the solve then returns an error instead).
     UserRequestedStop,
+    /// `Feasible_Point_Found` (6): the problem is square (as many equality constraints as free
+    /// variables) and a feasible point was found.
     FeasiblePointFound,
+    /// `Maximum_Iterations_Exceeded` (-1): the iteration count exceeded `max_iter`.
     MaximumIterationsExceeded,
+    /// `Restoration_Failed` (-2): the restoration phase found no point acceptable to the filter line
+    /// search of the original problem (degenerate, no constraint qualification, or wrong derivatives).
     RestorationFailed,
+    /// `Error_In_Step_Computation` (-3): no search direction despite several modifications of the
+    /// iteration matrix (the regularisation grew too large, e.g. from NaN or inf in the Hessian).
     ErrorInStepComputation,
+    /// `Maximum_CpuTime_Exceeded` (-4): the CPU time exceeded `max_cpu_time`.
     MaximumCpuTimeExceeded,
+    /// `Not_Enough_Degrees_Of_Freedom` (-10): too few degrees of freedom, e.g. too many equality
+    /// constraints or too many fixed variables (IPOPT removes fixed variables by default).
     NotEnoughDegreesOfFreedom,
+    /// `Invalid_Problem_Definition` (-11): the problem definition is invalid, e.g. inconsistent
+    /// variable bounds or constraint sides.
     InvalidProblemDefinition,
+    /// `Invalid_Option` (-12): some option was specified wrongly (IPOPT's message gives the details).
     InvalidOption,
+    /// `Invalid_Number_Detected` (-13): IPOPT received an invalid number (NaN or inf) from a function
+    /// or derivative evaluation (see its option `check_derivatives_for_naninf`).
     InvalidNumberDetected,
+    /// `Unrecoverable_Exception` (-100): IPOPT threw an exception that has no return code of its own.
     UnrecoverableException,
+    /// `NonIpopt_Exception_Thrown` (-101): an exception that is not IPOPT's (from the model or linked
+    /// third-party code) was caught in IPOPT.
     NonIpoptExceptionThrown,
+    /// `Insufficient_Memory` (-102): a memory allocation failed.
     InsufficientMemory,
+    /// `Internal_Error` (-199): an unknown internal error (an unknown `SolverReturn` value).
     InternalError,
     /// A code this binding does not know.
     Other(i32),

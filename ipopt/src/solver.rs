@@ -23,6 +23,7 @@ static IPOPT_LOCK: Mutex<()> = Mutex::new(());
 /// A solution in the stage layout of [`StageProblem`].
 #[derive(Clone, Debug)]
 pub struct IpoptResult {
+    /// How IPOPT ended the solve (its return status).
     pub status: IpoptStatus,
     /// Final NLP objective: `sum_k l_k` plus the soft-row penalties `l1 t + l2/2 t^2`.
     pub objective: f64,

@@ -41,6 +41,7 @@ impl Status {
 /// Statistics of the last solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Info {
+    /// How the solve ended.
     pub status: Status,
     /// Interior-point iterations (including those of an elastic fallback).
     pub iterations: usize,

@@ -38,7 +38,12 @@ pub enum RowKind {
     Hard,
     /// elastic: `g <= t`, `t >= 0`, and `l1 * t + l2/2 * t^2` is added to the cost
     /// (an exact penalty when `l1` exceeds the row's multiplier).
-    Soft { l1: f64, l2: f64 },
+    Soft {
+        /// linear penalty weight: cost `l1` per unit of `t`
+        l1: f64,
+        /// quadratic penalty weight: cost `l2/2 * t^2`
+        l2: f64,
+    },
 }
 
 /// A stage-wise nonlinear program. All evaluation methods receive the stage index `k`,

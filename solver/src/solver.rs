@@ -88,10 +88,13 @@ impl Solver {
         self.ws.horizon()
     }
 
+    /// The settings the solves use.
     pub fn settings(&self) -> &Settings {
         &self.settings
     }
 
+    /// The settings, to change between solves: each solve reads them (one that fails
+    /// `Settings::validate` ends it with `Status::NumericalError`).
     pub fn settings_mut(&mut self) -> &mut Settings {
         &mut self.settings
     }

@@ -364,9 +364,15 @@ pub enum ShapeError {
     /// `horizon()` returned 0.
     EmptyHorizon,
     /// the terminal stage has controls
-    TerminalControls { nu: usize },
+    TerminalControls {
+        /// its control dimension (`max_dims(N).nu`)
+        nu: usize,
+    },
     /// a stage has no variables at all
-    EmptyStage { k: usize },
+    EmptyStage {
+        /// the stage index
+        k: usize,
+    },
 }
 
 impl std::fmt::Display for ShapeError {

@@ -1,3 +1,7 @@
+//! Quick end-to-end checks: an LQ double integrator and the disk problem solve to `Optimal`;
+//! `Info::work` counts, the report of the returned point, and the fused evaluations (each test
+//! says what it checks).
+
 mod common;
 use common::*;
 use stageipm::{Settings, Solver, Status};

@@ -275,6 +275,7 @@ impl Planner {
         self.options = options;
     }
 
+    /// How hard each cycle tries (see [`PlannerOptions`]).
     pub fn options(&self) -> &PlannerOptions {
         &self.options
     }
@@ -288,10 +289,12 @@ impl Planner {
         }
     }
 
+    /// The robot parameters the planner was built with.
     pub fn robot(&self) -> &RobotParams {
         &self.robot
     }
 
+    /// The MPC parameters the planner was built with.
     pub fn mpc(&self) -> &MpcParams {
         &self.mpc
     }

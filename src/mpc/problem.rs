@@ -80,7 +80,12 @@ pub enum Row {
     Dcbf(usize),
     /// `-h_j(p(t_i)) <= 0` at the in-step instant `t_i = i T / (M + 1)`, `i = 1..M` (`h_j` with
     /// the sampling allowance added to the margin)
-    InStep { obstacle: usize, sample: usize },
+    InStep {
+        /// index `j` of the obstacle among the cycle's obstacles
+        obstacle: usize,
+        /// index `i` of the in-step instant (`1..=M`)
+        sample: usize,
+    },
 }
 
 /// What every row of one stage shares, computed once per evaluation call: the heading's
@@ -362,26 +367,33 @@ impl MpcProblem {
         sample as f64 * self.lip.step_duration / (self.mpc.in_step_samples + 1) as f64
     }
 
+    /// The pendulum constants of the robot parameters.
     pub fn lip(&self) -> &Lip {
         &self.lip
     }
 
+    /// The MPC parameters.
     pub fn params(&self) -> &MpcParams {
         &self.mpc
     }
 
+    /// The cycle's initial state `x_0 = [px, vx, py, vy, theta]`.
     pub fn x0(&self) -> &[f64; NX] {
         &self.x0
     }
 
+    /// The foot of `u_0` this cycle (the feet alternate from it).
     pub fn stance(&self) -> Stance {
         self.stance
     }
 
+    /// The cycle's goal position `[gx, gy]` (m).
     pub fn goal(&self) -> [f64; 2] {
         self.goal
     }
 
+    /// The barriers of the cycle's obstacles, in order, inflated by the safety margin (those of the
+    /// DCBF rows; the in-step rows inflate further).
     pub fn barriers(&self) -> &[Barrier] {
         &self.barriers
     }

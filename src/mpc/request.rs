@@ -13,6 +13,7 @@ pub struct PlanRequest {
     pub state: [f64; NX],
     /// Foot of `u_0` (the foot that lands next).
     pub stance: Stance,
+    /// Goal position `[gx, gy]` (m).
     pub goal: [f64; 2],
     /// Obstacles at their true sizes (the planner inflates them by the safety margin).
     pub obstacles: Vec<Obstacle>,
@@ -64,8 +65,11 @@ pub const MAX_SPEED: f64 = 100.0;
 /// A whole problem file: parameters plus one request.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ProblemFile {
+    /// Robot parameters (`robot`; missing fields take the defaults).
     pub robot: RobotParams,
+    /// MPC parameters (`mpc`; missing fields take the defaults).
     pub mpc: MpcParams,
+    /// The cycle data: `state`, `stance`, `goal` and `obstacles`.
     pub request: PlanRequest,
     /// Fields of the file outside spec §3, which were not read (a misspelt optional field
     /// takes its default: warn about these).

@@ -25,6 +25,7 @@ use std::f64::consts::PI;
 
 /// Unicycle state and control sizes.
 pub const NX: usize = 3;
+/// Unicycle control size (`[v, omega]`).
 pub const NU: usize = 2;
 const NZ: usize = NX + NU;
 
@@ -48,6 +49,8 @@ struct Motion {
 }
 
 impl DdMpcProblem {
+    /// A problem with the robot's step duration and the MPC's parameters, both validated; the
+    /// cycle's data come from [`DdMpcProblem::set`].
     pub fn new(robot: &RobotParams, mpc: &MpcParams) -> Result<DdMpcProblem, String> {
         robot.validate().map_err(|e| e.to_string())?;
         mpc.validate().map_err(|e| e.to_string())?;
@@ -70,10 +73,12 @@ impl DdMpcProblem {
         self.wrap = 2.0 * PI * winding(&[x0[0], 0.0, x0[1], 0.0, x0[2]], goal);
     }
 
+    /// The MPC parameters it was built with.
     pub fn params(&self) -> &MpcParams {
         &self.mpc
     }
 
+    /// The current cycle's obstacle barriers, inflated by the safety margin.
     pub fn barriers(&self) -> &[Barrier] {
         &self.barriers
     }

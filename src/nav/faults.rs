@@ -19,8 +19,11 @@ use serde::{Deserialize, Serialize};
 /// A push: a horizontal force (world frame, N) on the pelvis from `time` for `duration` s.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Push {
+    /// Start time (s).
     pub time: f64,
+    /// How long the force acts (s).
     pub duration: f64,
+    /// Horizontal force `[fx, fy]` in the world frame (N).
     pub force: [f64; 2],
 }
 
@@ -47,6 +50,8 @@ impl Push {
         Ok(p)
     }
 
+    /// Refuse a negative or non-finite time, a duration that is not positive and finite, or a
+    /// non-finite force.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.time.is_finite() && self.time >= 0.0) {
             return Err(format!("push `time` must be a finite number >= 0, got {}", self.time));
@@ -158,12 +163,14 @@ pub struct FaultStream<'a> {
 /// What happens to one cycle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CycleFaults {
+    /// The planner is not called this cycle.
     pub skip: bool,
     /// Iteration budget the planner's solver gets, when starved.
     pub starve: Option<usize>,
 }
 
 impl<'a> FaultStream<'a> {
+    /// The draws of a run with `faults`, seeded with `faults.seed`.
     pub fn new(faults: &'a Faults) -> Self {
         FaultStream { faults, rng: Rng::new(faults.seed) }
     }

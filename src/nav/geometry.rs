@@ -9,6 +9,7 @@ pub trait Geometry {
     fn grown(&self, d: f64) -> Shape;
     /// The spec's barrier of the shape as it is (no margin): negative strictly inside.
     fn barrier_value(&self, p: [f64; 2]) -> f64;
+    /// Whether `p` is strictly inside the shape (its barrier value is negative).
     fn contains(&self, p: [f64; 2]) -> bool {
         self.barrier_value(p) < 0.0
     }

@@ -6,6 +6,7 @@ use crate::mpc::planner::{Planner, PlannerOptions, FEASIBILITY_TOL};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
 
+/// The LIP-MPC as a [`NavPlanner`], under the name it was built with.
 pub struct LipMpcPlanner {
     name: String,
     planner: Planner,
@@ -14,6 +15,7 @@ pub struct LipMpcPlanner {
 }
 
 impl LipMpcPlanner {
+    /// A planner named `name` with [`PlannerOptions::realtime`]; errors on invalid parameters.
     pub fn new(name: &str, robot: &RobotParams, mpc: &MpcParams) -> Result<LipMpcPlanner, String> {
         let mut planner = Planner::new(*robot, *mpc).map_err(|e| e.to_string())?;
         // a 20 Hz loop: the first optimal start wins, and a cycle has a bounded budget

@@ -11,6 +11,7 @@ pub enum Outcome {
     Finished,
     /// Touched a true obstacle.
     Collision,
+    /// The robot fell (the plant reported a fall).
     Fell,
     /// Simulated time ran out.
     Timeout,
@@ -24,8 +25,11 @@ pub struct RunMetrics {
     /// Group of the scenario (its directory name, or `files`); empty for a lone run.
     #[serde(default)]
     pub suite: String,
+    /// Name of the scenario.
     pub scenario: String,
+    /// Name of the planner (`lip-mpc`, `dd-mpc`, ...).
     pub planner: String,
+    /// How the run ended.
     pub outcome: Outcome,
     /// Why the run failed, when it did.
     pub reason: Option<String>,
@@ -37,6 +41,7 @@ pub struct RunMetrics {
     pub enter: bool,
     /// The robot touched a true obstacle (LIP world: CoM inside the true obstacle grown by 0.2 m).
     pub collide: bool,
+    /// The robot fell.
     pub fell: bool,
     /// The CoM was inside an inflated obstacle at some touchdown (the instants the DCBF
     /// constrains); `enter` also counts the motion within steps.
@@ -51,22 +56,32 @@ pub struct RunMetrics {
     /// Smallest signed distance (m) of the CoM to a true obstacle and to an inflated one
     /// (none without obstacles).
     pub min_clearance: Option<f64>,
+    /// Smallest signed distance (m) of the CoM to an obstacle inflated by the safety margin `d`;
+    /// none without obstacles.
     pub min_clearance_inflated: Option<f64>,
     /// Planner solve-time percentiles over the run's cycles (s).
     pub solve_time_p50: f64,
+    /// 99th percentile (nearest rank) of the cycles' solve times (s).
     pub solve_time_p99: f64,
+    /// Largest solve time of the run's cycles (s).
     pub solve_time_max: f64,
     /// Percentiles of the planner calls' thread CPU time (s; [`super::clock`]): the whole
     /// cycle's work, the planner's own beside its solves.
     #[serde(default)]
     pub cycle_cpu_p99: f64,
+    /// Largest thread CPU time of the run's planner calls (s); 0 where there is no thread clock.
     #[serde(default)]
     pub cycle_cpu_max: f64,
+    /// Mean solver iterations per cycle; 0 without cycles.
     pub iterations_mean: f64,
+    /// Most solver iterations of one cycle.
     pub iterations_max: usize,
+    /// Planner cycles recorded: the calls that returned a command (skipped cycles and a failed
+    /// call are not counted).
     pub cycles: usize,
     /// Cycles whose solution did not meet every constraint.
     pub violating_cycles: usize,
+    /// Executed steps (touchdowns), the initial stance foot not counted.
     pub steps: usize,
     /// What the loop's faults did (all zero without faults).
     #[serde(default)]
@@ -86,32 +101,49 @@ pub fn percentile(v: &mut [f64], p: f64) -> f64 {
 /// One row of Table I.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TableRow {
+    /// Planner name.
     pub planner: String,
+    /// Runs of this planner.
     pub runs: usize,
+    /// Runs that reached the goal.
     pub finish: usize,
+    /// Runs with some cycle whose solution did not meet every constraint.
     pub violate: usize,
+    /// Runs whose CoM entered some inflated obstacle.
     pub enter: usize,
+    /// Runs that touched a true obstacle.
     pub collide: usize,
+    /// Runs in which the robot fell.
     pub fell: usize,
+    /// Runs whose CoM was inside an inflated obstacle at some touchdown.
     #[serde(default)]
     pub enter_at_steps: usize,
+    /// Runs that ended in [`Outcome::PlannerError`] (also planners that could not be built,
+    /// unsupported worlds and runs that panicked).
     pub planner_errors: usize,
     /// Mean over finished runs.
     pub mean_time_to_goal: Option<f64>,
+    /// Mean CoM path length over finished runs (m).
     pub mean_path_length: Option<f64>,
     /// Smallest over all runs.
     pub min_clearance: Option<f64>,
+    /// Smallest inflated clearance over all runs (m).
     pub min_clearance_inflated: Option<f64>,
     /// Over all cycles of all runs.
     pub solve_time_p50: f64,
+    /// 99th percentile of the solve times over all cycles of all runs (s).
     pub solve_time_p99: f64,
+    /// Largest solve time over all cycles of all runs (s).
     pub solve_time_max: f64,
     /// Over all cycles of all runs: the planner calls' thread CPU time.
     #[serde(default)]
     pub cycle_cpu_p99: f64,
+    /// Largest thread CPU time of one planner call over all runs (s).
     #[serde(default)]
     pub cycle_cpu_max: f64,
+    /// Mean solver iterations per cycle over all cycles of all runs; 0 without cycles.
     pub iterations_mean: f64,
+    /// Most solver iterations of one cycle over all runs.
     pub iterations_max: usize,
 }
 

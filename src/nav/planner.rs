@@ -12,6 +12,7 @@ pub struct PlanContext<'a> {
     pub state: [f64; 5],
     /// The foot that lands at the end of the current step (the MPC's `stance` for `u_0`).
     pub stance: Foot,
+    /// Goal position (m).
     pub goal: [f64; 2],
     /// True obstacle sizes (planners add their own safety margin).
     pub obstacles: &'a [Shape],
@@ -27,8 +28,12 @@ pub struct SolveStats {
     /// The returned point meets every constraint of the planner's problem (to 1e-6), whatever
     /// the status (a feasible point at the iteration limit counts as meeting them).
     pub feasible: bool,
+    /// Solver iterations of the cycle, over all its solves.
     pub iterations: usize,
+    /// Solver wall time of the cycle, over all its solves (s).
     pub solve_time_s: f64,
+    /// Largest violation of the planner's constraints by the returned plan (recomputed from
+    /// its controls).
     pub max_violation: f64,
     /// The solve stopped early and the plan is the last feasible one, shifted.
     #[serde(default)]
@@ -42,6 +47,7 @@ pub struct StepCommand {
     pub landing: [f64; 2],
     /// Heading change over the next step (`u_0[2]`).
     pub heading_change: f64,
+    /// Statistics of the cycle's solve.
     pub stats: SolveStats,
     /// The planner's predicted CoM positions over its horizon (for pictures), starting at `x_0`.
     pub predicted: Vec<[f64; 2]>,
@@ -65,6 +71,7 @@ impl std::fmt::Display for PlanError {
 pub trait NavPlanner: Send {
     /// Name used on the command line and in tables (`lip-mpc`, `dd-mpc`, ...).
     fn name(&self) -> &str;
+    /// The command for the step after the current one, or an error when there is no usable one.
     fn plan(&mut self, ctx: &PlanContext) -> Result<StepCommand, PlanError>;
     /// Starves the next cycle's solver (a fault, [`crate::nav::faults`]): at most `iterations`
     /// solver iterations, as if it hit its time limit. Returns whether the planner has such a

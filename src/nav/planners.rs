@@ -68,6 +68,8 @@ pub struct DdMpcPlanner {
 }
 
 impl DdMpcPlanner {
+    /// The DD-MPC on the modified LIP-MPC's parameters (its cost, limits and DCBFs); errors on
+    /// invalid parameters.
     pub fn new(robot: &RobotParams, mpc: &MpcParams) -> Result<DdMpcPlanner, String> {
         Ok(DdMpcPlanner {
             problem: DdMpcProblem::new(robot, mpc)?,

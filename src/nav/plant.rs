@@ -18,6 +18,7 @@ pub struct Measurement {
     pub heading_rate: f64,
     /// Foot on the ground in the current step and where it is.
     pub stance: Foot,
+    /// Position of the stance foot in the global frame (m).
     pub stance_position: [f64; 2],
     /// Time since the current step began, in `[0, step_duration)`.
     pub time_in_step: f64,
@@ -26,7 +27,9 @@ pub struct Measurement {
 /// Ground truth used only for metrics and pictures, never by a planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Truth {
+    /// True CoM `[px, vx, py, vy]` in the global frame (m, m/s).
     pub com: [f64; 4],
+    /// True heading (rad).
     pub heading: f64,
 }
 
@@ -35,11 +38,34 @@ pub struct Truth {
 pub enum PlantEvent {
     /// The swing foot touched down: the stance switched to `foot` at `position`.
     /// `com` and `heading` are the true state at touchdown (the end-of-step state).
-    Landed { time: f64, foot: Foot, position: [f64; 2], com: [f64; 4], heading: f64, heading_change: f64 },
+    Landed {
+        /// Simulated time of the touchdown (s).
+        time: f64,
+        /// The new stance foot.
+        foot: Foot,
+        /// Where it landed (m, global frame).
+        position: [f64; 2],
+        /// True CoM `[px, vx, py, vy]` at touchdown (m, m/s).
+        com: [f64; 4],
+        /// True heading at touchdown (rad).
+        heading: f64,
+        /// Heading change commanded for the step on this foot (rad).
+        heading_change: f64,
+    },
     /// The robot touched a true obstacle (index into the scenario's obstacles).
-    Collision { time: f64, obstacle: usize },
+    Collision {
+        /// Simulated time of the contact (s).
+        time: f64,
+        /// Index of the obstacle touched (the scenario's obstacles, then those that appeared).
+        obstacle: usize,
+    },
     /// The robot fell; the reason says how it was detected.
-    Fell { time: f64, reason: String },
+    Fell {
+        /// Simulated time of the fall (s).
+        time: f64,
+        /// How the fall was detected.
+        reason: String,
+    },
 }
 
 /// A walking robot the navigation loop can drive.

@@ -26,7 +26,9 @@ pub struct LoopConfig {
     pub goal_tolerance: f64,
     /// The planner's model, used to predict the end-of-step state.
     pub com_height: f64,
+    /// Gravity of the planner's model (m/s^2).
     pub gravity: f64,
+    /// Step duration `T` of the planner's model (s).
     pub step_duration: f64,
     /// Safety margin `d` of the inflated obstacles (for `enter` and the inflated clearance).
     pub safety_margin: f64,
@@ -53,9 +55,11 @@ impl Default for LoopConfig {
 /// One sample of the true motion.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
+    /// Simulated time (s).
     pub t: f64,
     /// `[px, vx, py, vy]`
     pub com: [f64; 4],
+    /// Heading (rad).
     pub heading: f64,
 }
 
@@ -64,6 +68,7 @@ impl Sample {
     pub fn forward_speed(&self) -> f64 {
         self.heading.cos() * self.com[1] + self.heading.sin() * self.com[3]
     }
+    /// Speed to the left of the heading (m/s).
     pub fn lateral_speed(&self) -> f64 {
         -self.heading.sin() * self.com[1] + self.heading.cos() * self.com[3]
     }
@@ -72,11 +77,15 @@ impl Sample {
 /// An executed step: the foot that landed, where, and the true state at touchdown.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Footstep {
+    /// Touchdown time (s); 0 for the initial stance foot.
     pub t: f64,
+    /// The foot that landed.
     pub foot: Foot,
+    /// Where it landed (m, global frame).
     pub position: [f64; 2],
     /// True CoM `[px, vx, py, vy]` and heading at touchdown (end of the previous step).
     pub com: [f64; 4],
+    /// True heading at touchdown (rad).
     pub heading: f64,
     /// Heading change commanded for the step on this foot.
     pub heading_change: f64,
@@ -85,21 +94,30 @@ pub struct Footstep {
 /// One planner cycle.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cycle {
+    /// Simulated time of the cycle (s).
     pub t: f64,
     /// The predicted end-of-step state the planner got (`x_0`).
     #[serde(default)]
     pub state: [f64; 5],
+    /// The foot that lands at the end of the current step (the MPC's `stance`).
     pub stance: Foot,
+    /// Solver status (`optimal`, `infeasible`, ...).
     pub status: String,
+    /// The returned plan met every constraint (to 1e-6).
     pub feasible: bool,
+    /// Solver iterations of the cycle, over all its solves.
     pub iterations: usize,
+    /// Solver wall time of the cycle, over all its solves (s).
     pub solve_time_s: f64,
     /// CPU time of the whole planner call (the solves and the planner's own work) on its
     /// thread ([`super::clock`]); 0 where there is no thread clock.
     #[serde(default)]
     pub cpu_time_s: f64,
+    /// Largest constraint violation of the returned plan (recomputed from its controls).
     pub max_violation: f64,
+    /// Commanded landing position of the swing foot (m).
     pub landing: [f64; 2],
+    /// Commanded heading change over the next step (rad).
     pub heading_change: f64,
     /// The solver was starved on purpose this cycle (a fault).
     #[serde(default)]
@@ -116,6 +134,7 @@ pub struct RunTrace {
     pub samples: Vec<Sample>,
     /// Executed steps, the initial stance foot first (at `t = 0`).
     pub footsteps: Vec<Footstep>,
+    /// The planner cycles that returned a command, in order (a skipped cycle has none).
     pub cycles: Vec<Cycle>,
     /// The planner's predicted CoM path at the first cycle of each step.
     pub plans: Vec<Vec<[f64; 2]>>,
@@ -124,8 +143,11 @@ pub struct RunTrace {
 /// A run: its metrics and its trace.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
+    /// What is judged.
     pub metrics: RunMetrics,
+    /// The scenario that was run.
     pub scenario: NavScenario,
+    /// What is drawn: motion, steps, cycles and plans.
     pub trace: RunTrace,
 }
 

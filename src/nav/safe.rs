@@ -136,6 +136,8 @@ pub struct SafePlanner {
 }
 
 impl SafePlanner {
+    /// `lip-mpc-safe` on the base parameters with `options` applied ([`SafeOptions::mpc`]); the
+    /// guide keeps the base safety margin. Errors on a zero horizon or invalid parameters.
     pub fn new(robot: &RobotParams, mpc: &MpcParams, options: SafeOptions) -> Result<SafePlanner, String> {
         if options.horizon == 0 {
             return Err("lip-mpc-safe: horizon must be at least 1".into());

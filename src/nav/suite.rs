@@ -28,16 +28,20 @@ pub enum Sim {
 pub struct Job {
     /// Name of the group the scenario came from (a directory name, or `files`).
     pub suite: String,
+    /// The scenario to run.
     pub scenario: NavScenario,
+    /// Name of the planner, as [`planners::make`] takes it.
     pub planner: String,
 }
 
 /// Settings shared by every run of a suite.
 #[derive(Clone, Debug)]
 pub struct SuiteConfig {
+    /// Parameters of the robot.
     pub robot: RobotParams,
     /// The modified LIP-MPC's parameters (the other planners derive theirs).
     pub mpc: MpcParams,
+    /// The world the runs happen in.
     pub sim: Sim,
     /// Disturbances of the LIP world; the seed is the suite's base seed.
     pub disturbances: Disturbances,
@@ -50,6 +54,8 @@ pub struct SuiteConfig {
 }
 
 impl SuiteConfig {
+    /// Settings for `robot` and `mpc`: the LIP world, no disturbances or faults, a fall at twice
+    /// the leg reach, [`SafeOptions::default`].
     pub fn new(robot: RobotParams, mpc: MpcParams) -> SuiteConfig {
         SuiteConfig {
             robot,
@@ -79,6 +85,8 @@ impl SuiteConfig {
         LipPlant::new(&pc, scenario.start.position, scenario.start.heading, obstacles)
     }
 
+    /// The loop settings of a run: the robot's model, the MPC's safety margin and the suite's
+    /// faults, the rest [`LoopConfig::default`].
     pub fn loop_config(&self) -> LoopConfig {
         LoopConfig {
             com_height: self.robot.com_height,

@@ -7,8 +7,11 @@ use std::fmt::Write;
 
 /// A group of runs shown under one Table I (a suite directory, or all single files).
 pub struct Section<'a> {
+    /// Heading shown above the table (`Suite <name>` in the summary report).
     pub title: String,
+    /// Table I of the runs: one row per planner.
     pub table: Vec<TableRow>,
+    /// The runs, each drawn below the table as a map with its speed and heading plots.
     pub runs: Vec<&'a RunResult>,
 }
 

@@ -29,7 +29,9 @@ pub struct Disturbances {
     pub landing_sigma: f64,
     /// Measurement noise (standard deviations) on CoM position (m), velocity (m/s), heading (rad).
     pub noise_position: f64,
+    /// Measurement noise (standard deviation) on CoM velocity, per horizontal axis (m/s).
     pub noise_velocity: f64,
+    /// Measurement noise (standard deviation) on heading (rad).
     pub noise_heading: f64,
 }
 
@@ -107,9 +109,11 @@ pub struct Rng {
 }
 
 impl Rng {
+    /// A stream started from `seed`; equal seeds give equal streams.
     pub fn new(seed: u64) -> Rng {
         Rng { state: seed ^ 0x9E37_79B9_7F4A_7C15, spare: None }
     }
+    /// Next 64-bit output of SplitMix64.
     pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
@@ -140,12 +144,15 @@ impl Rng {
 pub struct LipPlantConfig {
     /// Planner's (nominal) CoM height, used when no mismatch is set.
     pub com_height: f64,
+    /// Gravitational acceleration g (m/s²).
     pub gravity: f64,
+    /// Step time T (s): the swing foot lands and the stance switches every `step_duration`.
     pub step_duration: f64,
     /// The robot falls when the CoM gets this far (horizontally) from the stance foot.
     pub fall_distance: f64,
     /// Growth of the true obstacles for the LIP collision test (the spec's 0.2 m).
     pub collision_growth: f64,
+    /// Ways the world differs from the planner's model.
     pub disturbances: Disturbances,
 }
 

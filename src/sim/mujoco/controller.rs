@@ -28,18 +28,24 @@ pub struct Foot<'a> {
     pub bias: &'a [f64],
     /// Desired sole acceleration when in contact (6), e.g. damping of residual slip.
     pub acc: &'a [f64],
+    /// Whether the foot is a stance foot: it then gets a wrench variable and its sole
+    /// acceleration is constrained to `acc`.
     pub in_contact: bool,
 }
 
 /// Regularisation weights.
 #[derive(Debug, Clone)]
 pub struct Weights {
+    /// Weight on the squared generalised accelerations.
     pub qdd: f64,
+    /// Weight on the squared sole force components.
     pub force: f64,
+    /// Weight on the squared sole moments about the horizontal axes (tilting moments).
     pub moment: f64,
     /// The sole's moment about the floor normal: a flat foot resists spinning only through
     /// friction at its corners, so it is kept smaller than the tilting moments.
     pub yaw_moment: f64,
+    /// Weight on the squared actuated joint torques.
     pub torque: f64,
 }
 
@@ -52,6 +58,7 @@ impl Default for Weights {
 /// The solved command.
 #[derive(Debug, Clone)]
 pub struct Solution {
+    /// Generalised accelerations (nv), floating base first.
     pub qdd: Vec<f64>,
     /// World-frame wrench [force, moment] at each sole site (left, right).
     pub wrench: [[f64; 6]; 2],

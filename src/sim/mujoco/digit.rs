@@ -10,11 +10,14 @@ use std::fmt::Write;
 /// The two legs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Side {
+    /// The left leg, on the +y side of the torso.
     Left,
+    /// The right leg, on the −y side of the torso.
     Right,
 }
 
 impl Side {
+    /// The other leg.
     pub fn other(self) -> Side {
         match self {
             Side::Left => Side::Right,
@@ -28,6 +31,7 @@ impl Side {
             Side::Right => -1.0,
         }
     }
+    /// `left` or `right`, the prefix of the leg's names in the MJCF.
     pub fn name(self) -> &'static str {
         match self {
             Side::Left => "left",
@@ -60,6 +64,7 @@ pub const HIP_ROLL_Y: f64 = 0.091;
 pub const HIP_PITCH_OFFSET: [f64; 3] = [-0.045, 0.0095, -0.118];
 /// Knee point relative to hip pitch at stand, and ankle relative to the knee point.
 pub const THIGH: [f64; 2] = [-0.23, -0.5176];
+/// Ankle relative to the knee point, `[x, z]` in the tarsus body frame (m).
 pub const SHIN: [f64; 2] = [0.23, -0.3394];
 /// Total mass (kg) of the model below, used by tests.
 pub const TOTAL_MASS: f64 = 47.9;
@@ -215,7 +220,9 @@ pub fn robot_actuators() -> String {
 
 /// Names of the torso IMU sensors.
 pub const IMU_QUAT: &str = "imu_quat";
+/// Name of the torso IMU's gyro: angular velocity in the `imu` site frame (rad/s).
 pub const IMU_GYRO: &str = "imu_gyro";
+/// Name of the torso IMU's accelerometer: specific force in the `imu` site frame (m/s^2).
 pub const IMU_ACC: &str = "imu_acc";
 
 /// The sensors a Digit-class robot carries: a torso IMU (orientation, angular rate, specific

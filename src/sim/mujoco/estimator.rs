@@ -10,6 +10,7 @@ pub struct EstimatedState {
     pub time: f64,
     /// Whole-body centre of mass (m).
     pub com: [f64; 3],
+    /// Whole-body CoM velocity (m/s), from the CoM Jacobian at the last control tick.
     pub com_vel: [f64; 3],
     /// Torso yaw (rad).
     pub yaw: f64,

@@ -7,6 +7,7 @@ use super::estimator::EstimatedState;
 pub const MAX_STRIDE: f64 = 0.5;
 /// Narrowest and widest sideways placement from the stance foot (m).
 pub const MIN_WIDTH: f64 = 0.14;
+/// Widest sideways placement from the stance foot (m).
 pub const MAX_WIDTH: f64 = 0.7;
 
 /// Gait parameters of the LIP.
@@ -16,12 +17,14 @@ pub struct Lip {
     pub height: f64,
     /// Step time T (s).
     pub step_time: f64,
+    /// Gravitational acceleration g (m/s²).
     pub gravity: f64,
     /// Lateral foot spacing (m), ankle to ankle.
     pub width: f64,
 }
 
 impl Lip {
+    /// Natural frequency of the LIP, sqrt(g / H) (1/s).
     pub fn omega(&self) -> f64 {
         (self.gravity / self.height).sqrt()
     }
@@ -81,6 +84,7 @@ impl Lip {
 /// A walking command of `lipmpc walk`: forward speed and turn rate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WalkCommand {
+    /// Forward speed along the heading (m/s).
     pub speed: f64,
     /// Heading change per step (rad).
     pub turn_per_step: f64,
@@ -91,6 +95,7 @@ pub struct WalkCommand {
 /// optional lateral push (the only external force ever applied).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WalkRun {
+    /// Speed and turn rate to walk at.
     pub command: WalkCommand,
     /// Number of steps to walk (touchdowns).
     pub steps: usize,
@@ -112,6 +117,8 @@ pub struct WalkRun {
 }
 
 impl WalkRun {
+    /// A run of `steps` steps at `command`: 2 s speed ramp, 20 Hz re-planning, 0.5 s of standing,
+    /// no push, no recording, turning on every step, no distance stop.
     pub fn new(command: WalkCommand, steps: usize) -> WalkRun {
         WalkRun { command, steps, speed_ramp: 2.0, plan_rate: 20.0, push: None, stand_time: 0.5, record: false, turn_steps: None, stop_distance: None }
     }
@@ -120,19 +127,28 @@ impl WalkRun {
 /// One trajectory sample for plotting.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Sample {
+    /// Estimated state at the re-plan.
     pub state: EstimatedState,
+    /// Landing point commanded at the re-plan, world frame (m).
     pub target: [f64; 2],
+    /// Sole centre of the left foot, world frame (m).
     pub left_foot: [f64; 3],
+    /// Sole centre of the right foot, world frame (m).
     pub right_foot: [f64; 3],
 }
 
 /// What a `walk` run measured.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct WalkReport {
+    /// Steps completed (touchdowns).
     pub steps: usize,
+    /// Whether the robot fell.
     pub fell: bool,
+    /// Simulation time of the fall (s), `None` without a fall.
     pub fall_time: Option<f64>,
+    /// Simulated duration of the run, standing included (s).
     pub sim_time: f64,
+    /// Wall-clock duration of the run (s).
     pub wall_time: f64,
     /// Simulated seconds per wall-clock second.
     pub real_time_factor: f64,
@@ -143,15 +159,19 @@ pub struct WalkReport {
     pub real_time_factor_cpu: Option<f64>,
     /// RMS over touchdowns of |landing - commanded landing| (m).
     pub landing_rms: f64,
+    /// Max over touchdowns of |landing - commanded landing| (m).
     pub landing_max: f64,
     /// RMS and max of |CoM height - H| from the first step on (m).
     pub com_height_rms: f64,
+    /// Max of |CoM height - H| from the first step on (m).
     pub com_height_max: f64,
     /// Final CoM position and torso yaw.
     pub final_com: [f64; 3],
+    /// Final torso yaw (rad).
     pub final_yaw: f64,
     /// Distance travelled by the CoM in the plane (m).
     pub distance: f64,
+    /// Number of times a robot geom started touching an obstacle (`SimEvent::ObstacleContact`).
     pub obstacle_contacts: usize,
     /// Control ticks whose planned stance wrench left the sole or the friction cone.
     pub support_violations: usize,
@@ -161,6 +181,7 @@ pub struct WalkReport {
     pub max_stance_slip: f64,
     /// Touchdowns that came after T (the foot was still in the air at T).
     pub late_touchdowns: usize,
+    /// Samples taken at every re-plan when `WalkRun::record` is set; left out of the JSON when empty.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub trajectory: Vec<Sample>,
 }

@@ -25,11 +25,17 @@ pub fn version() -> i32 {
 /// Kinds of named objects.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ObjKind {
+    /// A body.
     Body,
+    /// A joint.
     Joint,
+    /// A geom (collision or visual shape).
     Geom,
+    /// A site (a marked frame on a body).
     Site,
+    /// An actuator.
     Actuator,
+    /// A sensor.
     Sensor,
 }
 
@@ -81,33 +87,43 @@ impl Model {
         loaded(ptr, &err)
     }
 
+    /// Number of position coordinates (length of `qpos`).
     pub fn nq(&self) -> usize {
         unsafe { ffi::lm_nq(self.ptr) as usize }
     }
+    /// Number of degrees of freedom (length of `qvel`).
     pub fn nv(&self) -> usize {
         unsafe { ffi::lm_nv(self.ptr) as usize }
     }
+    /// Number of actuators (length of `ctrl`).
     pub fn nu(&self) -> usize {
         unsafe { ffi::lm_nu(self.ptr) as usize }
     }
+    /// Number of bodies, the world body included.
     pub fn nbody(&self) -> usize {
         unsafe { ffi::lm_nbody(self.ptr) as usize }
     }
+    /// Number of joints.
     pub fn njnt(&self) -> usize {
         unsafe { ffi::lm_njnt(self.ptr) as usize }
     }
+    /// Number of geoms.
     pub fn ngeom(&self) -> usize {
         unsafe { ffi::lm_ngeom(self.ptr) as usize }
     }
+    /// Number of sites.
     pub fn nsite(&self) -> usize {
         unsafe { ffi::lm_nsite(self.ptr) as usize }
     }
+    /// Number of sensors (not of `sensordata` entries; see [`Model::sensor_span`]).
     pub fn nsensor(&self) -> usize {
         unsafe { ffi::lm_nsensor(self.ptr) as usize }
     }
+    /// Physics time step (s).
     pub fn timestep(&self) -> f64 {
         unsafe { ffi::lm_timestep(self.ptr) }
     }
+    /// Gravitational acceleration, world frame (m/s^2).
     pub fn gravity(&self) -> [f64; 3] {
         let g = unsafe { std::slice::from_raw_parts(ffi::lm_gravity(self.ptr), 3) };
         [g[0], g[1], g[2]]
@@ -151,6 +167,7 @@ impl Model {
     pub fn body_root(&self, body: usize) -> usize {
         self.ints(unsafe { ffi::lm_body_rootid(self.ptr) }, self.nbody())[body] as usize
     }
+    /// Mass of a body (kg).
     pub fn body_mass(&self, body: usize) -> f64 {
         self.reals(unsafe { ffi::lm_body_mass(self.ptr) }, self.nbody())[body]
     }
@@ -187,10 +204,13 @@ impl Drop for Model {
 /// One detected contact.
 #[derive(Debug, Clone, Copy)]
 pub struct Contact {
+    /// First geom of the pair.
     pub geom1: usize,
+    /// Second geom of the pair.
     pub geom2: usize,
     /// Signed distance; negative is penetration.
     pub dist: f64,
+    /// Contact point (midway between the two surfaces), world frame (m).
     pub pos: [f64; 3],
     /// Contact frame, rows; the first row is the normal (from geom1 to geom2).
     pub frame: [f64; 9],
@@ -206,10 +226,12 @@ unsafe impl Send for Simulation {}
 
 macro_rules! data_slice {
     ($name:ident, $name_mut:ident, $shim:ident, $len:expr) => {
+        #[doc = concat!("`mjData.", stringify!($name), "`, its length from the model.")]
         pub fn $name(&self) -> &[f64] {
             let n = $len(&self.model);
             unsafe { std::slice::from_raw_parts(ffi::$shim(self.data), n) }
         }
+        #[doc = concat!("`mjData.", stringify!($name), "`, writable.")]
         pub fn $name_mut(&mut self) -> &mut [f64] {
             let n = $len(&self.model);
             unsafe { std::slice::from_raw_parts_mut(ffi::$shim(self.data), n) }
@@ -218,6 +240,7 @@ macro_rules! data_slice {
 }
 
 impl Simulation {
+    /// Allocates the data of a model and computes the derived quantities of its initial state.
     pub fn new(model: Model) -> Result<Simulation, MjError> {
         let data = unsafe { ffi::mj_makeData(model.ptr) };
         if data.is_null() {
@@ -228,9 +251,12 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// The simulated model.
     pub fn model(&self) -> &Model {
         &self.model
     }
+    /// Resets the state to the model's initial one (`mj_resetData`); derived quantities are not
+    /// recomputed until [`Simulation::forward`] or a step.
     pub fn reset(&mut self) {
         unsafe { ffi::mj_resetData(self.model.ptr, self.data) }
     }
@@ -251,6 +277,7 @@ impl Simulation {
     pub fn forward(&mut self) {
         unsafe { ffi::mj_forward(self.model.ptr, self.data) }
     }
+    /// Simulated time (s).
     pub fn time(&self) -> f64 {
         unsafe { ffi::lm_time(self.data) }
     }
@@ -279,12 +306,15 @@ impl Simulation {
         out.copy_from_slice(s);
         out
     }
+    /// Origin of a body frame, world frame (m).
     pub fn body_xpos(&self, body: usize) -> [f64; 3] {
         self.vec3(unsafe { ffi::lm_xpos(self.data) }, body, self.model.nbody())
     }
+    /// Orientation of a body frame: rotation matrix body to world, row-major.
     pub fn body_xmat(&self, body: usize) -> [f64; 9] {
         self.mat3(unsafe { ffi::lm_xmat(self.data) }, body, self.model.nbody())
     }
+    /// Orientation of a body frame: unit quaternion body to world, `[w, x, y, z]`.
     pub fn body_xquat(&self, body: usize) -> [f64; 4] {
         assert!(body < self.model.nbody());
         let s = unsafe { std::slice::from_raw_parts(ffi::lm_xquat(self.data).add(4 * body), 4) };
@@ -298,12 +328,15 @@ impl Simulation {
     pub fn subtree_com(&self, body: usize) -> [f64; 3] {
         self.vec3(unsafe { ffi::lm_subtree_com(self.data) }, body, self.model.nbody())
     }
+    /// Position of a site, world frame (m).
     pub fn site_xpos(&self, site: usize) -> [f64; 3] {
         self.vec3(unsafe { ffi::lm_site_xpos(self.data) }, site, self.model.nsite())
     }
+    /// Orientation of a site: rotation matrix site to world, row-major.
     pub fn site_xmat(&self, site: usize) -> [f64; 9] {
         self.mat3(unsafe { ffi::lm_site_xmat(self.data) }, site, self.model.nsite())
     }
+    /// Centre of a geom (its frame origin), world frame (m).
     pub fn geom_xpos(&self, geom: usize) -> [f64; 3] {
         self.vec3(unsafe { ffi::lm_geom_xpos(self.data) }, geom, self.model.ngeom())
     }
@@ -349,6 +382,7 @@ impl Simulation {
     pub fn ncon(&self) -> usize {
         unsafe { ffi::lm_ncon(self.data) as usize }
     }
+    /// Contact `i` of the current state; panics unless `i < ncon()`.
     pub fn contact(&self, i: usize) -> Contact {
         assert!(i < self.ncon(), "contact {i} of {}", self.ncon());
         let mut c = Contact { geom1: 0, geom2: 0, dist: 0.0, pos: [0.0; 3], frame: [0.0; 9] };

@@ -8,46 +8,42 @@ pub const OBSTACLE_HEIGHT: f64 = 1.5;
 /// Vertices on each ellipse outline.
 const ELLIPSE_VERTICES: usize = 32;
 
+/// Where the robot starts, at rest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Start {
+    /// Horizontal position of the centre of mass, world frame (m).
     pub position: [f64; 2],
+    /// Yaw of the robot from the world x axis (rad).
     pub heading: f64,
 }
 
-/// An obstacle of the scene, at its true size.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Obstacle {
-    Circle { center: [f64; 2], radius: f64 },
-    Ellipse { center: [f64; 2], semi_axes: [f64; 2], angle: f64 },
-}
+/// An obstacle of the scene, at its true size: the navigation's own type (one obstacle
+/// format for the planner, the judge and the physics).
+pub use crate::obstacle::Obstacle;
 
 /// What a scene is built from: the start pose, the goal and the obstacles of a scenario file.
 /// Files are read by [`crate::scenario::Scenario`] (one reader, one set of refusals for
 /// `walk`, `navigate` and the library); this is its conversion for the simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// Scenario name; also put in the MJCF model name.
     pub name: String,
+    /// Start pose of the robot.
     pub start: Start,
+    /// Goal position of the centre of mass, world frame (m).
     pub goal: [f64; 2],
+    /// Obstacles at their true size.
     pub obstacles: Vec<Obstacle>,
 }
 
 impl From<&crate::scenario::Scenario> for Scenario {
     /// The scene of a navigation scenario (its appearing obstacles are not part of the scene).
     fn from(s: &crate::scenario::Scenario) -> Scenario {
-        use crate::obstacle::Obstacle as O;
         Scenario {
             name: s.name.clone(),
             start: Start { position: s.start.position, heading: s.start.heading },
             goal: s.goal,
-            obstacles: s
-                .obstacles
-                .iter()
-                .map(|o| match *o {
-                    O::Circle { center, radius } => Obstacle::Circle { center, radius },
-                    O::Ellipse { center, semi_axes, angle } => Obstacle::Ellipse { center, semi_axes, angle },
-                })
-                .collect(),
+            obstacles: s.obstacles.clone(),
         }
     }
 }
@@ -78,6 +74,8 @@ impl Scenario {
 /// Everything needed to build a simulation scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneSpec {
+    /// The scenario whose name and obstacles go into the scene (the start pose is set later,
+    /// through `qpos`).
     pub scenario: Scenario,
     /// Physics time step (s); the controller runs once per step.
     pub timestep: f64,
@@ -86,6 +84,7 @@ pub struct SceneSpec {
 }
 
 impl SceneSpec {
+    /// The scene of a scenario, with a 1 ms time step and floor friction 1.0.
     pub fn new(scenario: Scenario) -> SceneSpec {
         SceneSpec { scenario, timestep: 0.001, floor_friction: 1.0 }
     }

@@ -42,6 +42,7 @@ pub fn lift(s: f64) -> (f64, f64, f64) {
     )
 }
 
+/// Row-major rotation matrix of a turn by `yaw` (rad) about the z axis.
 pub fn rot_z(yaw: f64) -> [f64; 9] {
     let (c, s) = (yaw.cos(), yaw.sin());
     [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]
@@ -60,6 +61,7 @@ pub fn rot_error(r: &[f64; 9], rd: &[f64; 9]) -> [f64; 3] {
     e
 }
 
+/// Angle `a` (rad) wrapped to [-π, π).
 pub fn wrap(a: f64) -> f64 {
     let tau = std::f64::consts::TAU;
     (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI

@@ -43,14 +43,22 @@ pub struct WalkParams {
     pub shift_time: f64,
     /// Lateral CoM offset toward the first stance foot reached by the weight shift (m).
     pub shift_offset: f64,
+    /// Proportional gain of the CoM height task (1/s²); the horizontal CoM task does not use it.
     pub kp_com: f64,
+    /// Derivative gain of the CoM height task (1/s).
     pub kd_com: f64,
+    /// Proportional gain of the torso orientation task: upright at the reference yaw (1/s²).
     pub kp_torso: f64,
+    /// Derivative gain of the torso orientation task, on the torso angular velocity (1/s).
     pub kd_torso: f64,
+    /// Proportional gain of the swing foot pose task, position and orientation (1/s²).
     pub kp_swing: f64,
+    /// Derivative gain of the swing foot pose task, linear and angular velocity (1/s).
     pub kd_swing: f64,
     /// Weight of the LIP-consistent horizontal CoM task in single support.
     pub lip_weight: f64,
+    /// Regularisation weights of the inverse-dynamics solve; a tick that re-solves because a sole
+    /// would roll or twist, or a torque is over its limit, multiplies the moment weights by 100.
     pub weights: Weights,
 }
 
@@ -79,7 +87,10 @@ impl Default for WalkParams {
 /// heading turns over the step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepTarget {
+    /// Landing point of the swing sole centre, world frame (m).
     pub landing: [f64; 2],
+    /// Heading turn over the step (rad), at most 0.8 in magnitude; the swing foot ends at the
+    /// step's start heading plus this, the torso turns by it over the step.
     pub heading_change: f64,
 }
 
@@ -88,11 +99,38 @@ pub struct StepTarget {
 pub enum SimEvent {
     /// The swing foot touched down and became the stance foot.
     /// `duration` is the swing's length (T, or up to 50 ms more for a late foot).
-    Touchdown { time: f64, step: usize, foot: Side, landing: [f64; 2], target: [f64; 2], error: f64, duration: f64 },
+    Touchdown {
+        /// Simulation time of the touchdown (s).
+        time: f64,
+        /// Number of completed steps including this one (1 for the first).
+        step: usize,
+        /// The foot that landed (the former swing foot).
+        foot: Side,
+        /// Where its sole centre landed, world frame (m).
+        landing: [f64; 2],
+        /// The commanded landing point of the swing, world frame (m).
+        target: [f64; 2],
+        /// Horizontal distance between `landing` and `target` (m).
+        error: f64,
+        /// Length of the swing (s).
+        duration: f64,
+    },
     /// Pelvis (torso body origin) below 0.6 m or torso tilted over 45 degrees; the run is over.
-    Fall { time: f64, torso_height: f64, tilt: f64 },
+    Fall {
+        /// Simulation time of the fall (s).
+        time: f64,
+        /// Height of the torso body origin, world z (m).
+        torso_height: f64,
+        /// Tilt of the torso from vertical (rad).
+        tilt: f64,
+    },
     /// A robot geom started touching an obstacle.
-    ObstacleContact { time: f64, obstacle: usize },
+    ObstacleContact {
+        /// Simulation time of the contact (s).
+        time: f64,
+        /// Index of the obstacle in the scenario's obstacle list.
+        obstacle: usize,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -253,12 +291,15 @@ impl DigitSim {
         })
     }
 
+    /// The walking parameters the simulation was built with.
     pub fn params(&self) -> &WalkParams {
         &self.params
     }
+    /// Simulation time (s).
     pub fn time(&self) -> f64 {
         self.sim.time()
     }
+    /// Whether a fall has been detected; `step_for` then no longer advances.
     pub fn fallen(&self) -> bool {
         self.fallen
     }
