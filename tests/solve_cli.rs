@@ -373,3 +373,75 @@ fn in_step_rows_keep_the_planned_com_arc_out_of_the_margin() {
         assert!(deepest(&s) >= 0.0, "{mpc}: {} m into the margin", deepest(&s));
     }
 }
+
+/// `--solver ipopt` (a build with the `ipopt` feature): IPOPT's plan of the spec's example, read
+/// and judged as ours is (the fields recomputed here from its controls), is the same optimum.
+#[cfg(feature = "ipopt")]
+#[test]
+fn ipopt_reaches_our_optimum_of_the_spec_example() {
+    let p = spec_example();
+    let (code, out, err) = run(&["solve", "-", "--solver", "ipopt"], Some(&p.to_string()));
+    assert_eq!(code, 0, "{err}");
+    assert!(err.is_empty(), "{err}");
+    let reference = check_solution(&p, &out);
+    assert_eq!(reference["status"], "optimal");
+    assert!(reference["iterations"].as_u64().unwrap() > 0);
+    let (_, out, _) = run(&["solve", "-"], Some(&p.to_string()));
+    let ours = check_solution(&p, &out);
+    let (a, b) = (ours["objective"].as_f64().unwrap(), reference["objective"].as_f64().unwrap());
+    assert!((a - b).abs() <= 1e-6 * b.abs(), "ours {a}, IPOPT {b}");
+    let dist = ours["controls"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(reference["controls"].as_array().unwrap())
+        .flat_map(|(u, v)| (0..3).map(move |i| (u[i].as_f64().unwrap() - v[i].as_f64().unwrap()).abs()))
+        .fold(0.0, f64::max);
+    assert!(dist < 1e-4, "controls differ by {dist}");
+}
+
+/// `--solver ipopt` in a build without IPOPT is an option value the build cannot use: exit 2,
+/// nothing on stdout, and the feature to build with named.
+#[cfg(not(feature = "ipopt"))]
+#[test]
+fn without_the_ipopt_feature_the_ipopt_solver_is_refused() {
+    let (code, out, err) = run(&["solve", "-", "--solver", "ipopt"], Some(&spec_example().to_string()));
+    assert_eq!(code, 2);
+    assert!(out.is_empty());
+    assert!(err.contains("--features ipopt"), "{err}");
+}
+
+/// An unknown solver name is clap's usage error (exit 2) and lists the two.
+#[test]
+fn an_unknown_solver_is_a_usage_error() {
+    let (code, out, err) = run(&["solve", "-", "--solver", "osqp"], Some(&spec_example().to_string()));
+    assert_eq!(code, 2);
+    assert!(out.is_empty());
+    assert!(err.contains("stageipm") && err.contains("ipopt"), "{err}");
+}
+
+/// An infeasible problem (`x_0` inside the inflated ellipse, walking out of it too slowly for
+/// the DCBF): IPOPT detects infeasibility, and the point its restoration phase ends at (the
+/// least L1 violation) is our elastic mode's least-violating plan.
+#[cfg(feature = "ipopt")]
+#[test]
+fn ipopt_and_our_elastic_mode_find_the_same_least_violating_plan() {
+    let p = json!({"robot": {"com_height": 1.1}, "mpc": {"horizon": 1, "gamma": 0.5},
+        "state": [-0.77, 0.72, 0.38, 0.155, 0.047], "stance": "right", "goal": [9.4, 1.9],
+        "obstacles": [{"ellipse": {"center": [-0.93, 0.05], "semi_axes": [0.9, 0.97], "angle": 2.38}}]});
+    let solve = |args: &[&str]| {
+        let (code, out, err) = run(args, Some(&p.to_string()));
+        assert_eq!(code, 0, "{err}");
+        check_solution(&p, &out)
+    };
+    let (ours, reference) = (solve(&["solve", "-"]), solve(&["solve", "-", "--solver", "ipopt"]));
+    assert_eq!(ours["status"], "infeasible");
+    assert_eq!(reference["status"], "infeasible");
+    let v = |s: &Value| s["max_violation"].as_f64().unwrap();
+    assert!(v(&ours) > 0.5);
+    assert!((v(&ours) - v(&reference)).abs() < 1e-6, "ours {}, IPOPT {}", v(&ours), v(&reference));
+    for i in 0..3 {
+        let (a, b) = (ours["controls"][0][i].as_f64().unwrap(), reference["controls"][0][i].as_f64().unwrap());
+        assert!((a - b).abs() < 1e-6, "u_0[{i}]: ours {a}, IPOPT {b}");
+    }
+}

@@ -24,6 +24,19 @@ pub struct SolveArgs {
     /// Print one line per solver iteration on stderr.
     #[arg(long)]
     pub verbose: bool,
+    /// The solver: `stageipm` (ours, the default) or `ipopt` (the reference, from the planner's
+    /// first cold guess; needs a build with `--features ipopt`).
+    #[arg(long, value_enum, default_value_t = SolverChoice::Stageipm)]
+    pub solver: SolverChoice,
+}
+
+/// Which solver `solve` uses.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolverChoice {
+    /// This project's interior-point solver, with the planner's multistart.
+    Stageipm,
+    /// IPOPT on the same problem (a build with `--features ipopt`).
+    Ipopt,
 }
 
 /// Spec §4's solution object, fields in the spec's order.
@@ -102,13 +115,35 @@ pub fn run(args: SolveArgs) -> Result<(), String> {
         settings.max_iter = m;
     }
     settings.verbose = args.verbose;
-    let mut planner = Planner::with_settings(file.robot, file.mpc, settings)
-        .unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
-    let plan = planner.plan(&file.request).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
+    let plan = match args.solver {
+        SolverChoice::Stageipm => {
+            let mut planner = Planner::with_settings(file.robot, file.mpc, settings)
+                .unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
+            planner.plan(&file.request).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()))
+        }
+        SolverChoice::Ipopt => plan_with_ipopt(&args, &file),
+    };
     warn_unmet(&args.problem, &plan);
     let v = Solution::new(&plan);
     let out = if args.pretty { serde_json::to_string_pretty(&v) } else { serde_json::to_string(&v) }
         .map_err(|e| format!("writing the solution: {e}"))?;
     println!("{out}");
     Ok(())
+}
+
+/// `--solver ipopt`: IPOPT at the command's `--tol` and `--max-iter` (else IPOPT's 3000
+/// iterations; ours count per cold start, IPOPT makes one solve).
+#[cfg(feature = "ipopt")]
+fn plan_with_ipopt(args: &SolveArgs, file: &ProblemFile) -> Plan {
+    use lipmpc::mpc::reference::{plan_with_ipopt, ReferenceSettings};
+    let d = ReferenceSettings::default();
+    let reference = ReferenceSettings { tol: args.tol.unwrap_or(d.tol), max_iter: args.max_iter.unwrap_or(d.max_iter) };
+    plan_with_ipopt(file.robot, file.mpc, &file.request, reference)
+        .unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()))
+}
+
+/// `--solver ipopt` in a build without IPOPT: refused as an option value this build cannot use.
+#[cfg(not(feature = "ipopt"))]
+fn plan_with_ipopt(_args: &SolveArgs, _file: &ProblemFile) -> Plan {
+    crate::cli::exit_usage_error("--solver ipopt: this build has no IPOPT (rebuild with `--features ipopt`, which links coinor-libipopt)")
 }

@@ -1,5 +1,5 @@
 //! The LIP-MPC (spec §2): the stage-wise problem, its independent evaluation, the problem
-//! file, and the embedding planner.
+//! file, the embedding planner, and (feature `ipopt`) IPOPT's plan of the same problem.
 //!
 //! Choices where the spec leaves room (each documented where it is made):
 //! - Row placement ([`problem`]): DCBF rows on stage `k` with `x_{k+1}` substituted through the
@@ -23,6 +23,8 @@
 pub mod evaluate;
 pub mod planner;
 pub mod problem;
+#[cfg(feature = "ipopt")]
+pub mod reference;
 pub mod request;
 
 pub use evaluate::{evaluate, rollout, Evaluation};

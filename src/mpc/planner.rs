@@ -876,11 +876,28 @@ fn rank(s: Status) -> u8 {
 /// follows the trajectory the solver optimised. Its first step is the solver's (`x_0` is
 /// given). A step whose correction is not finite (a failed solve's states) is the solver's.
 fn read_plan(solver: &Solver, lip: &Lip, x0: &[f64; NX], n: usize, out: &mut Vec<[f64; NU]>) {
+    let reference = |k: usize| {
+        let u_ref: [f64; NU] = solver.u(k).try_into().expect("nu = 3");
+        let x_ref: [f64; NX] = solver.x(k).try_into().expect("nx = 5");
+        (u_ref, x_ref)
+    };
+    track_plan(lip, x0, n, reference, out);
+}
+
+/// Controls into `out` whose rollout from `x0` follows a solver's trajectory, `reference(k)`
+/// giving its `(u_k, x_k)`: each step [`Lip::track`]s it from where the steps before lead; a
+/// step whose correction is not finite is the solver's own.
+pub(crate) fn track_plan(
+    lip: &Lip,
+    x0: &[f64; NX],
+    n: usize,
+    reference: impl Fn(usize) -> ([f64; NU], [f64; NX]),
+    out: &mut Vec<[f64; NU]>,
+) {
     out.clear();
     let mut x = *x0;
     for k in 0..n {
-        let u_ref: [f64; NU] = solver.u(k).try_into().expect("nu = 3");
-        let x_ref: [f64; NX] = solver.x(k).try_into().expect("nx = 5");
+        let (u_ref, x_ref) = reference(k);
         let tracked = lip.track(&x, &x_ref, &u_ref);
         let u = if tracked.iter().all(|v| v.is_finite()) { tracked } else { u_ref };
         x = lip.step(&x, &u);
