@@ -390,3 +390,38 @@ fn warm_elastic_starts_converge_in_few_iterations() {
     let long = its.iter().filter(|&&i| i > 20).count();
     assert!(p90 <= 14 && long <= 4, "90th percentile {p90}, {long} cycles over 20 iterations: {its:?}");
 }
+
+/// `lip-mpc-ipopt` (feature `ipopt`): the modified LIP-MPC with IPOPT as its solver, in closed
+/// loop on the map with an obstacle on the straight line, goes around it as `lip-mpc` does: the
+/// goal reached, every cycle's plan meeting every row, every executed step within the rows, and
+/// a path within 5 cm of `lip-mpc`'s.
+#[cfg(feature = "ipopt")]
+#[test]
+fn ipopt_as_the_solver_walks_the_same_way_around_an_obstacle() {
+    let cfg = exact();
+    let s = scenario("one", vec![Obstacle::Circle { center: [3.0, 3.0], radius: 0.6 }]);
+    let ours = run(&s, "lip-mpc", &cfg);
+    let r = run(&s, "lip-mpc-ipopt", &cfg);
+    let m = &r.metrics;
+    assert_eq!(m.planner, "lip-mpc-ipopt");
+    assert_eq!(m.outcome, Outcome::Finished, "{:?}", m.reason);
+    assert!(!m.violate && !m.collide && !m.enter_at_steps);
+    check_steps(&r, &cfg.mpc);
+    assert!((m.path_length - ours.metrics.path_length).abs() < 0.05, "{} vs {}", m.path_length, ours.metrics.path_length);
+    assert!(m.iterations_mean > 0.0);
+}
+
+/// Without the `ipopt` feature, `--planner lip-mpc-ipopt` is refused (exit 2) with the feature
+/// named, and `all` does not include it.
+#[cfg(not(feature = "ipopt"))]
+#[test]
+fn cli_refuses_the_ipopt_planner_without_the_feature() {
+    let dir = tmp("noipopt");
+    let good = dir.join("good.json");
+    std::fs::write(&good, r#"{"name": "x", "start": {"position": [0, 0], "heading": 0}, "goal": [1, 1]}"#).unwrap();
+    let o = lipmpc().arg("navigate").arg(&good).args(["--planner", "lip-mpc-ipopt", "--out"]).arg(dir.join("o")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--features ipopt"));
+    assert!(!lipmpc::nav::planners::PLANNERS.contains(&"lip-mpc-ipopt"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

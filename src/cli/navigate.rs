@@ -22,7 +22,8 @@ pub struct NavigateArgs {
     /// paper20 suite.
     pub inputs: Vec<PathBuf>,
     /// Planners to run, comma-separated or repeated: lip-mpc, lip-mpc-original, dd-mpc,
-    /// lip-mpc-safe, or all.
+    /// lip-mpc-safe, or all (these four); and lip-mpc-ipopt (the modified LIP-MPC with IPOPT as
+    /// its solver, builds with `--features ipopt`).
     /// Default: lip-mpc for given inputs, all for the built-in suite.
     #[arg(long, value_delimiter = ',')]
     pub planner: Vec<String>,
@@ -311,7 +312,10 @@ fn planners_asked(args: &NavigateArgs) -> Result<Vec<String>, String> {
         let p = p.trim().to_string();
         let names: Vec<String> = if p == "all" { PLANNERS.iter().map(|s| s.to_string()).collect() } else { vec![p] };
         for n in names {
-            if !PLANNERS.contains(&n.as_str()) {
+            if !planners::known(&n) {
+                if planners::EXTRA_PLANNERS.contains(&n.as_str()) {
+                    return Err(format!("--planner: {n} needs a build with `--features ipopt` (it links coinor-libipopt)"));
+                }
                 return Err(format!("--planner: unknown planner `{n}` (expected one of {}, or all)", PLANNERS.join(", ")));
             }
             if !out.contains(&n) {

@@ -2,7 +2,7 @@
 //! shards of one suite) into one Table I and one report.
 
 use crate::cli::exit_usage_error;
-use lipmpc::nav::planners::PLANNERS;
+use lipmpc::nav::planners::{table_order, PLANNERS};
 use lipmpc::params::MpcParams;
 use lipmpc::report::write::{read_runs, tables, tables_text, write_summary};
 use std::path::PathBuf;
@@ -27,12 +27,13 @@ pub fn run(args: ReportArgs) -> Result<(), String> {
     let mut seen = std::collections::HashSet::new();
     results.retain(|r| seen.insert((r.metrics.suite.clone(), r.metrics.planner.clone(), r.metrics.scenario.clone())));
     results.sort_by(|a, b| {
-        (&a.metrics.suite, &a.metrics.scenario, PLANNERS.iter().position(|p| *p == a.metrics.planner))
-            .cmp(&(&b.metrics.suite, &b.metrics.scenario, PLANNERS.iter().position(|p| *p == b.metrics.planner)))
+        (&a.metrics.suite, &a.metrics.scenario, table_order(&a.metrics.planner))
+            .cmp(&(&b.metrics.suite, &b.metrics.scenario, table_order(&b.metrics.planner)))
     });
     if results.is_empty() {
         exit_usage_error("no run results found");
     }
+    // (a planner beyond these with runs here, as lip-mpc-ipopt, is tabled after them)
     let planners: Vec<String> = PLANNERS.iter().map(|s| s.to_string()).collect();
     println!("{}", tables_text(&tables(&results, &planners)));
     let out = args.out.unwrap_or_else(|| args.dirs[0].clone());

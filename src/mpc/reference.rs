@@ -39,13 +39,28 @@ pub fn plan_with_ipopt(
     req: &PlanRequest,
     settings: ReferenceSettings,
 ) -> Result<Plan, FieldError> {
+    plan_with_ipopt_from(robot, mpc, req, settings, None)
+}
+
+/// As [`plan_with_ipopt`], with IPOPT started from `start` (N controls, e.g. the last cycle's
+/// plan) instead of the planner's first cold guess when it is given and has N rows.
+pub fn plan_with_ipopt_from(
+    robot: RobotParams,
+    mpc: MpcParams,
+    req: &PlanRequest,
+    settings: ReferenceSettings,
+    start: Option<&[[f64; NU]]>,
+) -> Result<Plan, FieldError> {
     req.validate()?;
     // every obstacle's rows: the reference does not lean on the planner's pruning proof
     let mpc = MpcParams { prune_far_obstacles: false, ..mpc };
     let mut problem = MpcProblem::new(&robot, &mpc)?;
     problem.set(&req.state, req.stance, req.goal, &req.obstacles);
     let mut guess = Vec::new();
-    cold_guess(problem.lip(), &req.state, req.stance, req.goal, &mpc, &mut guess);
+    match start {
+        Some(u) if u.len() == mpc.horizon => guess.extend_from_slice(u),
+        _ => cold_guess(problem.lip(), &req.state, req.stance, req.goal, &mpc, &mut guess),
+    }
     let guess: Vec<Vec<f64>> = guess.iter().map(|u| u.to_vec()).collect();
     let opts = IpoptOptions {
         tol: settings.tol,

@@ -2,7 +2,7 @@
 //! [`crate::mpc::planner::Planner`], which warm-starts across cycles.
 
 use super::planner::{NavPlanner, PlanContext, PlanError, SolveStats, StepCommand};
-use crate::mpc::planner::{Planner, PlannerOptions, FEASIBILITY_TOL};
+use crate::mpc::planner::{Plan, Planner, PlannerOptions, FEASIBILITY_TOL};
 use crate::mpc::request::PlanRequest;
 use crate::params::{MpcParams, RobotParams};
 
@@ -52,29 +52,35 @@ impl NavPlanner for LipMpcPlanner {
             None => self.planner.plan(&req),
         };
         let plan = plan.map_err(|e| PlanError(e.to_string()))?;
-        let u0 = plan.controls.first().ok_or_else(|| PlanError("empty plan".into()))?;
-        if !u0.iter().all(|v| v.is_finite()) {
-            return Err(PlanError(format!("LIP-MPC returned non-finite controls (status {})", plan.status_str())));
-        }
-        Ok(StepCommand {
-            landing: [u0[0], u0[1]],
-            heading_change: u0[2],
-            stats: SolveStats {
-                status: plan.status_str().to_string(),
-                // the returned point meets every row (recomputed from the controls), optimal or not
-                feasible: plan.max_violation <= FEASIBILITY_TOL,
-                iterations: plan.iterations,
-                solve_time_s: plan.solve_time_s,
-                max_violation: plan.max_violation,
-                fallback: plan.fallback,
-            },
-            predicted: plan.states.iter().map(|x| [x[0], x[2]]).collect(),
-            footsteps: plan.controls.clone(),
-        })
+        step_command(&plan, "LIP-MPC")
     }
 
     fn starve_next_cycle(&mut self, iterations: usize) -> bool {
         self.starve = Some(iterations);
         true
     }
+}
+
+/// The loop's command from a LIP-MPC plan (`solver` names who made it, for the error): `u_0`,
+/// with the plan's statistics and its predicted path; an error when `u_0` is not finite.
+pub(crate) fn step_command(plan: &Plan, solver: &str) -> Result<StepCommand, PlanError> {
+    let u0 = plan.controls.first().ok_or_else(|| PlanError("empty plan".into()))?;
+    if !u0.iter().all(|v| v.is_finite()) {
+        return Err(PlanError(format!("{solver} returned non-finite controls (status {})", plan.status_str())));
+    }
+    Ok(StepCommand {
+        landing: [u0[0], u0[1]],
+        heading_change: u0[2],
+        stats: SolveStats {
+            status: plan.status_str().to_string(),
+            // the returned point meets every row (recomputed from the controls), optimal or not
+            feasible: plan.max_violation <= FEASIBILITY_TOL,
+            iterations: plan.iterations,
+            solve_time_s: plan.solve_time_s,
+            max_violation: plan.max_violation,
+            fallback: plan.fallback,
+        },
+        predicted: plan.states.iter().map(|x| [x[0], x[2]]).collect(),
+        footsteps: plan.controls.clone(),
+    })
 }

@@ -12,6 +12,8 @@ pub mod metrics;
 pub mod plant;
 pub mod planner;
 pub mod planners;
+#[cfg(feature = "ipopt")]
+pub mod reference;
 pub mod run;
 pub mod safe;
 pub mod suite;

@@ -1,7 +1,8 @@
 //! The planners of the comparison, behind [`NavPlanner`]: `lip-mpc` (the modified LIP-MPC,
 //! default), `lip-mpc-original` (no heading cost, no maneuverability rows) and `dd-mpc` (the
 //! hierarchical baseline: a unicycle MPC whose speed and turn commands go to a LIP
-//! velocity-tracking gait planner). [`make`] builds one by name.
+//! velocity-tracking gait planner), and with the `ipopt` feature `lip-mpc-ipopt` (the modified
+//! LIP-MPC with IPOPT as its solver). [`make`] builds one by name.
 
 use super::ddmpc::{DdMpcProblem, NU as DD_NU};
 use super::gait::{place_foot, GaitTarget};
@@ -13,8 +14,23 @@ use crate::mpc::problem::bearing;
 use crate::params::{MpcParams, RobotParams};
 use stageipm::{Settings, Solver, Status};
 
-/// Names accepted by [`make`], in table order.
+/// The comparison's planners, in table order: `--planner all`.
 pub const PLANNERS: [&str; 4] = ["lip-mpc", "lip-mpc-original", "dd-mpc", "lip-mpc-safe"];
+
+/// Planners [`make`] builds beyond [`PLANNERS`], asked for by name only (tabled after them):
+/// `lip-mpc-ipopt`, the modified LIP-MPC with IPOPT as its solver, in a build with the `ipopt`
+/// feature.
+pub const EXTRA_PLANNERS: [&str; 1] = ["lip-mpc-ipopt"];
+
+/// Whether [`make`] knows `name` in this build.
+pub fn known(name: &str) -> bool {
+    PLANNERS.contains(&name) || (cfg!(feature = "ipopt") && EXTRA_PLANNERS.contains(&name))
+}
+
+/// Position of `name` in tables: [`PLANNERS`], then [`EXTRA_PLANNERS`], then any other.
+pub fn table_order(name: &str) -> usize {
+    PLANNERS.iter().chain(EXTRA_PLANNERS.iter()).position(|p| *p == name).unwrap_or(usize::MAX)
+}
 
 /// Largest row violation accepted as "meets every constraint" (spec §2).
 pub const FEASIBILITY_TOL: f64 = 1e-6;
@@ -31,7 +47,11 @@ pub fn make(name: &str, robot: &RobotParams, mpc: &MpcParams, safe: &SafeOptions
         }
         "dd-mpc" => Ok(Box::new(DdMpcPlanner::new(robot, mpc)?)),
         "lip-mpc-safe" => Ok(Box::new(super::safe::SafePlanner::new(robot, mpc, *safe)?)),
-        other => Err(format!("unknown planner `{other}` (expected one of {})", PLANNERS.join(", "))),
+        #[cfg(feature = "ipopt")]
+        "lip-mpc-ipopt" => Ok(Box::new(super::reference::IpoptLipMpcPlanner::new(robot, mpc)?)),
+        #[cfg(not(feature = "ipopt"))]
+        "lip-mpc-ipopt" => Err("lip-mpc-ipopt needs a build with `--features ipopt` (it links coinor-libipopt)".into()),
+        other => Err(format!("unknown planner `{other}` (expected one of {}, or {})", PLANNERS.join(", "), EXTRA_PLANNERS.join(", "))),
     }
 }
 
