@@ -21,7 +21,8 @@ pub struct SolveArgs {
     /// Iteration limit of the solver (default 200).
     #[arg(long)]
     pub max_iter: Option<usize>,
-    /// Print one line per solver iteration on stderr.
+    /// Print one line per solver iteration on stderr (our solver's; IPOPT stays silent, as its
+    /// output would go to stdout).
     #[arg(long)]
     pub verbose: bool,
     /// The solver: `stageipm` (ours, the default) or `ipopt` (the reference, from the planner's
@@ -121,7 +122,7 @@ pub fn run(args: SolveArgs) -> Result<(), String> {
                 .unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()));
             planner.plan(&file.request).unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()))
         }
-        SolverChoice::Ipopt => plan_with_ipopt(&args, &file),
+        SolverChoice::Ipopt => plan_with_ipopt(&args, &file)?,
     };
     warn_unmet(&args.problem, &plan);
     let v = Solution::new(&plan);
@@ -133,17 +134,21 @@ pub fn run(args: SolveArgs) -> Result<(), String> {
 
 /// `--solver ipopt`: IPOPT at the command's `--tol` and `--max-iter` (else IPOPT's 3000
 /// iterations; ours count per cold start, IPOPT makes one solve).
+/// A refused input exits 2 as for our solver; IPOPT failing to run is a failure (exit 1).
 #[cfg(feature = "ipopt")]
-fn plan_with_ipopt(args: &SolveArgs, file: &ProblemFile) -> Plan {
-    use lipmpc::mpc::reference::{plan_with_ipopt, ReferenceSettings};
+fn plan_with_ipopt(args: &SolveArgs, file: &ProblemFile) -> Result<Plan, String> {
+    use lipmpc::mpc::reference::{plan_with_ipopt, ReferenceError, ReferenceSettings};
     let d = ReferenceSettings::default();
     let reference = ReferenceSettings { tol: args.tol.unwrap_or(d.tol), max_iter: args.max_iter.unwrap_or(d.max_iter) };
-    plan_with_ipopt(file.robot, file.mpc, &file.request, reference)
-        .unwrap_or_else(|e| exit_input_error(&args.problem, &e.to_string()))
+    match plan_with_ipopt(file.robot, file.mpc, &file.request, reference) {
+        Ok(plan) => Ok(plan),
+        Err(ReferenceError::Input(e)) => exit_input_error(&args.problem, &e.to_string()),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 /// `--solver ipopt` in a build without IPOPT: refused as an option value this build cannot use.
 #[cfg(not(feature = "ipopt"))]
-fn plan_with_ipopt(_args: &SolveArgs, _file: &ProblemFile) -> Plan {
+fn plan_with_ipopt(_args: &SolveArgs, _file: &ProblemFile) -> Result<Plan, String> {
     crate::cli::exit_usage_error("--solver ipopt: this build has no IPOPT (rebuild with `--features ipopt`, which links coinor-libipopt)")
 }

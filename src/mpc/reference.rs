@@ -28,17 +28,44 @@ impl Default for ReferenceSettings {
     }
 }
 
+/// Why [`plan_with_ipopt`] returned no plan.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReferenceError {
+    /// The parameters or the request were refused (as [`super::Planner`] refuses them).
+    Input(FieldError),
+    /// IPOPT could not be set up or run (its problem could not be built, or it failed).
+    Ipopt(String),
+}
+
+impl std::fmt::Display for ReferenceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReferenceError::Input(e) => write!(f, "{e}"),
+            ReferenceError::Ipopt(e) => write!(f, "IPOPT: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ReferenceError {}
+
+impl From<FieldError> for ReferenceError {
+    fn from(e: FieldError) -> Self {
+        ReferenceError::Input(e)
+    }
+}
+
 /// Solves `req` with IPOPT and returns its plan, judged as [`super::Planner::plan`]'s is:
 /// `Optimal` when IPOPT converged (to `tol` or to its acceptable level) and the rolled-out plan
 /// meets every row to [`FEASIBILITY_TOL`]; `Infeasible` when IPOPT detected infeasibility;
 /// `MaxIterations` at its iteration limit; `NumericalError` otherwise. `iterations` and
-/// `solve_time_s` are IPOPT's. Errors on invalid parameters or a request the planner refuses.
+/// `solve_time_s` are IPOPT's. Errors on invalid parameters or a request the planner refuses
+/// ([`ReferenceError::Input`]), or when IPOPT cannot run ([`ReferenceError::Ipopt`]).
 pub fn plan_with_ipopt(
     robot: RobotParams,
     mpc: MpcParams,
     req: &PlanRequest,
     settings: ReferenceSettings,
-) -> Result<Plan, FieldError> {
+) -> Result<Plan, ReferenceError> {
     plan_with_ipopt_from(robot, mpc, req, settings, None)
 }
 
@@ -50,7 +77,7 @@ pub fn plan_with_ipopt_from(
     req: &PlanRequest,
     settings: ReferenceSettings,
     start: Option<&[[f64; NU]]>,
-) -> Result<Plan, FieldError> {
+) -> Result<Plan, ReferenceError> {
     req.validate()?;
     // every obstacle's rows: the reference does not lean on the planner's pruning proof
     let mpc = MpcParams { prune_far_obstacles: false, ..mpc };
@@ -68,8 +95,7 @@ pub fn plan_with_ipopt_from(
         extra: vec![("bound_relax_factor".into(), 0.0.into())],
         ..IpoptOptions::default()
     };
-    let run = stageipm_ipopt::solve(&problem, Some(&guess), None, &opts)
-        .map_err(|e| FieldError::new("", format!("IPOPT: {e}")))?;
+    let run = stageipm_ipopt::solve(&problem, Some(&guess), None, &opts).map_err(ReferenceError::Ipopt)?;
     let controls = tracked_controls(problem.lip(), &req.state, &run);
     let eval = evaluate(&robot, &mpc, &req.state, req.stance, req.goal, &req.obstacles, &controls);
     let status = match run.status {

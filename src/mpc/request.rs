@@ -30,7 +30,7 @@ impl PlanRequest {
                 return Err(FieldError::new(format!("state[{i}]"), "must be finite"));
             }
             if x.abs() > lim {
-                return Err(FieldError::new(format!("state[{i}]"), format!("|{x}| exceeds {lim}")));
+                return Err(FieldError::new(format!("state[{i}]"), format!("|{x:e}| exceeds {lim}")));
             }
         }
         for (i, x) in self.goal.iter().enumerate() {
@@ -38,7 +38,7 @@ impl PlanRequest {
                 return Err(FieldError::new(format!("goal[{i}]"), "must be finite"));
             }
             if x.abs() > MAX_COORDINATE {
-                return Err(FieldError::new(format!("goal[{i}]"), format!("|{x}| exceeds {MAX_COORDINATE}")));
+                return Err(FieldError::new(format!("goal[{i}]"), format!("|{x:e}| exceeds {MAX_COORDINATE}")));
             }
         }
         // the path is formatted only on refusal: a cycle validates without allocating
