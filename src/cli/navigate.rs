@@ -312,10 +312,8 @@ fn planners_asked(args: &NavigateArgs) -> Result<Vec<String>, String> {
         let p = p.trim().to_string();
         let names: Vec<String> = if p == "all" { PLANNERS.iter().map(|s| s.to_string()).collect() } else { vec![p] };
         for n in names {
-            if !planners::known(&n) {
-                if planners::EXTRA_PLANNERS.contains(&n.as_str()) {
-                    return Err(format!("--planner: {n} needs a build with `--features ipopt` (it links coinor-libipopt)"));
-                }
+            // (a name of EXTRA_PLANNERS that this build lacks is refused by `planners::make`)
+            if !PLANNERS.contains(&n.as_str()) && !planners::EXTRA_PLANNERS.contains(&n.as_str()) {
                 return Err(format!("--planner: unknown planner `{n}` (expected one of {}, or all)", PLANNERS.join(", ")));
             }
             if !out.contains(&n) {

@@ -2,11 +2,12 @@
 //! `lipmpc solve --solver ipopt`. IPOPT gets what the benches give it (exact Hessian from the
 //! same analytic derivatives, MUMPS, `bound_relax_factor = 0`, the same `tol`), every obstacle's
 //! rows, and the planner's first cold guess as its start; its plan is read and judged as ours
-//! is (its controls track its states, [`Lip::track`], then [`evaluate`] on every row of the
+//! is (its controls track its states, [`Lip::track`], then [`super::evaluate`] on every row of the
 //! spec), so the two answers compare field for field.
 
 use super::planner::{cold_guess, track_plan, Plan, FEASIBILITY_TOL};
-use super::{evaluate, rollout, MpcProblem, PlanRequest};
+use super::evaluate::evaluate_into;
+use super::{MpcProblem, PlanRequest};
 use crate::input::FieldError;
 use crate::lip::{Lip, NU, NX};
 use crate::params::{MpcParams, RobotParams};
@@ -97,7 +98,9 @@ pub fn plan_with_ipopt_from(
     };
     let run = stageipm_ipopt::solve(&problem, Some(&guess), None, &opts).map_err(ReferenceError::Ipopt)?;
     let controls = tracked_controls(problem.lip(), &req.state, &run);
-    let eval = evaluate(&robot, &mpc, &req.state, req.stance, req.goal, &req.obstacles, &controls);
+    // one rollout: the states the evaluation judges are the plan's
+    let mut states = Vec::with_capacity(controls.len() + 1);
+    let eval = evaluate_into(&robot, &mpc, &req.state, req.stance, req.goal, &req.obstacles, &controls, &mut states);
     let status = match run.status {
         IpoptStatus::SolveSucceeded | IpoptStatus::SolvedToAcceptableLevel if eval.max_violation <= FEASIBILITY_TOL => {
             Status::Optimal
@@ -109,7 +112,7 @@ pub fn plan_with_ipopt_from(
     Ok(Plan {
         status,
         objective: eval.objective,
-        states: rollout(&robot, &req.state, &controls),
+        states,
         controls,
         iterations: run.iterations,
         solve_time_s: run.solve_time,

@@ -22,11 +22,6 @@ pub const PLANNERS: [&str; 4] = ["lip-mpc", "lip-mpc-original", "dd-mpc", "lip-m
 /// feature.
 pub const EXTRA_PLANNERS: [&str; 1] = ["lip-mpc-ipopt"];
 
-/// Whether [`make`] knows `name` in this build.
-pub fn known(name: &str) -> bool {
-    PLANNERS.contains(&name) || (cfg!(feature = "ipopt") && EXTRA_PLANNERS.contains(&name))
-}
-
 /// Position of `name` in tables: [`PLANNERS`], then [`EXTRA_PLANNERS`], then any other.
 pub fn table_order(name: &str) -> usize {
     PLANNERS.iter().chain(EXTRA_PLANNERS.iter()).position(|p| *p == name).unwrap_or(usize::MAX)
