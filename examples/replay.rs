@@ -14,7 +14,9 @@
 //! the machine's interruptions). `PACE_SHIFT=off`: a new step's warm start repeats the last
 //! control (`PlannerOptions::pace_shift`, on in the realtime options since session 17);
 //! `WARM_SLACK_RATIO=r`: the solver's `warm_slack_ratio` (`inf`: keep every stored slack, as
-//! before session 17). A replay with other options than the run's takes other iterations.
+//! before session 17); `RETRACK=off`: warm starts roll the last plan's steps out unchanged
+//! (`PlannerOptions::retrack`, on since session 26). A replay with other options than the run's
+//! takes other iterations.
 
 use lipmpc::mpc::planner::PlannerOptions;
 use lipmpc::mpc::{PlanRequest, Planner};
@@ -53,6 +55,7 @@ fn run() -> Result<(), String> {
     let verbose = std::env::var("VERBOSE").is_ok();
     let repeat: usize = std::env::var("REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
     let pace_shift = std::env::var("PACE_SHIFT").map_or(true, |v| v != "off");
+    let retrack = std::env::var("RETRACK").map_or(true, |v| v != "off");
     let mut settings = Planner::default_settings();
     if let Ok(v) = std::env::var("WARM_SLACK_RATIO") {
         settings.warm_slack_ratio = v.parse().map_err(|e| format!("WARM_SLACK_RATIO `{v}`: {e}"))?;
@@ -62,7 +65,7 @@ fn run() -> Result<(), String> {
     let mut replayed = Vec::with_capacity(cycles.len());
     for round in 0..repeat {
         let mut planner = Planner::with_settings(RobotParams::default(), mpc, settings.clone()).map_err(|e| e.to_string())?;
-        planner.set_options(PlannerOptions { pace_shift, ..PlannerOptions::realtime() });
+        planner.set_options(PlannerOptions { pace_shift, retrack, ..PlannerOptions::realtime() });
         replayed.clear();
         for (i, c) in cycles.iter().enumerate() {
             let shown = (from..=to).contains(&i) && round == 0;

@@ -32,7 +32,19 @@ fn map(name: &str) -> Scenario {
 /// A 20 Hz loop on the LIP for `steps` steps from the map's start: 8 cycles per step, each
 /// predicting the end-of-step state from the current one and the time left; the foot lands at
 /// the last command. `each(step, cycle, request, plan)` sees every cycle. Returns the last state.
-fn closed_loop(planner: &mut Planner, scen: &Scenario, steps: usize, mut each: impl FnMut(usize, usize, &PlanRequest, &Plan)) -> [f64; 5] {
+fn closed_loop(planner: &mut Planner, scen: &Scenario, steps: usize, each: impl FnMut(usize, usize, &PlanRequest, &Plan)) -> [f64; 5] {
+    closed_loop_measured(planner, scen, steps, None, each)
+}
+
+/// [`closed_loop`] with the measured velocity off by up to `noise.1` per axis (uniform, drawn
+/// from `noise.0`) before the prediction.
+fn closed_loop_measured(
+    planner: &mut Planner,
+    scen: &Scenario,
+    steps: usize,
+    mut noise: Option<(Lcg, f64)>,
+    mut each: impl FnMut(usize, usize, &PlanRequest, &Plan),
+) -> [f64; 5] {
     let lip = Lip::new(planner.robot());
     let mut x = [scen.start.position[0], 0.0, scen.start.position[1], 0.0, scen.start.heading];
     let mut foot = [x[0], x[2]];
@@ -42,7 +54,11 @@ fn closed_loop(planner: &mut Planner, scen: &Scenario, steps: usize, mut each: i
         for cycle in 0..8 {
             let left = lip.step_duration * (8 - cycle) as f64 / 8.0;
             let elapsed = lip.step_duration - left;
-            let now = lip.predict_in_step(&x, foot, elapsed);
+            let mut now = lip.predict_in_step(&x, foot, elapsed);
+            if let Some((lcg, v)) = noise.as_mut() {
+                now[1] += lcg.range(-*v, *v);
+                now[3] += lcg.range(-*v, *v);
+            }
             let x0 = lip.predict_in_step(&now, foot, left);
             let req = PlanRequest { state: x0, stance: stance.other(), goal: scen.goal, obstacles: scen.obstacles.clone() };
             let plan = planner.plan(&req).unwrap();
@@ -615,7 +631,8 @@ fn after_a_failed_rescue_the_next_warm_start_begins_at_the_returned_plan() {
 /// Without cold retries the first cold start that stops early at a plan meeting every row
 /// settles the cycle: near the goal every start stalls, so trying the next ones only spends the
 /// budget. Here the first cycle (no warm start) and a later one whose state strayed from the plan
-/// (as on the MuJoCo robot: the capped warm start ends at a violating point, no fallback holds).
+/// while its warm start is rolled out unchanged (`retrack: false`: the capped warm start ends at a
+/// violating point, no fallback holds; re-tracked, the warm start itself meets every row).
 #[test]
 fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
     let (_, state, stance, goal) = near_goal_degenerate();
@@ -629,12 +646,21 @@ fn a_realtime_cold_start_stopping_at_a_feasible_plan_settles_the_cycle() {
     assert!(first.max_violation <= 1e-6 && first.iterations <= max_iter, "{first:?}");
     let second = planner.plan(&req).unwrap();
     assert!(second.max_violation <= 1e-6 && second.iterations <= ITER_AFTER_STOP, "{second:?}");
-    // the lateral speed 10 cm/s lower than planned (5 cm/s: the warm start now settles it)
+    // the lateral speed 10 cm/s lower than planned (5 cm/s: the warm start now settles it), the
+    // warm start rolled out unchanged (re-tracked, it stops at a plan meeting every row itself)
+    planner.set_options(PlannerOptions { retrack: false, ..PlannerOptions::realtime() });
     let strayed = PlanRequest { state: [state[0], state[1], state[2], state[3] - 0.10, state[4]], ..req.clone() };
     let third = planner.plan(&strayed).unwrap();
     assert_eq!(third.status_str(), "max_iterations");
     assert!(third.max_violation <= 1e-6, "{third:?}");
     assert!(third.iterations > ITER_AFTER_STOP && third.iterations <= ITER_AFTER_STOP + max_iter, "{third:?}");
+    // re-tracked, the same cycle ends at its warm start
+    let mut retracked = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    retracked.set_options(PlannerOptions::realtime());
+    retracked.plan(&req).unwrap();
+    retracked.plan(&req).unwrap();
+    let third = retracked.plan(&strayed).unwrap();
+    assert!(third.max_violation <= 1e-6 && third.iterations <= ITER_AFTER_STOP, "{third:?}");
     // (measured: 50 and 52 iterations in session 17, 62 and 59 earlier, 119 and 108 before the
     // slack floor; trying every cold start, 600 and 600: the budget)
 }
@@ -1030,4 +1056,83 @@ fn a_failed_elastic_phase_is_not_an_infeasibility_verdict() {
     }
     // the premise: the feet-under-the-CoM starts diverge at this horizon
     assert!(diverged >= 2, "{diverged} solves from divergent starts");
+}
+
+/// A measured `x_0` that strays from the plan's (estimator noise) costs a warm start that
+/// re-tracks the last plan's states ([`PlannerOptions::retrack`]) a third fewer iterations than one
+/// that rolls the last plan's steps out unchanged, whose states the unstable pendulum carries
+/// away. The loop of [`closed_loop`] with 2 cm/s of noise on the measured velocity, the same
+/// noise for both planners; the iterations are counted over the cycles whose plan breaks no more
+/// than `x_0` forces (where the noise leaves no such plan both end in the rescue's budget).
+#[test]
+fn a_warm_start_from_a_noisy_state_retracks_the_last_plan() {
+    let robot = RobotParams::default();
+    let mpc = MpcParams::default();
+    let scen = map("env-05.json");
+    // per planner: the cycles whose plan breaks no more than x_0 forces, and their iterations
+    let mut held = [(0usize, 0usize); 2];
+    for retrack in [false, true] {
+        let mut planner = Planner::new(robot, mpc).unwrap();
+        planner.set_options(PlannerOptions { retrack, ..PlannerOptions::realtime() });
+        closed_loop_measured(&mut planner, &scen, 24, Some((Lcg(7), 0.02)), |_, _, req, plan| {
+            // the stage-0 turn row with no turn: what x_0 alone breaks
+            let (sin, cos) = req.state[4].sin_cos();
+            let forced = (cos * req.state[1] + sin * req.state[3] - mpc.vx[1]).max(0.0);
+            if plan.max_violation <= forced + 1e-6 {
+                let h = &mut held[retrack as usize];
+                (h.0, h.1) = (h.0 + 1, h.1 + plan.iterations);
+            }
+        });
+    }
+    let [(n_rolled, rolled), (n_retracked, retracked)] = held;
+    assert!(n_rolled > 170 && n_retracked > 170, "cycles meeting every row x_0 allows: {n_rolled}, {n_retracked} of 192");
+    // (983 against 1446 over 183 cycles each)
+    assert!(retracked * 4 < rolled * 3, "iterations: retracked {retracked}, rolled out {rolled}");
+}
+
+/// An unchanged `x_0` leaves a re-tracked warm start as it was: the second cycle of one request
+/// plans the same steps, bit for bit, in the same iterations, with and without
+/// [`PlannerOptions::retrack`].
+#[test]
+fn retracking_from_the_same_state_changes_nothing() {
+    let (scen, x, stance) = bench_start();
+    let req = PlanRequest { state: x, stance, goal: scen.goal, obstacles: scen.obstacles.clone() };
+    let second = |retrack: bool| {
+        let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+        planner.set_options(PlannerOptions { retrack, ..PlannerOptions::realtime() });
+        planner.plan(&req).unwrap();
+        planner.plan(&req).unwrap()
+    };
+    let (on, off) = (second(true), second(false));
+    assert_eq!((on.controls.clone(), on.iterations), (off.controls.clone(), off.iterations));
+    assert_eq!(on.status, Status::Optimal);
+}
+
+/// A cycle whose only violation is what `x_0` forces (faster than `vx_max`: the stage-0 turn
+/// row holds for no turn rate) reports `infeasible` with that violation, but its plan is the hard
+/// problem's optimum with the turn pinned. The cycle settles there (no rescue: no plan meets
+/// every row), and the next one warm-starts on the hard problem, not on the elastic one (which
+/// took 120 and 5 iterations before; now 5 and 3).
+#[test]
+fn an_infeasibility_x0_forces_leaves_the_next_warm_start_on_the_hard_problem() {
+    let (scen, mut x, stance) = bench_start();
+    let (sin, cos) = x[4].sin_cos();
+    let lon = cos * x[1] + sin * x[3];
+    let extra = MpcParams::default().vx[1] + 0.03 - lon;
+    (x[1], x[3]) = (x[1] + extra * cos, x[3] + extra * sin);
+    let req = PlanRequest { state: x, stance, goal: scen.goal, obstacles: scen.obstacles.clone() };
+    let mut planner = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    planner.set_options(PlannerOptions::realtime());
+    let first = planner.plan(&req).unwrap();
+    let forced = planner.problem().x0_violation();
+    assert!((forced - 0.03).abs() < 1e-9, "{forced}");
+    assert_eq!(first.status, Status::Infeasible);
+    assert!((first.max_violation - forced).abs() <= 1e-8, "{} against {forced}", first.max_violation);
+    let second = planner.plan(&req).unwrap();
+    assert_eq!(second.status, Status::Infeasible);
+    assert!((second.max_violation - forced).abs() <= 1e-8);
+    assert!(first.iterations <= 20 && second.iterations <= 3, "{} and {} iterations", first.iterations, second.iterations);
+    for (a, b) in second.controls.iter().zip(&first.controls) {
+        assert!(a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-6), "{a:?} vs {b:?}");
+    }
 }

@@ -80,6 +80,9 @@ struct Buffers {
     states: Vec<[f64; NX]>,
     /// The last cycle's controls (the warm start).
     previous: Vec<[f64; NU]>,
+    /// The last cycle's states (`previous` rolled out from its `x_0`): what a warm start
+    /// re-tracks ([`PlannerOptions::retrack`]).
+    previous_states: Vec<[f64; NX]>,
     /// The last plan that met every row (the fallback of a cycle that stops early).
     kept: Vec<[f64; NU]>,
 }
@@ -143,6 +146,8 @@ pub struct PlannerOptions {
     /// first infeasible cycle still tries the cold starts once as a rescue, for a plan that
     /// meets every row (hard rows only, [`RESCUE_ITER`] iterations each, one barrier rule, in
     /// [`RESCUE_ORDER`], until the cycle has spent [`RESCUE_BUDGET`]): a few of them find one.
+    /// (Not when `x_0` alone forces the violation: then no plan meets every row, and the first
+    /// start's plan, breaking only that row, settles the cycle.)
     pub cold_retry: bool,
     /// Pad a warm start shifted by one step (the stance changed) with [`pace`], walking on,
     /// rather than with the last control repeated. Default false (a one-off solve has no warm
@@ -159,11 +164,28 @@ pub struct PlannerOptions {
     /// 28 / 17 over eight disturbed seeds (160 runs each; paced alone 26 / 18), 4 / 5 against
     /// 6 / 5 undisturbed, 5 / 6 against 4 / 5 on MuJoCo; 11-35 % fewer iterations (docs/results-history.md, session 17).
     pub pace_shift: bool,
+    /// Start a warm start from the last plan's steps re-tracked from the new `x_0` ([`Lip::track`]
+    /// onto the last plan's states), rather than from those steps rolled out unchanged. Default
+    /// true. A measured `x_0` that strayed from the one the last plan started at (estimator
+    /// noise, a push, a robot that does not walk the pendulum exactly) moves an open-loop
+    /// rollout's states by about 3.5 times as much per step (the pendulum's divergent
+    /// component), so its start breaks rows the plan held and the solve takes many iterations to
+    /// come back; the tracked start stays on the plan's states. Only a start on the hard problem
+    /// is re-tracked: after a least-violation cycle ([`Status::Infeasible`], the warm start goes
+    /// to the elastic problem) the plan is a robot pushing through rows, and keeping to it took
+    /// the paper's planners into twice as many collisions on cluttered20 under `--disturb` (six
+    /// seeds: 36 / 25 against 18 / 15). An `x_0` equal to the last one leaves the start as it
+    /// was, bit for bit. Iterations per cycle (each suite's table, lip-mpc / lip-mpc-original /
+    /// lip-mpc-safe), rolled out against re-tracked: with `--disturb` (four seeds) 18.1-21.1 /
+    /// 13.4-16.4 / 20.9-21.5 against 8.7-11.6 / 6.7-9.7 / 6.1-6.9; on the MuJoCo humanoid
+    /// 6.5-7.4 / 6.7-8.6 / 8.4-8.8 against 4.5-5.0 / 4.3-5.6 / 3.6-3.8; the same without
+    /// disturbances (README, Table I on the exact LIP plant, session 26).
+    pub retrack: bool,
 }
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        PlannerOptions { multistart: true, time_budget: f64::INFINITY, iteration_budget: usize::MAX, cold_retry: true, pace_shift: false }
+        PlannerOptions { multistart: true, time_budget: f64::INFINITY, iteration_budget: usize::MAX, cold_retry: true, pace_shift: false, retrack: true }
     }
 }
 
@@ -175,7 +197,7 @@ impl PlannerOptions {
     /// budget shortens the tail of the cycle times but, with the plant disturbed, leaves more
     /// cycles unsolved (150: a fall on paper20 env-02 with `--disturb --seed 1`, 600: none).
     pub fn realtime() -> Self {
-        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600, cold_retry: false, pace_shift: true }
+        PlannerOptions { multistart: false, time_budget: f64::INFINITY, iteration_budget: 600, cold_retry: false, pace_shift: true, retrack: true }
     }
 }
 
@@ -363,6 +385,7 @@ impl Planner {
                 v.reserve(n);
             }
             b.states.reserve(n + 1);
+            b.previous_states.reserve(n + 1);
             cold_guesses(self.problem.lip(), &req.state, req.stance, req.goal, &self.mpc, &mut self.guesses);
         }
         let n = self.mpc.horizon;
@@ -395,6 +418,16 @@ impl Planner {
             let prev = &self.buf.previous;
             self.buf.start.clear();
             self.buf.start.extend((0..n).map(|k| prev[if shifted { (k + 1).min(n - 1) } else { k }]));
+            if self.options.retrack && !elastic_start {
+                // each stored step moved to put the new x_0's roll-out back on the stored states
+                // (a shifted start's repeated or paced last step has no stored state to follow)
+                let (lip, sh) = (*self.problem.lip(), shifted as usize);
+                let mut x = req.state;
+                for (u, x_ref) in self.buf.start[..n - sh].iter_mut().zip(&self.buf.previous_states[sh..]) {
+                    *u = lip.track(&x, x_ref, u);
+                    x = lip.step(&x, u);
+                }
+            }
             if shifted && self.options.pace_shift {
                 let lip = *self.problem.lip();
                 let x = self.buf.start[..n - 1].iter().fold(req.state, |x, u| lip.step(&x, u));
@@ -417,7 +450,7 @@ impl Planner {
             Some(a) if !self.options.cold_retry => match a.status {
                 // a second infeasible cycle in a row, or a plan whose only violation is what
                 // x_0 forces (no control can do better)
-                Status::Infeasible => elastic_start || a.max_violation <= self.problem.x0_violation() + 1e-8,
+                Status::Infeasible => elastic_start || self.x0_forced(a),
                 Status::MaxIterations | Status::Stalled | Status::TimeLimit => {
                     settled_fallback = self.fallback_plan(req);
                     a.max_violation <= FEASIBILITY_TOL || settled_fallback.is_some_and(|ev| ev.max_violation <= FEASIBILITY_TOL)
@@ -436,11 +469,14 @@ impl Planner {
         let in_rescue = |best: &Option<Attempt>| !cold_retry && best.as_ref().is_some_and(|a| a.status == Status::Infeasible);
         // and the first cold start that stops early with a plan meeting every row settles the
         // cycle, as a warm start's would (near the goal every start stalls; on a robot whose
-        // measured state strays from the plan the warm start's point may not hold)
+        // measured state strays from the plan the warm start's point may not hold), and so does
+        // a plan breaking no more than x_0 forces (no rescue can find a plan meeting every row)
+        let forced = self.problem.x0_violation();
         let settles = |best: &Option<Attempt>| {
             !cold_retry
                 && best.as_ref().is_some_and(|a| {
-                    a.max_violation <= FEASIBILITY_TOL && stopped_early(a.status)
+                    (a.max_violation <= FEASIBILITY_TOL && stopped_early(a.status))
+                        || (forced > FEASIBILITY_TOL && a.status == Status::Infeasible && only_x0_forced(a.max_violation, forced))
                 })
         };
         if !settled && best.as_ref().is_none_or(|a| a.status != Status::Optimal) {
@@ -525,6 +561,7 @@ impl Planner {
         } else {
             self.fallback(req, &mut best)
         };
+        let x0_forced = self.x0_forced(&best);
         let buf = &mut self.buf;
         if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
             buf.kept.clear();
@@ -535,12 +572,18 @@ impl Planner {
             buf.previous.clear();
             buf.previous.extend_from_slice(&buf.best);
             self.previous = Some(req.stance);
-            self.previous_infeasible = best.status == Status::Infeasible;
+            // an infeasibility that x_0 alone forces leaves the hard problem feasible (the
+            // stage-0 turn pinned, `MpcProblem::omega_bound`): the next cycle starts there
+            self.previous_infeasible = best.status == Status::Infeasible && !x0_forced;
             self.previous_stopped = stopped_early(best.status);
         }
         out.controls.clear();
         out.controls.extend_from_slice(&buf.best);
         rollout_into(&self.robot, &req.state, &out.controls, &mut out.states);
+        if best.status != Status::NumericalError {
+            self.buf.previous_states.clear();
+            self.buf.previous_states.extend_from_slice(&out.states);
+        }
         out.status = best.status;
         out.objective = best.objective;
         out.iterations = iterations;
@@ -548,6 +591,11 @@ impl Planner {
         out.max_violation = best.max_violation;
         out.fallback = fallback;
         Ok(())
+    }
+
+    /// Whether `a` violates no more than `x_0` alone forces ([`only_x0_forced`]).
+    fn x0_forced(&self, a: &Attempt) -> bool {
+        only_x0_forced(a.max_violation, self.problem.x0_violation())
     }
 
     /// Makes attempt `a` (its controls in `buf.cand`) the best when it beats `best`.
@@ -838,6 +886,12 @@ pub fn pace(lip: &Lip, x: &[f64; NX]) -> [f64; NU] {
     let (keep, flip) = ((lip.c - 1.0) / (lip.beta * lip.s), (lip.c + 1.0) / (lip.beta * lip.s));
     let (d0, d1) = (keep * lon, flip * lat);
     [x[0] + cos * d0 - sin * d1, x[2] + sin * d0 + cos * d1, 0.0]
+}
+
+/// Whether a plan violating rows by `max_violation` breaks no more than `x_0` alone forces
+/// (`forced`, [`MpcProblem::x0_violation`]): no control does better.
+fn only_x0_forced(max_violation: f64, forced: f64) -> bool {
+    max_violation <= forced + 1e-8
 }
 
 /// The solve stopped before an answer (iteration or time limit, no progress): its point is the

@@ -2,7 +2,7 @@
 //! `lipmpc solve --solver ipopt`. IPOPT gets what the benches give it (exact Hessian from the
 //! same analytic derivatives, MUMPS, `bound_relax_factor = 0`, the same `tol`), every obstacle's
 //! rows, and the planner's first cold guess as its start; its plan is read and judged as ours
-//! is (its controls track its states, [`Lip::track`], then [`super::evaluate`] on every row of the
+//! is (its controls track its states, [`Lip::track`], then [`super::evaluate()`] on every row of the
 //! spec), so the two answers compare field for field.
 
 use super::planner::{cold_guess, track_plan, Plan, FEASIBILITY_TOL};
