@@ -8,6 +8,7 @@
 
 mod stage_data;
 
+use crate::lip::Lip;
 use crate::mpc::planner::FEASIBILITY_TOL;
 use crate::mpc::{Plan, Planner, PlannerOptions, ProblemFile};
 use crate::nav::planner::{PlanContext, StepCommand};
@@ -95,10 +96,12 @@ pub fn cycle_iteration_bound() -> usize {
     PlannerOptions::realtime().iteration_budget + Planner::default_settings().max_iter
 }
 
-/// `lipmpc navigate`'s path for one cycle: bytes as a scenario file, then the first planner
-/// cycle of each of [`CYCLE_PLANNERS`] from the scenario's start (default parameters, the exact
-/// LIP world). Each must return a finite footstep within [`cycle_iteration_bound`] iterations,
-/// or an error.
+/// `lipmpc navigate`'s path for its first cycles: bytes as a scenario file, then for each of
+/// [`CYCLE_PLANNERS`] (default parameters, the exact LIP world) the first cycle from the
+/// scenario's start, a second one in the same step from an `x_0` that strayed by [`STRAY`] (a
+/// warm start, re-tracked), and a third at the next step, from the first step taken and strayed
+/// again (a shifted warm start). Each must return a finite footstep within
+/// [`cycle_iteration_bound`] iterations, or an error.
 pub fn scenario_cycle(data: &[u8]) -> Result<Verdict, Violation> {
     let Ok(text) = std::str::from_utf8(data) else {
         return Ok(Verdict::Refused("not UTF-8".into()));
@@ -113,23 +116,41 @@ pub fn scenario_cycle(data: &[u8]) -> Result<Verdict, Violation> {
         let mut planner = planners::make(name, &cfg.robot, &cfg.mpc, &cfg.safe).map_err(|e| Violation(format!("{name}: {e}")))?;
         let mut plant = cfg.lip_plant(&scenario);
         let m = plant.measure();
-        let ctx = PlanContext {
+        let lip = Lip::new(&cfg.robot);
+        let mut ctx = PlanContext {
             state: predict_end_of_step(&m, &cfg.loop_config()),
             stance: m.stance.other(),
             goal: scenario.goal,
             obstacles: &scenario.obstacles,
             time: 0.0,
         };
-        match planner.plan(&ctx) {
-            Ok(cmd) => {
-                check_command(name, &cmd)?;
-                how.push(format!("{name}: {}", cmd.stats.status));
+        let mut statuses = Vec::new();
+        for cycle in 0..3 {
+            match planner.plan(&ctx) {
+                Ok(cmd) => {
+                    check_command(name, &cmd)?;
+                    statuses.push(cmd.stats.status.clone());
+                    ctx.time = if cycle == 0 { 0.05 } else { cfg.robot.step_duration };
+                    if cycle == 1 {
+                        // the step taken: the next step's end state, its stance the other foot
+                        ctx.state = lip.step(&ctx.state, &[cmd.landing[0], cmd.landing[1], cmd.heading_change]);
+                        ctx.stance = ctx.stance.other();
+                    }
+                    (ctx.state[1], ctx.state[3]) = (ctx.state[1] + STRAY[0], ctx.state[3] + STRAY[1]);
+                }
+                Err(e) => {
+                    statuses.push(format!("error: {e}"));
+                    break;
+                }
             }
-            Err(e) => how.push(format!("{name}: error: {e}")),
         }
+        how.push(format!("{name}: {}", statuses.join(" / ")));
     }
     Ok(Verdict::Answered(how.join(", ")))
 }
+
+/// How far the measured CoM velocity (m/s, per axis) strays between [`scenario_cycle`]'s cycles.
+pub const STRAY: [f64; 2] = [0.02, -0.01];
 
 fn check_command(name: &str, cmd: &StepCommand) -> Result<(), Violation> {
     let finite = cmd.landing.iter().chain(cmd.predicted.iter().flatten()).all(|v| v.is_finite())
