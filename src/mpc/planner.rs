@@ -173,9 +173,9 @@ pub struct PlannerOptions {
     /// come back; the tracked start stays on the plan's states. Only a start on the hard problem
     /// is re-tracked: after a least-violation cycle ([`Status::Infeasible`], the warm start goes
     /// to the elastic problem) the plan is a robot pushing through rows, and keeping to it took
-    /// the paper's planners into twice as many collisions on cluttered20 under `--disturb` (six
-    /// seeds: 36 / 25 against 18 / 15). An `x_0` equal to the last one leaves the start as it
-    /// was, bit for bit. Iterations per cycle (each suite's table, lip-mpc / lip-mpc-original /
+    /// the paper's planners into nearly twice as many collisions on cluttered20 under
+    /// `--disturb` (six seeds: 36 / 25 against 18 / 15). An `x_0` equal to the last one leaves
+    /// the start as it was, bit for bit. Iterations per cycle (each suite's table, lip-mpc / lip-mpc-original /
     /// lip-mpc-safe), rolled out against re-tracked: with `--disturb` (four seeds) 18.1-21.1 /
     /// 13.4-16.4 / 20.9-21.5 against 8.7-11.6 / 6.7-9.7 / 6.1-6.9; on the MuJoCo humanoid
     /// 6.5-7.4 / 6.7-8.6 / 8.4-8.8 against 4.5-5.0 / 4.3-5.6 / 3.6-3.8; on the exact plant the
