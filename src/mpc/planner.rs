@@ -406,6 +406,8 @@ impl Planner {
 
         // the last plan was a least-violation point: the warm start goes straight to the elastic problem
         let elastic_start = self.previous.is_some() && self.previous_infeasible;
+        // what x_0 alone breaks, whatever the controls (a plan breaking no more settles a cycle)
+        let forced = self.problem.x0_violation();
         // the last cycle stopped early (near the goal: no regular minimum): a short progress test
         let short = !self.options.cold_retry && self.previous.is_some() && self.previous_stopped;
         if let Some(stance) = self.previous.take() {
@@ -419,20 +421,23 @@ impl Planner {
             let prev = &self.buf.previous;
             self.buf.start.clear();
             self.buf.start.extend((0..n).map(|k| prev[if shifted { (k + 1).min(n - 1) } else { k }]));
-            if self.options.retrack && !elastic_start {
-                // each stored step moved to put the new x_0's roll-out back on the stored states
-                // (a shifted start's repeated or paced last step has no stored state to follow)
-                let (lip, sh) = (*self.problem.lip(), shifted as usize);
+            // the stored steps from the new x_0, each moved (`retrack`) to put the roll-out back
+            // on the stored states; a shifted start's last step has no stored state to follow:
+            // it stays the repeated control or walks on from where the others lead (`pace_shift`)
+            let (lip, sh) = (*self.problem.lip(), shifted as usize);
+            let retrack = self.options.retrack && !elastic_start;
+            let pad = shifted && self.options.pace_shift;
+            if retrack || pad {
                 let mut x = req.state;
                 for (u, x_ref) in self.buf.start[..n - sh].iter_mut().zip(&self.buf.previous_states[sh..]) {
-                    *u = lip.track(&x, x_ref, u);
+                    if retrack {
+                        *u = lip.track(&x, x_ref, u);
+                    }
                     x = lip.step(&x, u);
                 }
-            }
-            if shifted && self.options.pace_shift {
-                let lip = *self.problem.lip();
-                let x = self.buf.start[..n - 1].iter().fold(req.state, |x, u| lip.step(&x, u));
-                self.buf.start[n - 1] = pace(&lip, &x);
+                if pad {
+                    self.buf.start[n - 1] = pace(&lip, &x);
+                }
             }
             set_primal(solver, self.problem.lip(), &req.state, &self.buf.start);
             solver.settings_mut().elastic_start = elastic_start;
@@ -451,7 +456,7 @@ impl Planner {
             Some(a) if !self.options.cold_retry => match a.status {
                 // a second infeasible cycle in a row, or a plan whose only violation is what
                 // x_0 forces (no control can do better)
-                Status::Infeasible => elastic_start || self.x0_forced(a),
+                Status::Infeasible => elastic_start || only_x0_forced(a.max_violation, forced),
                 Status::MaxIterations | Status::Stalled | Status::TimeLimit => {
                     settled_fallback = self.fallback_plan(req);
                     a.max_violation <= FEASIBILITY_TOL || settled_fallback.is_some_and(|ev| ev.max_violation <= FEASIBILITY_TOL)
@@ -472,7 +477,6 @@ impl Planner {
         // cycle, as a warm start's would (near the goal every start stalls; on a robot whose
         // measured state strays from the plan the warm start's point may not hold), and so does
         // a plan breaking no more than x_0 forces (no rescue can find a plan meeting every row)
-        let forced = self.problem.x0_violation();
         let settles = |best: &Option<Attempt>| {
             !cold_retry
                 && best.as_ref().is_some_and(|a| {
@@ -562,7 +566,7 @@ impl Planner {
         } else {
             self.fallback(req, &mut best)
         };
-        let x0_forced = self.x0_forced(&best);
+        let x0_forced = only_x0_forced(best.max_violation, forced);
         let buf = &mut self.buf;
         if !fallback && best.status != Status::NumericalError && best.max_violation <= FEASIBILITY_TOL {
             buf.kept.clear();
@@ -592,11 +596,6 @@ impl Planner {
         out.max_violation = best.max_violation;
         out.fallback = fallback;
         Ok(())
-    }
-
-    /// Whether `a` violates no more than `x_0` alone forces ([`only_x0_forced`]).
-    fn x0_forced(&self, a: &Attempt) -> bool {
-        only_x0_forced(a.max_violation, self.problem.x0_violation())
     }
 
     /// Makes attempt `a` (its controls in `buf.cand`) the best when it beats `best`.
