@@ -21,7 +21,9 @@
 //! foot), as the receding horizon does at every touchdown; each timed run starts from a copy
 //! of the shifted solver. Shifted, paced: the same with the new last step `pace`'s
 //! walking-on step instead of the last control repeated (the LIP-MPC planner's `pace_shift`),
-//! the last state its successor. Iterations and statuses go to stderr once per case. Besides criterion's
+//! the last state its successor. Re-solve: warm on the problem whose solution is stored, each
+//! solver from its own (a planner's cycle from the state its last plan started at, as between
+//! two landings on an exact plant). Iterations and statuses go to stderr once per case. Besides criterion's
 //! report, a median over up to 200 runs (at most ~1.5 s per measurement) of each is written to
 //! `target/bench-summary.md`, with both solvers' iterations and how their cold solves (and IPOPT's warm ones) ended (a
 //! failed solve's time is not a solve time). Run: `cargo bench --bench solve` (about 7 min for the 21 cases).
@@ -69,6 +71,9 @@ struct Row {
     /// the same with the new last step a walking-on step (`pace`, as the planner's `pace_shift`)
     /// rather than the last control repeated
     ours_shift_paced: Option<(f64, usize)>,
+    /// warm re-solve of the problem whose solution is stored (a planner's cycle from the state
+    /// its last plan started at), ours and IPOPT's each from its own: µs and iterations
+    resolve: ((f64, usize), (f64, usize)),
     /// inequality rows of the problem both solvers get, and of the problem with every row
     /// (the LIP-MPC leaves far obstacles' rows out: `MpcParams::prune_far_obstacles`)
     rows: (usize, usize),
@@ -208,6 +213,21 @@ fn run_case<P: StageProblem>(
     };
     let shifted = prepare("shifted", None);
     let paced = prepare("shifted, paced", next.map(|(_, pad)| pad));
+    // re-solve: warm on `pa` again from its own optimum (ours returns it with no iteration,
+    // `accept_converged_start`; IPOPT's warm start pushes the point off the boundary first)
+    let mut same_ours = ours.clone();
+    cold(&mut same_ours);
+    let info_same = same_ours.clone().solve_warm(pa);
+    let mut ipopt_same = IpoptSolver::new(pa, &warm_options).expect("IPOPT problem");
+    ipopt_same.solve(pa, Some(guess), None).expect("IPOPT solve");
+    let ip_same = ipopt_same.solve(pa, None, None).expect("IPOPT solve");
+    eprintln!(
+        "{case}: re-solve at the optimum: ours {} it {}, IPOPT {} it {:?}",
+        info_same.iterations,
+        info_same.status.as_str(),
+        ip_same.iterations,
+        ip_same.status
+    );
 
     // once, outside timing: iterations and statuses
     let info_cold = cold(&mut ours);
@@ -261,6 +281,10 @@ fn run_case<P: StageProblem>(
     group.bench_function(BenchmarkId::new("ipopt", "cold"), |b| {
         b.iter(|| ipopt.solve(pa, Some(guess), None).expect("IPOPT solve"))
     });
+    group.bench_function(BenchmarkId::new("ours", "resolve"), |b| b.iter(|| same_ours.solve_warm(pa)));
+    group.bench_function(BenchmarkId::new("ipopt", "resolve"), |b| {
+        b.iter(|| ipopt_same.solve(pa, None, None).expect("IPOPT solve"))
+    });
     let mut flip_ipopt = false;
     let mut warm_ipopt = |s: &mut IpoptSolver| {
         flip_ipopt = !flip_ipopt;
@@ -288,6 +312,12 @@ fn run_case<P: StageProblem>(
                 warm_ipopt(&mut ipopt_w);
             })),
         ];
+        measured.push(Box::new(|| timed(|| {
+            same_ours.solve_warm(pa);
+        })));
+        measured.push(Box::new(|| timed(|| {
+            ipopt_same.solve(pa, None, None).expect("IPOPT solve");
+        })));
         for (prepared, pn, _) in shifted.iter().chain(paced.iter()) {
             measured.push(Box::new(move || {
                 let mut s = prepared.clone();
@@ -298,7 +328,8 @@ fn run_case<P: StageProblem>(
         }
         let medians = interleaved_medians(&mut measured);
         let [(cold_us, runs_c), (warm_us, runs_w), (ipopt_us, runs_i), (ipopt_warm_us, runs_iw)] = [medians[0], medians[1], medians[2], medians[3]];
-        let mut shifted_medians = medians[4..].iter();
+        let resolve = ((medians[4].0, info_same.iterations), (medians[5].0, ip_same.iterations));
+        let mut shifted_medians = medians[6..].iter();
         let ours_shift = shifted.as_ref().map(|(_, _, it)| (shifted_medians.next().expect("timed").0, *it));
         let ours_shift_paced = paced.as_ref().map(|(_, _, it)| (shifted_medians.next().expect("timed").0, *it));
         let warm_status = if ip_warm_a.status == ip_warm_b.status {
@@ -317,11 +348,12 @@ fn run_case<P: StageProblem>(
             ipopt_iter: ip.iterations,
             ours_cold_status: info_cold.status.as_str(),
             ipopt_status: format!("{:?}", ip.status),
-            runs: runs_c.min(runs_w).min(runs_i).min(runs_iw),
+            runs: runs_c.min(runs_w).min(runs_i).min(runs_iw).min(medians[4].1).min(medians[5].1),
             stages: n + 1,
             rows: (0..=n).fold((0, 0), |(a, b), k| (a + pa.dims(k).ng, b + pa.max_dims(k).ng)),
             ours_shift,
             ours_shift_paced,
+            resolve,
         });
     }
 }
@@ -384,12 +416,12 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         let _ = writeln!(s, "Load average (1/5/15 min) at the end of the run: {}\n", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     }
-    s.push_str("| case | ours cold µs | ours warm µs | IPOPT cold µs | IPOPT warm µs | IPOPT / ours cold | IPOPT / ours warm (both warm) | iterations ours cold / warm, IPOPT cold / warm | status ours cold / IPOPT cold / IPOPT warm | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | ours cold µs per iteration and stage | rows (of all) | runs (min) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|\n");
+    s.push_str("| case | ours cold µs | ours warm µs | IPOPT cold µs | IPOPT warm µs | IPOPT / ours cold | IPOPT / ours warm (both warm) | iterations ours cold / warm, IPOPT cold / warm | status ours cold / IPOPT cold / IPOPT warm | ours shifted µs (iterations) | ours shifted, paced µs (iterations) | re-solve at the optimum µs (iterations), ours / IPOPT | ours cold µs per iteration and stage | rows (of all) | runs (min) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---|---|---:|---:|---|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {}, {} / {} | {} / {} / {} | {} | {} | {:.2} | {} ({}) | {} |",
+            "| {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} / {}, {} / {} | {} / {} / {} | {} | {} | {:.2} ({}) / {:.1} ({}) | {:.2} | {} ({}) | {} |",
             r.case,
             r.ours_cold_us,
             r.ours_warm_us,
@@ -406,6 +438,10 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
             r.ipopt_warm.2,
             r.ours_shift.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_shift_paced.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
+            r.resolve.0 .0,
+            r.resolve.0 .1,
+            r.resolve.1 .0,
+            r.resolve.1 .1,
             r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,
             r.rows.0,
             r.rows.1,

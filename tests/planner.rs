@@ -1108,6 +1108,30 @@ fn retracking_from_the_same_state_changes_nothing() {
     assert_eq!(on.status, Status::Optimal);
 }
 
+/// A cycle from the state the last plan started at (the exact plant between two landings:
+/// its predicted `x_0` is the same) gets the last plan back with no iteration, bit for bit; the
+/// solver's `accept_converged_start` off, the same cycle took 3 iterations back to it.
+#[test]
+fn a_replan_from_the_same_state_returns_the_last_plan_without_an_iteration() {
+    let (scen, x, stance) = bench_start();
+    let req = PlanRequest { state: x, stance, goal: scen.goal, obstacles: scen.obstacles.clone() };
+    let plans = |accept: bool| {
+        let settings = Settings { accept_converged_start: accept, ..Planner::default_settings() };
+        let mut planner = Planner::with_settings(RobotParams::default(), MpcParams::default(), settings).unwrap();
+        planner.set_options(PlannerOptions::realtime());
+        let first = planner.plan(&req).unwrap();
+        (first, planner.plan(&req).unwrap())
+    };
+    let ((first, again), (_, pushed)) = (plans(true), plans(false));
+    assert_eq!((first.status, again.status), (Status::Optimal, Status::Optimal));
+    assert_eq!(again.iterations, 0, "{again:?}");
+    assert_eq!(again.controls, first.controls);
+    assert!(pushed.iterations >= 2, "{} iterations without the test: no test", pushed.iterations);
+    for (a, b) in pushed.controls.iter().zip(&first.controls) {
+        assert!(a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-6), "{a:?} vs {b:?}");
+    }
+}
+
 /// A cycle whose only violation is what `x_0` forces (faster than `vx_max`: the stage-0 turn
 /// row holds for no turn rate) reports `infeasible` with that violation, but its plan is the hard
 /// problem's optimum with the turn pinned. The cycle settles there (no rescue: no plan meets

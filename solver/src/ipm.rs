@@ -60,6 +60,12 @@ impl Errors {
         let c = if mu_term { self.compl_mu } else { self.compl0 };
         (self.dual / self.s_d).max(c / self.s_c).max(self.primal)
     }
+
+    /// The convergence test: `tol` on the scaled KKT error and on the dual residual,
+    /// `tol_primal` on the infeasibility.
+    fn converged(&self, set: &Settings) -> bool {
+        self.kkt(false) <= set.tol && self.primal <= set.tol_primal && self.dual / self.s_d <= set.tol
+    }
 }
 
 /// What a trial point of the line search is measured against.
@@ -81,7 +87,9 @@ impl Solver {
     }
 
     /// Warm start from the stored primal-dual iterate (the previous solution, possibly
-    /// [`Solver::shift`]ed). Falls back to a cold start when there is none.
+    /// [`Solver::shift`]ed). Falls back to a cold start when there is none. A stored point that
+    /// already solves `p` is returned with no iteration
+    /// ([`Settings::accept_converged_start`](crate::Settings::accept_converged_start)).
     pub fn solve_warm<P: StageProblem + ?Sized>(&mut self, p: &P) -> Info {
         let warm = self.has_iterate;
         self.run(p, warm)
@@ -93,7 +101,14 @@ impl Solver {
         self.work = Work::default();
         self.settled = None;
         let elastic_start = self.settings.elastic_start && self.settings.elastic_fallback;
-        let outcome = self.prepare(p, warm, elastic_start).map(|_| {
+        let outcome = self.prepare(p, warm, elastic_start).map(|converged| {
+            if let Some(err) = converged {
+                // the stored point solves this problem already: no iteration, the barrier
+                // parameter the last solve ended with, and no polishing (the last solve's
+                // polish, when on, has been tried at this point)
+                self.settled = Some(err);
+                return Outcome::Done(Status::Optimal);
+            }
             let mu0 = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
             self.mu = mu0;
             self.nu = 1.0;
@@ -117,8 +132,9 @@ impl Solver {
     }
 
     /// Loads bounds and row kinds (every row elastic with `elastic`), sets `x_0`, builds the
-    /// starting point.
-    fn prepare<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool, elastic: bool) -> Result<(), Status> {
+    /// starting point. Returns the errors of a warm start's stored point when it meets the
+    /// convergence test as it is ([`Settings::accept_converged_start`]).
+    fn prepare<P: StageProblem + ?Sized>(&mut self, p: &P, warm: bool, elastic: bool) -> Result<Option<Errors>, Status> {
         let rows = elastic.then_some(self.settings.elastic_penalty);
         if self.settings.validate().is_err() || !self.ws.fits(p) || !self.ws.load_rows(p, rows, warm) {
             return Err(Status::NumericalError);
@@ -164,6 +180,11 @@ impl Solver {
         if !eval_point(p, &mut self.ws.stages, true) {
             return Err(Status::NumericalError);
         }
+        if warm && !elastic && self.settings.accept_converged_start {
+            if let Some(err) = converged_start(p, &mut self.ws.stages, &self.settings) {
+                return Ok(Some(err));
+            }
+        }
         let push = self.settings.bound_push;
         let mu = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
         // the relative difference above which a stored slack is stale (none: keep every one)
@@ -194,7 +215,7 @@ impl Solver {
                 }
             }
         }
-        Ok(())
+        Ok(None)
     }
 
     /// The main loop on the current row kinds. `iters` counts across calls.
@@ -236,7 +257,7 @@ impl Solver {
         let mut hess_known = false;
         loop {
             let mut err = errors(&mut self.ws.stages, self.mu);
-            if err.kkt(false) <= set.tol && err.primal <= set.tol_primal && err.dual / err.s_d <= set.tol {
+            if err.converged(&set) {
                 return self.settle(p, err, Status::Optimal);
             }
             // only the dual residual misses `tol`, and only by what rounding leaves of it
@@ -782,6 +803,39 @@ impl Solver {
             info.status = Status::NumericalError;
         }
     }
+}
+
+/// The errors of a warm start's stored point, before its slacks are pushed off the boundary,
+/// when that point meets the convergence test on the problem now loaded: the re-solve of a
+/// problem whose solution is stored (a planner's cycle from the state its last plan started
+/// at). `None` when a row is new, a dynamics defect is above `tol_primal` (a moved `x_0`: the
+/// test is then not worth its derivatives) or the test fails; the derivatives evaluated for it
+/// are then kept for the first iteration, since the push moves no primal variable.
+fn converged_start<P: StageProblem + ?Sized>(p: &P, stages: &mut [Stage], set: &Settings) -> Option<Errors> {
+    let n = stages.len() - 1;
+    let moved = stages[..n].iter().any(|st| !(norm_inf(&st.defect[..st.nx_next]) <= set.tol_primal));
+    if moved || stages.iter().any(|st| st.rows.fresh[..st.rows.m].iter().any(|&f| f)) {
+        return None;
+    }
+    // a hard row's elastic part (stored by an elastic solve) is no part of this problem: its
+    // residual is `g + s`, as the push below sets it
+    for st in stages.iter_mut() {
+        let r = &mut st.rows;
+        for i in (0..r.m).filter(|&i| !r.soft[i]) {
+            (r.t[i], r.zeta[i]) = (0.0, 0.0);
+        }
+    }
+    if !eval_derivatives(p, stages) {
+        return None;
+    }
+    let err = errors(stages, 0.0);
+    if err.converged(set) {
+        return Some(err);
+    }
+    for st in stages.iter_mut() {
+        (st.grad_ready, st.grow_ready) = (true, true);
+    }
+    None
 }
 
 /// A warm start's stored slack `s` of a hard row whose value is now `g` no longer describes

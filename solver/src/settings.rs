@@ -113,6 +113,16 @@ pub struct Settings {
     /// at least 1; infinite keeps every stored slack. Default 2. (IPOPT's warm start sets
     /// every slack from its constraint, violated or not.)
     pub warm_slack_ratio: f64,
+    /// A warm start whose stored point meets the convergence test on the new problem as it is
+    /// (before its slacks are pushed off the boundary to `bound_push` and `mu_init_warm`) returns
+    /// that point, with no iteration (and no [`Settings::polish`]: the last solve's was tried
+    /// there): the re-solve of a problem whose solution is stored, as a
+    /// planner's cycle from the state its last plan started at. Without it the push moves the
+    /// optimum's active slacks from about `mu` to 1e-3, and the solve takes its iterations to
+    /// come back (the LIP-MPC planner: 3 at N = 3). The test is skipped, at the cost of one
+    /// comparison per state, when a dynamics defect is above `tol_primal` (a moved `x_0`), and
+    /// when a row has no stored slack. Default true. (IPOPT's warm start always pushes.)
+    pub accept_converged_start: bool,
     /// When the hard problem is locally infeasible, re-solve with every row elastic and return
     /// the point of least violation with status `Infeasible`. Default true.
     pub elastic_fallback: bool,
@@ -282,6 +292,7 @@ impl Default for Settings {
             delta_w_max: 1e40,
             bound_push: 1e-2,
             warm_slack_ratio: 2.0,
+            accept_converged_start: true,
             elastic_fallback: true,
             elastic_penalty: 1e4,
             elastic_start: false,

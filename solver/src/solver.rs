@@ -9,15 +9,26 @@ use crate::workspace::{ShapeError, Workspace};
 const FILTER_CAPACITY: usize = 64;
 
 /// Pairs `(theta, phi)` that a trial point must not be dominated by.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub(crate) struct Filter {
     entries: Vec<(f64, f64)>,
     next: usize,
 }
 
+/// A clone keeps the whole capacity: `Vec::clone` allocates only the entries' length, and the
+/// clone of a solver would then grow its filter inside a solve, or (a fresh solver's empty one)
+/// find it full at no entries.
+impl Clone for Filter {
+    fn clone(&self) -> Self {
+        let mut entries = Vec::with_capacity(FILTER_CAPACITY);
+        entries.extend_from_slice(&self.entries);
+        Filter { entries, next: self.next }
+    }
+}
+
 impl Filter {
-    fn with_capacity(n: usize) -> Self {
-        Filter { entries: Vec::with_capacity(n), next: 0 }
+    fn new() -> Self {
+        Filter { entries: Vec::with_capacity(FILTER_CAPACITY), next: 0 }
     }
 
     pub(crate) fn clear(&mut self) {
@@ -31,11 +42,10 @@ impl Filter {
     }
 
     pub(crate) fn add(&mut self, theta: f64, phi: f64) {
-        if self.entries.len() < self.entries.capacity() {
+        if self.entries.len() < FILTER_CAPACITY {
             self.entries.push((theta, phi));
         } else {
-            let n = self.entries.len();
-            self.entries[self.next % n] = (theta, phi);
+            self.entries[self.next % FILTER_CAPACITY] = (theta, phi);
             self.next += 1;
         }
     }
@@ -71,7 +81,7 @@ impl Solver {
             info: Info::default(),
             mu: 0.0,
             nu: 1.0,
-            filter: Filter::with_capacity(FILTER_CAPACITY),
+            filter: Filter::new(),
             has_iterate: false,
             work: Work::default(),
             settled: None,

@@ -62,6 +62,9 @@ fn check<P: StageProblem>(name: &str, p: &P, settings: Settings, expect: Status)
     assert_eq!(n, 0, "{name}: solve_warm allocated {n} times ({info:?})");
     let (n, _) = count(|| s.solve(p));
     assert_eq!(n, 0, "{name}: second cold solve allocated {n} times");
+    // the re-solve from its own point (`accept_converged_start`'s test, passed or failed)
+    let (n, info) = count(|| s.solve_warm(p));
+    assert_eq!(n, 0, "{name}: warm re-solve allocated {n} times ({info:?})");
     // saving and restoring a point only copies (the iterate is sized once)
     let mut it = s.new_iterate();
     let (n, r) = count(|| s.save_iterate(&mut it).and_then(|_| s.restore_iterate(&it)));
@@ -106,6 +109,19 @@ fn solves_do_not_allocate() {
     check("filter, infeasible", &p, Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() }, Status::Infeasible);
     check("max_iter", &q, Settings { max_iter: 2, ..Settings::default() }, Status::MaxIterations);
     check("time limit", &q, Settings { time_limit: 0.0, ..Settings::default() }, Status::TimeLimit);
+    // a clone keeps the filter's whole capacity: a fresh solver's clone (its filter empty) once
+    // found it full at no entries (a division by zero), and a solved one's grew inside a solve
+    let filter = Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() };
+    for p in [&q, &RandomProblem::new(79, RandomOptions::default())] {
+        let mut original = Solver::new(p, filter.clone()).unwrap();
+        for round in 0..2 {
+            let mut copy = original.clone();
+            let (n, a) = count(|| copy.solve(p));
+            let b = original.solve(p);
+            assert_eq!(n, 0, "round {round}: the clone's solve allocated {n} times");
+            assert_eq!((a.status, a.iterations, a.objective.to_bits()), (b.status, b.iterations, b.objective.to_bits()), "round {round}");
+        }
+    }
     let mut bad = DiskProblem::new(8);
     bad.x0 = [f64::NAN, 0.0];
     check("nan", &bad, Settings::default(), Status::NumericalError);

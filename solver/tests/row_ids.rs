@@ -121,10 +121,12 @@ fn solved() -> (Disks, Solver) {
     (p, s)
 }
 
-/// The starting point a warm start builds (no iteration taken).
+/// The starting point a warm start builds (no iteration taken; the stored optimum not returned
+/// as it is, `accept_converged_start`, so that the pushed point is there to read).
 fn warm_start_point(s: &Solver, p: &Disks) -> Solver {
     let mut s = s.clone();
     s.settings_mut().max_iter = 0;
+    s.settings_mut().accept_converged_start = false;
     assert_eq!(s.solve_warm(p).status, Status::MaxIterations);
     s
 }

@@ -87,6 +87,84 @@ fn warm_start_at_the_solution_converges_at_once() {
     assert!(Trajectory::of(&s).distance(&before) < 1e-5);
 }
 
+/// Re-solving the problem whose solution is stored (a planner's cycle from the state its last
+/// plan started at) returns that solution as it is, with no iteration: the convergence test
+/// holds there before the warm start pushes the slacks off the boundary. With
+/// `accept_converged_start` off, the push moves the point and the solve takes its iterations
+/// back to it.
+#[test]
+fn a_warm_start_at_its_own_solution_returns_it_without_an_iteration() {
+    use common::random::{RandomOptions, RandomProblem};
+    let disk = DiskProblem::new(16);
+    let random: Vec<RandomProblem> = (0..6u64)
+        .map(|seed| RandomProblem::new(seed, RandomOptions { horizon: 6, max_nx: 4, max_nu: 3, max_ng: 3, ..RandomOptions::default() }))
+        .collect();
+    let mut problems: Vec<(String, &dyn StageProblem)> = vec![("disk".into(), &disk)];
+    problems.extend(random.iter().enumerate().map(|(i, p)| (format!("random {i}"), p as &dyn StageProblem)));
+    let mut checked = 0;
+    for (name, p) in problems {
+        for polish in [false, true] {
+            let settings = Settings { polish, ..Settings::default() };
+            let mut s = Solver::new(p, settings.clone()).unwrap();
+            if s.solve(p).status != Status::Optimal {
+                continue;
+            }
+            checked += 1;
+            let before = Trajectory::of(&s);
+            let mut off = s.clone();
+            off.settings_mut().accept_converged_start = false;
+            let (on, pushed) = (s.solve_warm(p), off.solve_warm(p));
+            assert_eq!((on.status, on.iterations), (Status::Optimal, 0), "{name}, polish {polish}: {on:?}");
+            assert!(pushed.iterations > 0, "{name}, polish {polish}: the pushed start converged at once: no test");
+            // (the same optimum, to the default `tol` of 1e-6)
+            assert!(Trajectory::of(&off).distance(&before) < 1e-4, "{name}: {pushed:?} {}", Trajectory::of(&off).distance(&before));
+            // nothing moved, polished or not (the last solve's polish was tried here): the
+            // stored point itself
+            assert_eq!(Trajectory::of(&s).distance(&before), 0.0, "{name}, polish {polish}");
+            assert_eq!(on.work.back_substitutions, 0, "{name}, polish {polish}: {on:?}");
+        }
+    }
+    assert!(checked >= 8, "{checked} optimal solves");
+}
+
+/// A stored least-violation point (an elastic solve's: its rows' elastic parts absorb the
+/// violation) is no solution of the hard problem: the re-solve is not cut short to `optimal`.
+#[test]
+fn a_stored_least_violation_point_is_not_taken_for_an_optimum() {
+    use common::random::{RandomOptions, RandomProblem};
+    for seed in [7u64, 8, 9] {
+        let mut p = RandomProblem::new(seed, RandomOptions { horizon: 6, max_nx: 4, max_nu: 3, max_ng: 3, ..RandomOptions::default() });
+        p.make_infeasible(3, 11 + seed);
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        let first = s.solve(&p);
+        assert_eq!(first.status, Status::Infeasible, "seed {seed}: {first:?}");
+        let again = s.solve_warm(&p);
+        assert_eq!(again.status, Status::Infeasible, "seed {seed}: {again:?}");
+        assert!(again.iterations > 0 && again.primal_infeasibility > 1e-6, "seed {seed}: {again:?}");
+    }
+}
+
+/// With a moved `x_0` the stored point is not tested (a dynamics defect is above
+/// `tol_primal`); with a moved goal it is, and fails. Either way the solve is bit for bit the
+/// one without the test (the derivatives the test evaluated are the first iteration's).
+#[test]
+fn a_warm_start_on_a_changed_problem_is_solved_as_without_the_test() {
+    let moves: [fn(&mut DiskProblem); 2] = [|p| p.x0 = [p.x0[0] + 1e-3, p.x0[1] - 2e-3], |p| p.goal[1] += 1e-2];
+    for (i, change) in moves.into_iter().enumerate() {
+        let mut p = DiskProblem::new(16);
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        assert_eq!(s.solve(&p).status, Status::Optimal);
+        let mut off = s.clone();
+        off.settings_mut().accept_converged_start = false;
+        change(&mut p);
+        let (a, b) = (s.solve_warm(&p), off.solve_warm(&p));
+        assert_eq!(a.status, Status::Optimal, "change {i}");
+        assert!(a.iterations > 0, "change {i}");
+        assert_eq!((a.iterations, a.objective.to_bits()), (b.iterations, b.objective.to_bits()), "change {i}: {a:?} vs {b:?}");
+        assert_eq!(Trajectory::of(&s).distance(&Trajectory::of(&off)), 0.0, "change {i}");
+    }
+}
+
 #[test]
 fn solve_warm_without_a_previous_solve_is_a_cold_start() {
     let p = DiskProblem::new(16);
