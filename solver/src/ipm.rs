@@ -101,17 +101,22 @@ impl Solver {
         self.work = Work::default();
         self.settled = None;
         let elastic_start = self.settings.elastic_start && self.settings.elastic_fallback;
+        // the stored point solves the (all-elastic) problem already: classified as the elastic
+        // phase classifies its optimum
+        let mut elastic_converged = false;
         let outcome = self.prepare(p, warm, elastic_start).map(|converged| {
-            if let Some(err) = converged {
+            if let Some(err) = converged.filter(|_| !elastic_start) {
                 // the stored point solves this problem already: no iteration, the barrier
                 // parameter the last solve ended with, and no polishing (the last solve's
                 // polish, when on, has been tried at this point)
                 self.settled = Some(err);
                 return Outcome::Done(Status::Optimal);
             }
-            let mu0 = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
-            self.mu = mu0;
-            self.nu = 1.0;
+            elastic_converged = converged.is_some();
+            if !elastic_converged {
+                self.mu = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
+                self.nu = 1.0;
+            }
             if elastic_start { Outcome::LooksInfeasible } else { self.iterate(p, start, &mut info.iterations) }
         });
         let mut status = match outcome {
@@ -121,7 +126,7 @@ impl Solver {
         };
         if outcome == Ok(Outcome::LooksInfeasible) && self.settings.elastic_fallback {
             info.elastic = true;
-            status = self.elastic_resolve(p, start, &mut info.iterations, elastic_start);
+            status = self.elastic_resolve(p, start, &mut info.iterations, elastic_start, elastic_converged);
             // (its errors were of the elastic problem)
             self.settled = None;
         }
@@ -180,7 +185,7 @@ impl Solver {
         if !eval_point(p, &mut self.ws.stages, true) {
             return Err(Status::NumericalError);
         }
-        if warm && !elastic && self.settings.accept_converged_start {
+        if warm && self.settings.accept_converged_start {
             if let Some(err) = converged_start(p, &mut self.ws.stages, &self.settings) {
                 return Ok(Some(err));
             }
@@ -707,8 +712,11 @@ impl Solver {
     /// Re-solves with every row elastic (exact L1 penalty) from the current iterate, then
     /// classifies against the user's own row kinds.
     /// With `prepared`, the rows are elastic already and the starting point is built
-    /// ([`Settings::elastic_start`](crate::Settings::elastic_start)).
-    fn elastic_resolve<P: StageProblem + ?Sized>(&mut self, p: &P, start: Instant, iters: &mut usize, prepared: bool) -> Status {
+    /// ([`Settings::elastic_start`](crate::Settings::elastic_start)); with `converged`, that
+    /// point solves the elastic problem already (a warm start's stored one,
+    /// [`Settings::accept_converged_start`](crate::Settings::accept_converged_start)) and is
+    /// only classified.
+    fn elastic_resolve<P: StageProblem + ?Sized>(&mut self, p: &P, start: Instant, iters: &mut usize, prepared: bool, converged: bool) -> Status {
         let w = self.settings.elastic_penalty;
         let push = self.settings.bound_push;
         if !prepared {
@@ -741,7 +749,7 @@ impl Solver {
         } else {
             std::mem::replace(&mut self.settings.mu_strategy, MuStrategy::Monotone)
         };
-        let outcome = self.iterate(p, start, iters);
+        let outcome = if converged { Outcome::Done(Status::Optimal) } else { self.iterate(p, start, iters) };
         self.settings.infeasible_stall_iter = stall;
         self.settings.mu_strategy = strategy;
         // The elastic problem is feasible by construction (its stall test is off): what ends it

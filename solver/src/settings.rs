@@ -121,7 +121,9 @@ pub struct Settings {
     /// optimum's active slacks from about `mu` to 1e-3, and the solve takes its iterations to
     /// come back (the LIP-MPC planner: 3 at N = 3). The test is skipped, at the cost of one
     /// comparison per state, when a dynamics defect is above `tol_primal` (a moved `x_0`), and
-    /// when a row has no stored slack. Default true. (IPOPT's warm start always pushes.)
+    /// when a row has no stored slack. With [`Settings::elastic_start`] the test is on the
+    /// all-elastic problem, and a point that passes it is classified as the elastic phase
+    /// classifies its optimum. Default true. (IPOPT's warm start always pushes.)
     pub accept_converged_start: bool,
     /// When the hard problem is locally infeasible, re-solve with every row elastic and return
     /// the point of least violation with status `Infeasible`. Default true.

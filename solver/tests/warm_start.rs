@@ -144,6 +144,34 @@ fn a_stored_least_violation_point_is_not_taken_for_an_optimum() {
     }
 }
 
+/// The same on the all-elastic problem (`elastic_start`, the warm start after an infeasible
+/// solve): a stored least-violation point that solves it is classified again as `infeasible`,
+/// with no iteration; the setting off, the elastic phase takes its iterations back to it.
+#[test]
+fn an_elastic_warm_start_at_its_least_violation_point_returns_it() {
+    use common::random::{RandomOptions, RandomProblem};
+    for seed in [7u64, 8, 9] {
+        let mut p = RandomProblem::new(seed, RandomOptions { horizon: 6, max_nx: 4, max_nu: 3, max_ng: 3, ..RandomOptions::default() });
+        p.make_infeasible(3, 11 + seed);
+        let mut s = Solver::new(&p, Settings::default()).unwrap();
+        assert_eq!(s.solve(&p).status, Status::Infeasible, "seed {seed}");
+        s.settings_mut().elastic_start = true;
+        // the first elastic warm start ends at the elastic problem's own optimum
+        let first = s.solve_warm(&p);
+        assert_eq!(first.status, Status::Infeasible, "seed {seed}: {first:?}");
+        let before = Trajectory::of(&s);
+        let mut off = s.clone();
+        off.settings_mut().accept_converged_start = false;
+        let (on, pushed) = (s.solve_warm(&p), off.solve_warm(&p));
+        assert_eq!((on.status, on.iterations, on.elastic), (Status::Infeasible, 0, true), "seed {seed}: {on:?}");
+        assert_eq!(Trajectory::of(&s).distance(&before), 0.0, "seed {seed}");
+        assert_eq!(on.primal_infeasibility.to_bits(), first.primal_infeasibility.to_bits(), "seed {seed}");
+        assert_eq!(pushed.status, Status::Infeasible, "seed {seed}: {pushed:?}");
+        assert!(pushed.iterations > 0, "seed {seed}: the pushed start converged at once: no test");
+        assert!(Trajectory::of(&off).distance(&before) < 1e-4, "seed {seed}");
+    }
+}
+
 /// With a moved `x_0` the stored point is not tested (a dynamics defect is above
 /// `tol_primal`); with a moved goal it is, and fails. Either way the solve is bit for bit the
 /// one without the test (the derivatives the test evaluated are the first iteration's).
