@@ -127,17 +127,24 @@ fn a_warm_start_at_its_own_solution_returns_it_without_an_iteration() {
     assert!(checked >= 8, "{checked} optimal solves");
 }
 
+/// A random problem made infeasible, and a solver at its least-violation point (the elastic
+/// fallback's, status `infeasible`).
+fn solved_infeasible(seed: u64) -> (common::random::RandomProblem, Solver) {
+    use common::random::{RandomOptions, RandomProblem};
+    let mut p = RandomProblem::new(seed, RandomOptions { horizon: 6, max_nx: 4, max_nu: 3, max_ng: 3, ..RandomOptions::default() });
+    p.make_infeasible(3, 11 + seed);
+    let mut s = Solver::new(&p, Settings::default()).unwrap();
+    let first = s.solve(&p);
+    assert_eq!(first.status, Status::Infeasible, "seed {seed}: {first:?}");
+    (p, s)
+}
+
 /// A stored least-violation point (an elastic solve's: its rows' elastic parts absorb the
 /// violation) is no solution of the hard problem: the re-solve is not cut short to `optimal`.
 #[test]
 fn a_stored_least_violation_point_is_not_taken_for_an_optimum() {
-    use common::random::{RandomOptions, RandomProblem};
     for seed in [7u64, 8, 9] {
-        let mut p = RandomProblem::new(seed, RandomOptions { horizon: 6, max_nx: 4, max_nu: 3, max_ng: 3, ..RandomOptions::default() });
-        p.make_infeasible(3, 11 + seed);
-        let mut s = Solver::new(&p, Settings::default()).unwrap();
-        let first = s.solve(&p);
-        assert_eq!(first.status, Status::Infeasible, "seed {seed}: {first:?}");
+        let (p, mut s) = solved_infeasible(seed);
         let again = s.solve_warm(&p);
         assert_eq!(again.status, Status::Infeasible, "seed {seed}: {again:?}");
         assert!(again.iterations > 0 && again.primal_infeasibility > 1e-6, "seed {seed}: {again:?}");
@@ -149,12 +156,8 @@ fn a_stored_least_violation_point_is_not_taken_for_an_optimum() {
 /// with no iteration; the setting off, the elastic phase takes its iterations back to it.
 #[test]
 fn an_elastic_warm_start_at_its_least_violation_point_returns_it() {
-    use common::random::{RandomOptions, RandomProblem};
     for seed in [7u64, 8, 9] {
-        let mut p = RandomProblem::new(seed, RandomOptions { horizon: 6, max_nx: 4, max_nu: 3, max_ng: 3, ..RandomOptions::default() });
-        p.make_infeasible(3, 11 + seed);
-        let mut s = Solver::new(&p, Settings::default()).unwrap();
-        assert_eq!(s.solve(&p).status, Status::Infeasible, "seed {seed}");
+        let (p, mut s) = solved_infeasible(seed);
         s.settings_mut().elastic_start = true;
         // the first elastic warm start ends at the elastic problem's own optimum
         let first = s.solve_warm(&p);
