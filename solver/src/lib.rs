@@ -73,10 +73,13 @@
 //! assert_eq!(info.status, Status::Optimal);
 //! assert!((0..=p.n).all(|k| solver.x(k)[0] >= -1e-8));
 //! assert!((0..p.n).all(|k| solver.u(k)[0].abs() <= 1.0 + 1e-8));
-//! // the next cycle's problem, started from this solution: `solver.solve_warm(&next)`. A warm
-//! // start pays with `MuStrategy::PredictorCorrector` (the LIP-MPC planner's rule): this problem
-//! // again from its solution takes 4 iterations so (10 cold), 12 with the default monotone
-//! // rule, which walks the barrier down from `mu_init_warm` one subproblem at a time.
+//! // the next cycle's problem, started from this solution: `solver.solve_warm(&next)`. This
+//! // problem again gets its solution back with no iteration (`accept_converged_start`):
+//! assert_eq!(solver.solve_warm(&p).iterations, 0);
+//! // Without that test the warm start pushes the slacks off the boundary first, and the way
+//! // back pays with `MuStrategy::PredictorCorrector` (the LIP-MPC planner's rule): 4
+//! // iterations so (10 cold), 12 with the default monotone rule, which walks the barrier down
+//! // from `mu_init_warm` one subproblem at a time.
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

@@ -76,7 +76,8 @@ pub struct Settings {
     /// from a poor start). For repeated solves warm-started from the last solution, as in MPC,
     /// [`MuStrategy::PredictorCorrector`] chooses each step's barrier from the affine step and
     /// does not walk down from `mu_init_warm` one subproblem at a time: the crate docs' first
-    /// problem takes 4 iterations from its own solution with it and 12 with the monotone rule.
+    /// problem takes 4 iterations from its own solution with it and 12 with the monotone rule
+    /// (with [`Settings::accept_converged_start`] off; with it, none).
     pub mu_strategy: MuStrategy,
     /// Linear decrease factor of mu. Default 0.2 (IPOPT `mu_linear_decrease_factor`).
     pub kappa_mu: f64,
