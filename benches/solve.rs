@@ -73,7 +73,7 @@ struct Row {
     ours_shift_paced: Option<(f64, usize)>,
     /// warm re-solve of the problem whose solution is stored (a planner's cycle from the state
     /// its last plan started at), ours and IPOPT's each from its own: µs and iterations
-    resolve: ((f64, usize), (f64, usize)),
+    resolve: [(f64, usize); 2],
     /// inequality rows of the problem both solvers get, and of the problem with every row
     /// (the LIP-MPC leaves far obstacles' rows out: `MpcParams::prune_far_obstacles`)
     rows: (usize, usize),
@@ -328,7 +328,7 @@ fn run_case<P: StageProblem>(
         }
         let medians = interleaved_medians(&mut measured);
         let [(cold_us, runs_c), (warm_us, runs_w), (ipopt_us, runs_i), (ipopt_warm_us, runs_iw)] = [medians[0], medians[1], medians[2], medians[3]];
-        let resolve = ((medians[4].0, info_same.iterations), (medians[5].0, ip_same.iterations));
+        let resolve = [(medians[4].0, info_same.iterations), (medians[5].0, ip_same.iterations)];
         let mut shifted_medians = medians[6..].iter();
         let ours_shift = shifted.as_ref().map(|(_, _, it)| (shifted_medians.next().expect("timed").0, *it));
         let ours_shift_paced = paced.as_ref().map(|(_, _, it)| (shifted_medians.next().expect("timed").0, *it));
@@ -438,10 +438,10 @@ fn write_summary(rows: &[Row]) -> std::io::Result<std::path::PathBuf> {
             r.ipopt_warm.2,
             r.ours_shift.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
             r.ours_shift_paced.map_or("-".to_string(), |(us, it)| format!("{us:.1} ({it})")),
-            r.resolve.0 .0,
-            r.resolve.0 .1,
-            r.resolve.1 .0,
-            r.resolve.1 .1,
+            r.resolve[0].0,
+            r.resolve[0].1,
+            r.resolve[1].0,
+            r.resolve[1].1,
             r.ours_cold_us / (r.ours_cold_iter.max(1) * r.stages) as f64,
             r.rows.0,
             r.rows.1,

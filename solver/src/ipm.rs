@@ -101,23 +101,25 @@ impl Solver {
         self.work = Work::default();
         self.settled = None;
         let elastic_start = self.settings.elastic_start && self.settings.elastic_fallback;
-        // the stored point solves the (all-elastic) problem already: classified as the elastic
-        // phase classifies its optimum
+        // a stored point that solves the problem already (`accept_converged_start`) keeps the
+        // barrier parameter the last solve ended with; on the all-elastic problem it is then
+        // only classified, as the elastic phase classifies its optimum
         let mut elastic_converged = false;
-        let outcome = self.prepare(p, warm, elastic_start).map(|converged| {
-            if let Some(err) = converged.filter(|_| !elastic_start) {
-                // the stored point solves this problem already: no iteration, the barrier
-                // parameter the last solve ended with, and no polishing (the last solve's
-                // polish, when on, has been tried at this point)
+        let outcome = self.prepare(p, warm, elastic_start).map(|converged| match converged {
+            // no iteration and no polishing (the last solve's polish, when on, was tried here)
+            Some(err) if !elastic_start => {
                 self.settled = Some(err);
-                return Outcome::Done(Status::Optimal);
+                Outcome::Done(Status::Optimal)
             }
-            elastic_converged = converged.is_some();
-            if !elastic_converged {
+            Some(_) => {
+                elastic_converged = true;
+                Outcome::LooksInfeasible
+            }
+            None => {
                 self.mu = if warm { self.settings.mu_init_warm } else { self.settings.mu_init };
                 self.nu = 1.0;
+                if elastic_start { Outcome::LooksInfeasible } else { self.iterate(p, start, &mut info.iterations) }
             }
-            if elastic_start { Outcome::LooksInfeasible } else { self.iterate(p, start, &mut info.iterations) }
         });
         let mut status = match outcome {
             Ok(Outcome::Done(s)) => s,

@@ -8,42 +8,35 @@ use crate::workspace::{ShapeError, Workspace};
 /// Entries kept by the filter; the oldest is overwritten when full (no allocation).
 const FILTER_CAPACITY: usize = 64;
 
-/// Pairs `(theta, phi)` that a trial point must not be dominated by.
-#[derive(Debug)]
+/// Pairs `(theta, phi)` that a trial point must not be dominated by: a fixed array, so that a
+/// solve never allocates and a cloned solver's filter is the original's (a `Vec` clone keeps
+/// only its length as capacity: a fresh solver's clone once found its filter full at no entries).
+#[derive(Clone, Debug)]
 pub(crate) struct Filter {
-    entries: Vec<(f64, f64)>,
+    entries: [(f64, f64); FILTER_CAPACITY],
+    len: usize,
     next: usize,
-}
-
-/// A clone keeps the whole capacity: `Vec::clone` allocates only the entries' length, and the
-/// clone of a solver would then grow its filter inside a solve, or (a fresh solver's empty one)
-/// find it full at no entries.
-impl Clone for Filter {
-    fn clone(&self) -> Self {
-        let mut entries = Vec::with_capacity(FILTER_CAPACITY);
-        entries.extend_from_slice(&self.entries);
-        Filter { entries, next: self.next }
-    }
 }
 
 impl Filter {
     fn new() -> Self {
-        Filter { entries: Vec::with_capacity(FILTER_CAPACITY), next: 0 }
+        Filter { entries: [(0.0, 0.0); FILTER_CAPACITY], len: 0, next: 0 }
     }
 
     pub(crate) fn clear(&mut self) {
-        self.entries.clear();
+        self.len = 0;
         self.next = 0;
     }
 
     /// Is `(theta, phi)` no better than some entry in both measures?
     pub(crate) fn dominates(&self, theta: f64, phi: f64) -> bool {
-        self.entries.iter().any(|&(t, f)| theta >= t && phi >= f)
+        self.entries[..self.len].iter().any(|&(t, f)| theta >= t && phi >= f)
     }
 
     pub(crate) fn add(&mut self, theta: f64, phi: f64) {
-        if self.entries.len() < FILTER_CAPACITY {
-            self.entries.push((theta, phi));
+        if self.len < FILTER_CAPACITY {
+            self.entries[self.len] = (theta, phi);
+            self.len += 1;
         } else {
             self.entries[self.next % FILTER_CAPACITY] = (theta, phi);
             self.next += 1;

@@ -109,8 +109,8 @@ fn solves_do_not_allocate() {
     check("filter, infeasible", &p, Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() }, Status::Infeasible);
     check("max_iter", &q, Settings { max_iter: 2, ..Settings::default() }, Status::MaxIterations);
     check("time limit", &q, Settings { time_limit: 0.0, ..Settings::default() }, Status::TimeLimit);
-    // a clone keeps the filter's whole capacity: a fresh solver's clone (its filter empty) once
-    // found it full at no entries (a division by zero), and a solved one's grew inside a solve
+    // a clone's filter is the original's: a fresh solver's clone (its filter an empty `Vec` then)
+    // once found it full at no entries (a division by zero), and a solved one's kept a shorter ring
     let filter = Settings { line_search: stageipm::LineSearch::Filter, ..Settings::default() };
     for p in [&q, &RandomProblem::new(79, RandomOptions::default())] {
         let mut original = Solver::new(p, filter.clone()).unwrap();
