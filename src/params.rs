@@ -80,6 +80,14 @@ pub struct MpcParams {
     /// limits prove them inactive at every feasible plan (see [`crate::mpc::problem`]): the
     /// same optimum from fewer rows. Default true; false keeps every row of the spec.
     pub prune_far_obstacles: bool,
+    /// Beyond the spec: the heading term's bearing is followed continuously from `x_0`'s
+    /// (each stage's `atan2` moved by `2 pi` to within `pi` of it). Spec §2's `atan2` jumps by
+    /// `2 pi` on the half-line from the goal along `+x`, so a plan whose CoM crosses that line
+    /// (a robot walking towards `-x`, swaying across the goal's `py`) sees its heading term
+    /// jump by up to `r (2 pi)^2`, and the optimum sits on the line, where no Newton step
+    /// converges. The two agree wherever a plan's bearings stay within `pi` of `x_0`'s. Default
+    /// false: spec §2 exactly, as `solve` must be.
+    pub continuous_bearing: bool,
 }
 
 impl Default for MpcParams {
@@ -101,6 +109,7 @@ impl Default for MpcParams {
             soft_dcbf: 0.0,
             in_step_samples: 0,
             prune_far_obstacles: true,
+            continuous_bearing: false,
         }
     }
 }
@@ -261,6 +270,7 @@ impl MpcParams {
         Field::leaf("soft_dcbf"),
         Field::leaf("in_step_samples"),
         Field::leaf("prune_far_obstacles"),
+        Field::leaf("continuous_bearing"),
     ];
 
     /// Reads `mpc` from JSON; missing fields take their defaults.
@@ -303,6 +313,9 @@ impl MpcParams {
         }
         if let Some(x) = obj.get("prune_far_obstacles") {
             p.prune_far_obstacles = input::boolean(x, &f("prune_far_obstacles"))?;
+        }
+        if let Some(x) = obj.get("continuous_bearing") {
+            p.continuous_bearing = input::boolean(x, &f("continuous_bearing"))?;
         }
         p.validate()?;
         Ok(p)

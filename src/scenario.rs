@@ -148,6 +148,30 @@ impl Scenario {
         Ok((s, input::unknown_fields(&v, Scenario::FIELDS)))
     }
 
+    /// The map turned by `angle` (rad, counter-clockwise) about the midpoint of its start and
+    /// goal: start, heading, goal and every obstacle (an ellipse's axes too). The LIP-MPC is the
+    /// same problem in every direction but for spec §2's `atan2`, whose jump lies on one
+    /// half-line (see `MpcParams::continuous_bearing`): this is how to look for it.
+    pub fn turned(&self, angle: f64) -> Scenario {
+        let about = [0.5 * (self.start.position[0] + self.goal[0]), 0.5 * (self.start.position[1] + self.goal[1])];
+        let (sin, cos) = angle.sin_cos();
+        let turn = |p: [f64; 2]| {
+            let (dx, dy) = (p[0] - about[0], p[1] - about[1]);
+            [about[0] + cos * dx - sin * dy, about[1] + sin * dx + cos * dy]
+        };
+        let obstacle = |o: &Obstacle| match *o {
+            Obstacle::Circle { center, radius } => Obstacle::Circle { center: turn(center), radius },
+            Obstacle::Ellipse { center, semi_axes, angle: a } => Obstacle::Ellipse { center: turn(center), semi_axes, angle: a + angle },
+        };
+        Scenario {
+            name: self.name.clone(),
+            start: Start { position: turn(self.start.position), heading: self.start.heading + angle },
+            goal: turn(self.goal),
+            obstacles: self.obstacles.iter().map(obstacle).collect(),
+            appear: self.appear.iter().map(|a| Appearing { obstacle: obstacle(&a.obstacle), ..*a }).collect(),
+        }
+    }
+
     /// Loads every `*.json` in a directory, sorted by file name.
     pub fn load_dir(dir: &Path) -> Result<Vec<Scenario>, String> {
         Ok(Scenario::read_dir(dir)?.into_iter().map(|(s, _)| s).collect())

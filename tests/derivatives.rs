@@ -33,7 +33,7 @@ fn obstacle() -> impl Strategy<Value = Obstacle> {
 
 fn case() -> impl Strategy<Value = Case> {
     (
-        (1usize..5, any::<bool>(), any::<bool>(), 0.05..1.0f64, 0.0..2.0f64, 0usize..4),
+        (1usize..5, any::<bool>(), any::<bool>(), 0.05..1.0f64, 0.0..2.0f64, 0usize..4, any::<bool>()),
         (-2.0..12.0f64, -1.0..1.0f64, -2.0..12.0f64, -1.0..1.0f64, -7.0..7.0f64),
         (-0.6..0.6f64, -0.6..0.6f64, -0.5..0.5f64),
         any::<bool>(),
@@ -43,8 +43,17 @@ fn case() -> impl Strategy<Value = Case> {
         prop::collection::vec(-2.0..2.0f64, 24),
     )
         .prop_filter_map("goal at least 0.05 m away", |(m, x, u, right, goal, obstacles, k, lambda_seed)| {
-            let (n, heading_cost, maneuverability, gamma, margin, in_step_samples) = m;
-            let mpc = MpcParams { horizon: n, heading_cost, maneuverability, gamma, safety_margin: margin, in_step_samples, ..MpcParams::default() };
+            let (n, heading_cost, maneuverability, gamma, margin, in_step_samples, continuous_bearing) = m;
+            let mpc = MpcParams {
+                horizon: n,
+                heading_cost,
+                maneuverability,
+                gamma,
+                safety_margin: margin,
+                in_step_samples,
+                continuous_bearing,
+                ..MpcParams::default()
+            };
             let x = [x.0, x.1, x.2, x.3, x.4];
             let u = [x[0] + u.0, x[2] + u.1, u.2];
             let far = ((x[0] - goal.0).powi(2) + (x[2] - goal.1).powi(2)).sqrt() >= 0.05;

@@ -301,6 +301,10 @@ fn cli_refuses_bad_scenarios_and_options_clearly() {
         &["--planner", "lip-mpc-safe", "--soft-dcbf=-1"],
         &["--planner", "lip-mpc-safe", "--in-step", "51"],
         &["--planner", "lip-mpc-safe", "--guide-lookahead", "0"],
+        &["--planner", "lip-mpc-safe", "--safe-continuous-bearing", "yes"],
+        &["--turn", "nan"],
+        &["--turn", "inf"],
+        &["--turn", "east"],
     ] {
         let o = lipmpc().arg("navigate").arg(&good).args(args).arg("--out").arg(dir.join("o")).output().unwrap();
         assert!(!o.status.success(), "{args:?}");
@@ -423,5 +427,53 @@ fn cli_refuses_the_ipopt_planner_without_the_feature() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--features ipopt"));
     assert!(!lipmpc::nav::planners::PLANNERS.contains(&"lip-mpc-ipopt"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn with_a_continuous_bearing_a_map_turned_to_walk_west_is_walked_the_same_way() {
+    // paper20/env-11 turned by 135 degrees: the walk heads towards -x, along the half-line
+    // where spec §2's atan2 jumps by 2 pi, its CoM swaying across it (with the spec's bearing,
+    // session 28: 3 more steps, 142 of its cycles on the fallback plan against 10, 4.8
+    // iterations per cycle against 1.0)
+    let map = Scenario::load(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/scenarios/paper20/env-11.json"))).unwrap();
+    let mpc = MpcParams { continuous_bearing: true, ..MpcParams::default() };
+    let cfg = SuiteConfig::new(RobotParams::default(), mpc);
+    let a = run(&map, "lip-mpc", &cfg);
+    let b = run(&map.turned(0.75 * std::f64::consts::PI), "lip-mpc", &cfg);
+    assert!(a.metrics.finish && b.metrics.finish, "{:?} / {:?}", a.metrics.outcome, b.metrics.outcome);
+    assert_eq!(a.metrics.steps, b.metrics.steps, "steps");
+    assert!((a.metrics.path_length - b.metrics.path_length).abs() < 1e-6, "path {} against {}", a.metrics.path_length, b.metrics.path_length);
+    let (fa, fb) = (a.metrics.faults.fallback_cycles, b.metrics.faults.fallback_cycles);
+    assert!(fb <= fa + 2, "fallback cycles {fb} against {fa}");
+    assert!(b.metrics.iterations_mean <= 1.2 * a.metrics.iterations_mean, "iterations {} against {}", b.metrics.iterations_mean, a.metrics.iterations_mean);
+}
+
+/// `--turn`: every map turned about the midpoint of its start and goal, each angle a suite.
+#[test]
+fn cli_turn_runs_each_map_turned_by_each_angle() {
+    let dir = tmp("turn");
+    let map = dir.join("one.json");
+    std::fs::write(&map, r#"{"name": "one", "start": {"position": [0, 0], "heading": 0.7853981633974483}, "goal": [6, 6], "obstacles": [{"circle": {"center": [3.0, 2.0], "radius": 0.6}}]}"#).unwrap();
+    let o = lipmpc()
+        .args(["navigate", map.to_str().unwrap(), "--planner", "lip-mpc-safe", "--turn", "0,-90,180", "--quiet", "--out"])
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&o.stdout).lines().filter(|l| l.starts_with('{')).map(|l| serde_json::from_str(l).unwrap()).collect();
+    let suites: Vec<&str> = runs.iter().map(|r| r["suite"].as_str().unwrap()).collect();
+    assert_eq!(suites, ["files-turned0", "files-turned-90", "files-turned180"]);
+    for r in &runs {
+        assert_eq!(r["finish"], true, "{r}");
+        let (a, b) = (r["path_length"].as_f64().unwrap(), runs[0]["path_length"].as_f64().unwrap());
+        assert!((a - b).abs() < 0.05 * b, "the same walk turned: {a} against {b}");
+    }
+    // the turned map itself: start, goal and obstacle turned about (3, 3)
+    let s = Scenario::load(&map).unwrap().turned(std::f64::consts::PI);
+    assert!(dist(s.start.position, [6.0, 6.0]) < 1e-12 && dist(s.goal, [0.0, 0.0]) < 1e-12);
+    assert!(dist(s.obstacles[0].center(), [3.0, 4.0]) < 1e-12);
+    assert!((s.start.heading - FRAC_PI_4 - std::f64::consts::PI).abs() < 1e-15);
     let _ = std::fs::remove_dir_all(&dir);
 }

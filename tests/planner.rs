@@ -1160,3 +1160,61 @@ fn an_infeasibility_x0_forces_leaves_the_next_warm_start_on_the_hard_problem() {
         assert!(a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-6), "{a:?} vs {b:?}");
     }
 }
+
+/// A problem turned by `pi` about the origin: positions, velocities and feet negated, headings
+/// plus `pi`.
+fn turned(req: &PlanRequest) -> PlanRequest {
+    let x = req.state;
+    PlanRequest { state: [-x[0], -x[1], -x[2], -x[3], x[4] + std::f64::consts::PI], goal: [-req.goal[0], -req.goal[1]], ..req.clone() }
+}
+
+#[test]
+fn a_continuous_bearing_plans_a_turned_problem_as_the_original() {
+    // Walking towards +x, the goal 5 cm to the right of the line of walk: spec §2's bearing stays
+    // near 0. Turned by pi the walk heads towards -x and its CoM sways across the half-line
+    // `py = gy, px > gx`, where `atan2` jumps by 2 pi: there the spec's heading term treats the
+    // goal's latitude as a wall (the plan's last state stops on it, `max_iterations` after
+    // 1385 iterations of `solve`'s starts). Followed continuously, the bearing gives the turned
+    // problem the original's optimum.
+    let req = PlanRequest { state: [0.0, 0.6, 0.0, 0.2, 0.0], stance: Stance::Left, goal: [10.0, -0.05], obstacles: vec![] };
+    let mpc = MpcParams { continuous_bearing: true, ..MpcParams::default() };
+    let mut planner = Planner::new(RobotParams::default(), mpc).unwrap();
+    let a = planner.plan(&req).unwrap();
+    let b = planner.plan(&turned(&req)).unwrap();
+    assert_eq!((a.status, b.status), (Status::Optimal, Status::Optimal), "{}", problem_json(&mpc, &turned(&req)));
+    assert!((a.objective - b.objective).abs() <= 1e-9 * a.objective, "objectives {} and {}", a.objective, b.objective);
+    for (k, (ua, ub)) in a.controls.iter().zip(&b.controls).enumerate() {
+        let d = (ua[0] + ub[0]).abs().max((ua[1] + ub[1]).abs()).max((ua[2] - ub[2]).abs());
+        assert!(d < 1e-6, "step {k}: {ua:?} against the turned {ub:?}");
+    }
+    // the original problem does not meet the cut: the spec's formula gives the same plan
+    let mut spec = Planner::new(RobotParams::default(), MpcParams::default()).unwrap();
+    let s = spec.plan(&req).unwrap();
+    assert_eq!(s.status, Status::Optimal);
+    assert_eq!(s.objective.to_bits(), a.objective.to_bits(), "the two bearings agree away from the cut");
+}
+
+#[test]
+fn a_continuous_bearing_takes_the_jump_out_of_the_heading_term() {
+    // x_0 east of the goal, facing it; stage 1's CoM just north and just south of the goal's
+    // latitude (spec §2's atan2: +pi - 1e-7 and -pi + 1e-7)
+    let cost_at = |continuous: bool, py: f64| {
+        let mpc = MpcParams { continuous_bearing: continuous, ..MpcParams::default() };
+        let mut p = MpcProblem::new(&RobotParams::default(), &mpc).unwrap();
+        p.set(&[2.0, -0.5, 0.0, 0.0, std::f64::consts::PI], Stance::Right, [0.0, 0.0], &[]);
+        let mut grad = [0.0; 8];
+        p.cost_and_gradient(1, &[1.0, -0.5, py, 0.0, std::f64::consts::PI], &[0.0; 3], &mut grad).unwrap()
+    };
+    let (north, south) = (1e-7, -1e-7);
+    let jump = |continuous: bool| (cost_at(continuous, north) - cost_at(continuous, south)).abs();
+    assert!(jump(false) > 1000.0, "spec §2: r ((2 pi)^2 - ...) across the cut, {}", jump(false));
+    assert!(jump(true) < 1e-4, "continuous: {}", jump(true));
+    // evaluate (the reported objective) follows the same rule
+    let controls = [[1.0, 0.0, 0.0]];
+    let obj = |continuous: bool, sway: f64| {
+        let mpc = MpcParams { continuous_bearing: continuous, horizon: 1, ..MpcParams::default() };
+        evaluate(&RobotParams::default(), &mpc, &[2.0, -0.5, 0.0, sway, std::f64::consts::PI], Stance::Right, [0.0, 0.0], &[], &controls).objective
+    };
+    assert!((obj(false, 1e-6) - obj(false, -1e-6)).abs() > 1000.0);
+    assert!((obj(true, 1e-6) - obj(true, -1e-6)).abs() < 1e-3);
+}

@@ -46,6 +46,11 @@ pub struct NavigateArgs {
     /// Parameters file `{"robot": {...}, "mpc": {...}}` (missing fields take the defaults).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Run every map turned by these angles (degrees, counter-clockwise, comma-separated) about
+    /// the midpoint of its start and goal, each angle a suite of its own (`paper20-turned135`):
+    /// the planners should walk each map the same way in every direction.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub turn: Vec<f64>,
     /// Turn on the disturbance preset: 5% taller CoM than planned, velocity kicks (0.2/s,
     /// 0.1 m/s), 2 cm landing error, estimator noise. The options below override single parts.
     #[arg(long)]
@@ -138,6 +143,10 @@ pub struct SafeArgs {
     /// `off` [default: on].
     #[arg(long)]
     pub pace_shift: Option<String>,
+    /// lip-mpc-safe: follow the heading term's bearing continuously from x_0's, `on` or `off`
+    /// [default: on] (for every planner: `continuous_bearing` in `--params`).
+    #[arg(long)]
+    pub safe_continuous_bearing: Option<String>,
     /// lip-mpc-safe: forward-speed margin of the planned states below vx_max, m/s [default: 0.05].
     #[arg(long)]
     pub safe_speed_margin: Option<f64>,
@@ -169,6 +178,7 @@ impl SafeArgs {
         };
         on_off("guide", &self.guide, &mut o.guide)?;
         on_off("pace-shift", &self.pace_shift, &mut o.pace_shift)?;
+        on_off("safe-continuous-bearing", &self.safe_continuous_bearing, &mut o.continuous_bearing)?;
         on_off("guide-past-goal", &self.guide_past_goal, &mut o.guide_params.past_goal)?;
         let metres = |flag: &str, v: Option<f64>, slot: &mut f64, positive: bool| -> Result<(), String> {
             if let Some(v) = v {
@@ -212,6 +222,7 @@ impl SafeArgs {
         add("soft-dcbf", self.soft_dcbf.map(|v| v.to_string()));
         add("in-step", self.in_step.map(|v| v.to_string()));
         add("pace-shift", self.pace_shift.clone());
+        add("safe-continuous-bearing", self.safe_continuous_bearing.clone());
         add("safe-speed-margin", self.safe_speed_margin.map(|v| v.to_string()));
         add("safe-extra-margin", self.safe_extra_margin.map(|v| v.to_string()));
         parts.join(" ")
@@ -290,6 +301,23 @@ fn load_inputs(inputs: &[PathBuf]) -> Result<Vec<(String, Vec<NavScenario>)>, St
         }
     }
     Ok(groups)
+}
+
+/// Each group turned by each of `degrees` ([`NavScenario::turned`]), named after its angle;
+/// the groups as they are when none is given.
+fn turn_groups(groups: Vec<(String, Vec<NavScenario>)>, degrees: &[f64]) -> Result<Vec<(String, Vec<NavScenario>)>, String> {
+    if let Some(d) = degrees.iter().find(|d| !d.is_finite()) {
+        return Err(format!("--turn: {d} is not a finite angle in degrees"));
+    }
+    if degrees.is_empty() {
+        return Ok(groups);
+    }
+    Ok(groups
+        .iter()
+        .flat_map(|(g, list)| {
+            degrees.iter().map(move |&d| (format!("{g}-turned{d}"), list.iter().map(|s| s.turned(d.to_radians())).collect()))
+        })
+        .collect())
 }
 
 fn dir_name(p: &Path) -> String {
@@ -373,7 +401,7 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
         other => refuse(format!("--sim: unknown world `{other}` (expected lip or mujoco)")),
     };
     let (robot, mpc) = load_params(&args.params).unwrap_or_else(|e| refuse(e));
-    let groups = load_inputs(&args.inputs).unwrap_or_else(|e| refuse(e));
+    let groups = load_inputs(&args.inputs).and_then(|g| turn_groups(g, &args.turn)).unwrap_or_else(|e| refuse(e));
     let planners = planners_asked(&args).unwrap_or_else(|e| refuse(e));
     let safe = args.safe.options().unwrap_or_else(|e| refuse(e));
     for p in &planners {

@@ -3,6 +3,7 @@
 //! table, sharing no code with the solver rows in `problem.rs`, so it also checks them.
 
 use crate::lip::{Lip, Stance, NU, NX};
+use crate::mpc::problem::bearing_near;
 use crate::obstacle::Obstacle;
 use crate::params::{MpcParams, RobotParams};
 use std::f64::consts::PI;
@@ -69,11 +70,13 @@ pub fn evaluate_into(
     let lip = Lip::new(robot);
     let n = controls.len();
     let bearing = |x: &[f64; NX]| (goal[1] - x[2]).atan2(goal[0] - x[0]);
-    let m = ((x0[4] - bearing(x0)) / (2.0 * PI)).round();
+    let b0 = bearing(x0);
+    let m = ((x0[4] - b0) / (2.0 * PI)).round();
     let r = if mpc.heading_cost { mpc.r } else { 0.0 };
     let mut objective = 0.0;
     for x in &xs[1..] {
-        let e = x[4] - bearing(x) - 2.0 * PI * m;
+        let b = if mpc.continuous_bearing { bearing_near(goal, x[0], x[2], b0) } else { bearing(x) };
+        let e = x[4] - b - 2.0 * PI * m;
         objective += mpc.q * ((x[0] - goal[0]).powi(2) + (x[2] - goal[1]).powi(2)) + r * e * e;
     }
     let lon = |x: &[f64; NX]| x[4].cos() * x[1] + x[4].sin() * x[3];

@@ -37,7 +37,9 @@
 //! Cost: `l_0 = 0` (`x_0` is fixed), `l_k = q |p_k - goal|^2 + r e_k^2` for `k = 1..N` with
 //! `e_k = theta_k - atan2(gy - py_k, gx - px_k) - 2 pi m`, `m` fixed from `x_0`. When `p_k`
 //! equals the goal exactly, `atan2(0, 0) = 0` and its derivatives are taken as zero: the only
-//! place where the cost is not differentiable gets a finite, harmless value.
+//! place where the cost is not differentiable gets a finite, harmless value. With
+//! [`MpcParams::continuous_bearing`] each stage's bearing is [`bearing_near`] `x_0`'s: the same
+//! derivatives, and no jump where `atan2` wraps.
 
 use crate::input::FieldError;
 use crate::lip::{Lip, Stance, NU, NX};
@@ -124,6 +126,9 @@ pub struct MpcProblem {
     barriers: Vec<Barrier>,
     /// `2 pi m` of the heading error.
     wrap: f64,
+    /// `x_0`'s bearing to the goal, which the stages' bearings are kept within `pi` of
+    /// ([`MpcParams::continuous_bearing`])
+    bearing0: Option<f64>,
     /// `p_{k+1} = map1[0] p_k + map1[1] v_k + map1[2] f_k` per axis (the substituted dynamics)
     map1: [f64; 3],
     /// `[A B]` column-major, the dynamics' Jacobian at every point (the LIP is linear): written
@@ -176,6 +181,19 @@ fn mirror(h: &[[f64; NZ]; NZ], n: usize, hess: &mut [f64]) {
 pub fn bearing_angle(goal: [f64; 2], px: f64, py: f64) -> f64 {
     let (dx, dy) = (goal[0] - px, goal[1] - py);
     if dx * dx + dy * dy == 0.0 { 0.0 } else { dy.atan2(dx) }
+}
+
+/// [`bearing_angle`] moved by `2 pi` to within `pi` of `about` (unchanged when it is already):
+/// the bearing followed continuously from `about` ([`MpcParams::continuous_bearing`]).
+pub fn bearing_near(goal: [f64; 2], px: f64, py: f64, about: f64) -> f64 {
+    let phi = bearing_angle(goal, px, py);
+    if phi - about > PI {
+        phi - 2.0 * PI
+    } else if phi - about < -PI {
+        phi + 2.0 * PI
+    } else {
+        phi
+    }
 }
 
 /// [`bearing_angle`] with gradient and Hessian in `(px, py)`; all zero at the goal.
@@ -250,6 +268,7 @@ impl MpcProblem {
             goal: [0.0; 2],
             barriers: Vec::new(),
             wrap: 0.0,
+            bearing0: None,
             in_step_barriers: Vec::new(),
             in_step_maps: Vec::new(),
             kept: Vec::new(),
@@ -272,6 +291,7 @@ impl MpcProblem {
         self.barriers.clear();
         self.barriers.extend(obstacles.iter().map(|o| o.barrier(self.mpc.safety_margin)));
         self.wrap = 2.0 * PI * winding(x0, goal);
+        self.bearing0 = self.mpc.continuous_bearing.then(|| bearing_angle(goal, x0[PX], x0[PY]));
         self.in_step_barriers.clear();
         self.in_step_maps.clear();
         let samples = self.mpc.in_step_samples;
@@ -536,7 +556,10 @@ impl MpcProblem {
         if last == key {
             return phi;
         }
-        let phi = bearing_angle(self.goal, px, py);
+        let phi = match self.bearing0 {
+            Some(about) => bearing_near(self.goal, px, py, about),
+            None => bearing_angle(self.goal, px, py),
+        };
         memo.set((key, phi));
         phi
     }

@@ -12,12 +12,12 @@
 //! ```
 //!
 //! Cost `l_k = q |p_k - goal|^2 + r e_k^2` (`k = 1..N`, `e_k` as in the LIP-MPC with the winding
-//! fixed from `x_0`); bounds `vx_min <= v <= vx_max`, `|omega| <= Omega_max`; rows
+//! fixed from `x_0`, and its bearing followed from `x_0`'s with [`MpcParams::continuous_bearing`]); bounds `vx_min <= v <= vx_max`, `|omega| <= Omega_max`; rows
 //! `-(h_j(p_{k+1}) + (gamma - 1) h_j(p_k)) <= 0` on stage `k = 0..N-1`, with `p_{k+1}`
 //! substituted from the dynamics (same feasible set, stage-local rows). No reach, lateral
 //! velocity or maneuverability rows: the unicycle cannot express them.
 
-use crate::mpc::problem::{bearing, winding};
+use crate::mpc::problem::{bearing, bearing_angle, bearing_near, winding};
 use crate::obstacle::{Barrier, Obstacle};
 use crate::params::{MpcParams, RobotParams};
 use stageipm::{StageDims, StageProblem};
@@ -38,6 +38,8 @@ pub struct DdMpcProblem {
     goal: [f64; 2],
     barriers: Vec<Barrier>,
     wrap: f64,
+    /// `x_0`'s bearing to the goal when [`MpcParams::continuous_bearing`] is on
+    bearing0: Option<f64>,
 }
 
 /// Next position, its Jacobian over `z` (2 x 5, row-major) and the Hessians of its two
@@ -61,6 +63,7 @@ impl DdMpcProblem {
             goal: [0.0; 2],
             barriers: Vec::new(),
             wrap: 0.0,
+            bearing0: None,
         })
     }
 
@@ -71,6 +74,7 @@ impl DdMpcProblem {
         self.barriers.clear();
         self.barriers.extend(obstacles.iter().map(|o| o.barrier(self.mpc.safety_margin)));
         self.wrap = 2.0 * PI * winding(&[x0[0], 0.0, x0[1], 0.0, x0[2]], goal);
+        self.bearing0 = self.mpc.continuous_bearing.then(|| bearing_angle(goal, x0[0], x0[1]));
     }
 
     /// The MPC parameters it was built with.
@@ -128,6 +132,7 @@ impl DdMpcProblem {
         let (q, r) = (self.mpc.q, self.mpc.heading_weight());
         let (dx, dy) = (z[0] - self.goal[0], z[1] - self.goal[1]);
         let (b, bg, bh) = bearing(self.goal, z[0], z[1]);
+        let b = self.bearing0.map_or(b, |about| bearing_near(self.goal, z[0], z[1], about));
         let e = z[2] - b - self.wrap;
         let de = [-bg[0], -bg[1], 1.0];
         let value = q * (dx * dx + dy * dy) + r * e * e;

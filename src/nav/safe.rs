@@ -23,8 +23,12 @@
 //!   row no control can then meet) and its tracking error does not take its CoM inside the
 //!   inflated region.
 //!
+//! - the heading term's bearing followed continuously from `x_0`'s
+//!   ([`SafeOptions::continuous_bearing`]), so that walking towards `-x` is no different from
+//!   walking towards `+x`.
+//!
 //! With `horizon: 3, guide: false, soft_dcbf: 0, in_step_samples: 0, speed_margin: 0,
-//! extra_margin: 0` (and `pace_shift: true`,
+//! extra_margin: 0, continuous_bearing: false` (and `pace_shift: true`,
 //! as [`PlannerOptions::realtime`] has it) it is the paper's (modified) `lip-mpc` exactly, so
 //! each idea can be measured alone against it.
 
@@ -65,6 +69,10 @@ pub struct SafeOptions {
     /// Added to the safety margin `d` of the planner's DCBF and in-step rows, m (the guide and
     /// the run's judge keep `d`). Default [`SafeOptions::EXTRA_MARGIN`].
     pub extra_margin: f64,
+    /// Follow the heading term's bearing continuously from `x_0`'s
+    /// ([`MpcParams::continuous_bearing`]). Default true: with spec §2's `atan2` a robot walking
+    /// towards `-x` past the goal's `py` meets a jump of the cost (README).
+    pub continuous_bearing: bool,
 }
 
 impl SafeOptions {
@@ -92,6 +100,7 @@ impl SafeOptions {
             pace_shift: true,
             speed_margin: 0.0,
             extra_margin: 0.0,
+            continuous_bearing: false,
             ..SafeOptions::default()
         }
     }
@@ -104,6 +113,7 @@ impl SafeOptions {
             in_step_samples: self.in_step_samples,
             speed_margin: base.speed_margin + self.speed_margin,
             safety_margin: base.safety_margin + self.extra_margin,
+            continuous_bearing: base.continuous_bearing || self.continuous_bearing,
             ..*base
         }
     }
@@ -120,6 +130,7 @@ impl Default for SafeOptions {
             pace_shift: true,
             speed_margin: SafeOptions::SPEED_MARGIN,
             extra_margin: SafeOptions::EXTRA_MARGIN,
+            continuous_bearing: true,
         }
     }
 }
@@ -202,6 +213,7 @@ mod tests {
         let d = SafeOptions::default();
         let m = d.mpc(&base);
         assert_eq!((m.horizon, m.soft_dcbf, m.in_step_samples), (d.horizon, 0.0, SafeOptions::IN_STEP_SAMPLES));
+        assert!(m.continuous_bearing && !base.continuous_bearing);
         assert!(d.guide && m.in_step_samples > 0);
         assert_eq!((m.speed_margin, m.safety_margin), (SafeOptions::SPEED_MARGIN, base.safety_margin + SafeOptions::EXTRA_MARGIN));
         // the guide and the judge keep the base margin
