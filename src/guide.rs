@@ -9,6 +9,7 @@
 use crate::obstacle::{Barrier, Obstacle};
 use pathfinding::prelude::astar;
 use std::cell::Cell;
+use std::f64::consts::PI;
 
 /// Settings of the guide, with their defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,13 +31,21 @@ pub struct GuideParams {
     /// -> 32 iterations, the same runs). The robot walks through the goal, where a run ends (the
     /// LIP-MPC's speed rows keep it walking forward at `vx_min` or more: it cannot stop there).
     pub past_goal: bool,
+    /// Start the path with the robot's own turn ([`Guide::plan_turning`]): a robot that walks
+    /// forward at `vx_min` or more and turns at most `Omega_max` per step turns on a circle, and
+    /// the shortest turn towards the path can sweep it into a pocket that a point turning on the
+    /// spot never meets. Default true (used where the caller gives a turn radius).
+    pub turning_start: bool,
 }
 
 impl Default for GuideParams {
     fn default() -> Self {
-        GuideParams { resolution: 0.1, clearance: 0.25, lookahead: 1.5, padding: 3.0, past_goal: true }
+        GuideParams { resolution: 0.1, clearance: 0.25, lookahead: 1.5, padding: 3.0, past_goal: true, turning_start: true }
     }
 }
+
+/// A start heading within this of the path's first direction (rad) needs no turn of its own.
+const TURN_SLACK: f64 = 0.35;
 
 /// Most grid cells along either axis.
 const MAX_CELLS: i64 = 4000;
@@ -191,6 +200,22 @@ fn reach2(b: &Barrier) -> f64 {
     if lmin > 0.0 { 2.0 * b.k / lmin * (1.0 + 1e-6) + 1e-12 } else { f64::INFINITY }
 }
 
+/// Points every `step` metres (or closer) along the turn from `start` facing `heading` on the
+/// circle of `radius` to its `side` (`+1` left, `-1` right), through `sweep` radians; the first
+/// is `start`.
+fn turn_arc(start: [f64; 2], heading: f64, radius: f64, side: f64, sweep: f64, step: f64) -> Vec<[f64; 2]> {
+    let (sin, cos) = heading.sin_cos();
+    let center = [start[0] - side * radius * sin, start[1] + side * radius * cos];
+    let n = ((sweep * radius / step).ceil() as usize).clamp(1, 1000);
+    (0..=n)
+        .map(|i| {
+            let (s, c) = (side * sweep * i as f64 / n as f64).sin_cos();
+            let (dx, dy) = (start[0] - center[0], start[1] - center[1]);
+            [center[0] + c * dx - s * dy, center[1] + s * dx + c * dy]
+        })
+        .collect()
+}
+
 /// Squared distance from `c` to the segment `a b`.
 fn segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
@@ -262,6 +287,46 @@ impl Guide {
             return Guide { path, clearance, found: true, lookahead: params.lookahead, past_goal: params.past_goal, progress: 0 };
         }
         straight
+    }
+
+    /// [`Guide::plan`] for a robot at `start` facing `heading` that turns on circles of `radius`
+    /// or wider. When the plain path leaves in a direction more than 0.35 rad (`TURN_SLACK`) from the
+    /// heading, the path starts with the robot's turn until it faces that direction: the short
+    /// way round when an arc is clear (with the path's clearance, with the margin alone, or on a
+    /// circle a fifth tighter), else the long way; the rest is planned from the arc's end. With no clear arc (or `radius` not positive and finite, or
+    /// [`GuideParams::turning_start`] off) it is the plain path.
+    pub fn plan_turning(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams) -> Guide {
+        let direct = Guide::plan(start, goal, obstacles, margin, params);
+        if !(params.turning_start && radius > 0.0 && radius.is_finite() && heading.is_finite() && direct.found && direct.path.len() >= 2) {
+            return direct;
+        }
+        let (a, b) = (direct.path[0], direct.path[1]);
+        let want = (b[1] - a[1]).atan2(b[0] - a[0]);
+        let turn = (want - heading + PI).rem_euclid(2.0 * PI) - PI;
+        if turn.abs() <= TURN_SLACK {
+            return direct;
+        }
+        // the short way round first, with the path's clearance, then with the margin alone,
+        // then on a circle a fifth tighter (the plans' tightest, when `radius` is the default
+        // factor's); the long way only when none of those is clear
+        let arcs = [(turn.signum(), turn.abs()), (-turn.signum(), 2.0 * PI - turn.abs())];
+        let tries = [(direct.clearance, radius), (0.0, radius), (0.0, 0.8 * radius)];
+        for ((side, sweep), (clearance, r)) in arcs.into_iter().flat_map(|a| tries.map(|t| (a, t))) {
+            let barriers: Vec<Barrier> = obstacles.iter().map(|o| o.barrier(margin + clearance)).collect();
+            let check = Grid::new(start, params.resolution.max(0.02), 1, 1, &barriers);
+            let arc = turn_arc(start, heading, r, side, sweep, params.resolution.max(0.02));
+            if !arc.windows(2).all(|w| check.segment_free(w[0], w[1])) {
+                continue;
+            }
+            let end = *arc.last().expect("the arc has its start");
+            let rest = Guide::plan(end, goal, obstacles, margin, params);
+            if rest.found {
+                let mut path = arc;
+                path.extend_from_slice(&rest.path[1..]);
+                return Guide { path, clearance: direct.clearance.min(rest.clearance), ..direct };
+            }
+        }
+        direct
     }
 
     /// Intermediate goal for a robot at `p`: `lookahead` metres along the path beyond the
@@ -470,6 +535,74 @@ mod tests {
         // a budget below the path's own length of cells cannot reach the goal
         assert!(grid.search(s, g, path.len() / 2).is_none());
         assert_eq!(grid.search(s, g, 41 * 41), Some(path));
+    }
+
+    /// Every sample of the path (every 2 cm) outside the obstacles inflated by `margin`.
+    fn keeps_out(path: &[[f64; 2]], obstacles: &[Obstacle], margin: f64) -> bool {
+        let bs: Vec<Barrier> = obstacles.iter().map(|o| o.barrier(margin)).collect();
+        path.windows(2).all(|w| {
+            let n = (w[0][0] - w[1][0]).hypot(w[0][1] - w[1][1]) / 0.02;
+            (0..=n.ceil() as usize).all(|i| {
+                let t = i as f64 / n.ceil().max(1.0);
+                bs.iter().all(|b| b.value([w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])]) > 0.0)
+            })
+        })
+    }
+
+    /// A robot facing away from its path, with a pocket between two touching obstacles on the
+    /// short way round (a random map of session 28 on which lip-mpc-safe got stuck there).
+    fn pocket() -> ([f64; 2], f64, [f64; 2], Vec<Obstacle>) {
+        let obstacles = vec![
+            Obstacle::Ellipse { center: [1.134, 0.717], semi_axes: [0.383, 0.718], angle: 0.439 },
+            Obstacle::Ellipse { center: [0.706, -6.298], semi_axes: [0.443, 0.538], angle: -1.150 },
+            Obstacle::Ellipse { center: [-0.578, -5.792], semi_axes: [0.695, 0.601], angle: 0.177 },
+            Obstacle::Circle { center: [0.102, -0.210], radius: 0.712 },
+        ];
+        ([0.508, 2.565], -2.518, [0.625, -7.983], obstacles)
+    }
+
+    /// The plain path and the direction it leaves in.
+    fn plain_path(start: [f64; 2], goal: [f64; 2], obs: &[Obstacle], params: &GuideParams) -> (Guide, f64) {
+        let plain = Guide::plan(start, goal, obs, 0.4, params);
+        let first = (plain.path[1][1] - plain.path[0][1]).atan2(plain.path[1][0] - plain.path[0][0]);
+        (plain, first)
+    }
+
+    #[test]
+    fn a_turning_start_takes_the_long_way_round_when_the_short_one_is_blocked() {
+        let (start, heading, goal, obs) = pocket();
+        let params = GuideParams::default();
+        let (_, first) = plain_path(start, goal, &obs, &params);
+        let turn = (first - heading + PI).rem_euclid(2.0 * PI) - PI;
+        assert!(turn > TURN_SLACK, "the plain path leaves {turn} rad to the left of the heading");
+        let g = Guide::plan_turning(start, heading, 1.0, goal, &obs, 0.4, &params);
+        assert!(g.found && g.path[0] == start && *g.path.last().unwrap() == goal);
+        // it leaves along the heading and turns right, on a circle of 1 m
+        let (sin, cos) = heading.sin_cos();
+        let d = [g.path[1][0] - start[0], g.path[1][1] - start[1]];
+        assert!((d[0] * cos + d[1] * sin) / d[0].hypot(d[1]) > 0.99, "tangent to the heading");
+        let center = [start[0] + sin, start[1] - cos];
+        let on_circle = g.path.iter().take_while(|p| ((p[0] - center[0]).hypot(p[1] - center[1]) - 1.0).abs() < 1e-9).count();
+        assert!(on_circle > 20, "{on_circle} points on the right-hand circle");
+        assert!(keeps_out(&g.path, &obs, 0.4));
+    }
+
+    #[test]
+    fn a_turning_start_is_the_plain_path_when_the_robot_already_faces_it_or_turns_on_the_spot() {
+        let (start, _, goal, obs) = pocket();
+        let params = GuideParams::default();
+        let (plain, first) = plain_path(start, goal, &obs, &params);
+        assert_eq!(Guide::plan_turning(start, first + 0.3, 1.0, goal, &obs, 0.4, &params), plain);
+        assert_eq!(Guide::plan_turning(start, first + 2.0, 0.0, goal, &obs, 0.4, &params), plain);
+        assert_eq!(Guide::plan_turning(start, first + 2.0, f64::INFINITY, goal, &obs, 0.4, &params), plain);
+        let off = GuideParams { turning_start: false, ..params };
+        assert_eq!(Guide::plan_turning(start, first + 2.0, 1.0, goal, &obs, 0.4, &off), Guide::plan(start, goal, &obs, 0.4, &off));
+        // the short way round where it is clear: a left turn on the same map, facing further right
+        let g = Guide::plan_turning(start, first - 1.0, 1.0, goal, &obs, 0.4, &params);
+        let (sin, cos) = (first - 1.0).sin_cos();
+        let d = [g.path[5][0] - start[0], g.path[5][1] - start[1]];
+        assert!(cos * d[1] - sin * d[0] > 0.0, "turns left");
+        assert!(keeps_out(&g.path, &obs, 0.4));
     }
 
     #[test]

@@ -520,7 +520,7 @@ fn lip_mpc_safe_keeps_out_of_every_inflated_region_on_maps_in_every_direction() 
     // Safety holds on every map; reaching the goal is what the planner can do: a robot that
     // must walk forward at vx_min and turn at most Omega_max per step can be caught facing the
     // back of a pocket that two touching obstacles form, and it then steps in place (README,
-    // Known limitations; 3 of 120 such maps in session 28)
+    // Known limitations: 1 of 320 such maps in session 28, 5 before the guide's turning start)
     let cfg = exact();
     let runs: Vec<RunResult> = (0..20).map(|seed| run(&random_map(seed), "lip-mpc-safe", &cfg)).collect();
     for r in &runs {

@@ -132,6 +132,10 @@ pub struct SafeArgs {
     /// look-ahead, `on` or `off` [default: on].
     #[arg(long)]
     pub guide_past_goal: Option<String>,
+    /// lip-mpc-safe: start the guide's path with the robot's own turn (on a circle of
+    /// 1.25 vx_min T / Omega_max), `on` or `off` [default: on].
+    #[arg(long)]
+    pub guide_turning: Option<String>,
     /// lip-mpc-safe: exact L1 penalty of elastic DCBF and in-step rows (1e4 is a good weight),
     /// 0 = hard rows [default: 0].
     #[arg(long)]
@@ -180,6 +184,7 @@ impl SafeArgs {
         on_off("pace-shift", &self.pace_shift, &mut o.pace_shift)?;
         on_off("safe-continuous-bearing", &self.safe_continuous_bearing, &mut o.continuous_bearing)?;
         on_off("guide-past-goal", &self.guide_past_goal, &mut o.guide_params.past_goal)?;
+        on_off("guide-turning", &self.guide_turning, &mut o.guide_params.turning_start)?;
         let metres = |flag: &str, v: Option<f64>, slot: &mut f64, positive: bool| -> Result<(), String> {
             if let Some(v) = v {
                 if !v.is_finite() || v < 0.0 || (positive && v == 0.0) {
@@ -219,6 +224,7 @@ impl SafeArgs {
         add("guide-lookahead", self.guide_lookahead.map(|v| v.to_string()));
         add("guide-resolution", self.guide_resolution.map(|v| v.to_string()));
         add("guide-past-goal", self.guide_past_goal.clone());
+        add("guide-turning", self.guide_turning.clone());
         add("soft-dcbf", self.soft_dcbf.map(|v| v.to_string()));
         add("in-step", self.in_step.map(|v| v.to_string()));
         add("pace-shift", self.pace_shift.clone());

@@ -8,7 +8,9 @@
 //!   shortest path around the inflated obstacles, so the local planner does not walk into
 //!   dead ends and its heading term points along the path rather than through walls; near the
 //!   goal that goal runs on past it ([`GuideParams::past_goal`]), so it never comes within the
-//!   horizon, where the heading term has no regular minimum;
+//!   horizon, where the heading term has no regular minimum; the path starts with the robot's
+//!   own turn ([`GuideParams::turning_start`]), so that the first turn towards it cannot sweep
+//!   the robot into a pocket;
 //! - soft DCBF rows ([`MpcParams::soft_dcbf`]): the obstacle rows are elastic with an exact L1
 //!   penalty, so a cycle whose hard problem is infeasible still returns the least-violating
 //!   (safest) plan while every other row stays hard; on a feasible cycle nothing changes;
@@ -135,11 +137,19 @@ impl Default for SafeOptions {
     }
 }
 
+/// The guide's turn radius over the tightest turn of the LIP-MPC's plans: `vx_min T` of walk
+/// per step and `Omega_max` of turn (the CoM's step-end points lie on a circle of radius
+/// `vx_min T / Omega_max`, 0.82 m with the defaults); the plans' sway and the look-ahead point's
+/// lead take a little more.
+const TURN_RADIUS_FACTOR: f64 = 1.25;
+
 /// The planner: a modified LIP-MPC with the options above.
 pub struct SafePlanner {
     inner: LipMpcPlanner,
     options: SafeOptions,
     margin: f64,
+    /// the robot's tightest turn, for the guide's start ([`Guide::plan_turning`])
+    turn_radius: f64,
     guide: Option<Guide>,
     /// obstacles the guide was planned for (re-planned when they change)
     guide_obstacles: Vec<Shape>,
@@ -161,6 +171,7 @@ impl SafePlanner {
             inner,
             options,
             margin: mpc.safety_margin,
+            turn_radius: TURN_RADIUS_FACTOR * m.vx[0] * robot.step_duration / m.turn_rate_max,
             guide: None,
             guide_obstacles: Vec::new(),
             guide_goal: [f64::NAN; 2],
@@ -178,7 +189,8 @@ impl SafePlanner {
         }
         let p = [ctx.state[0], ctx.state[2]];
         if self.guide.is_none() || self.guide_obstacles != ctx.obstacles || self.guide_goal != ctx.goal {
-            self.guide = Some(Guide::plan(p, ctx.goal, ctx.obstacles, self.margin, &self.options.guide_params));
+            let heading = ctx.state[4];
+            self.guide = Some(Guide::plan_turning(p, heading, self.turn_radius, ctx.goal, ctx.obstacles, self.margin, &self.options.guide_params));
             self.guide_obstacles = ctx.obstacles.to_vec();
             self.guide_goal = ctx.goal;
         }
