@@ -47,6 +47,10 @@ impl Default for GuideParams {
 /// A start heading within this of the path's first direction (rad) needs no turn of its own.
 const TURN_SLACK: f64 = 0.35;
 
+/// Turn radii beyond this (m) get the plain path: such a robot cannot follow a guide around
+/// obstacles anyway, and its arc would be sampled over kilometres.
+const MAX_TURN_RADIUS: f64 = 50.0;
+
 /// Most grid cells along either axis.
 const MAX_CELLS: i64 = 4000;
 
@@ -290,14 +294,15 @@ impl Guide {
     }
 
     /// [`Guide::plan`] for a robot at `start` facing `heading` that turns on circles of `radius`
-    /// or wider. When the plain path leaves in a direction more than 0.35 rad (`TURN_SLACK`) from the
-    /// heading, the path starts with the robot's turn until it faces that direction: the short
-    /// way round when an arc is clear (with the path's clearance, with the margin alone, or on a
-    /// circle a fifth tighter), else the long way; the rest is planned from the arc's end. With no clear arc (or `radius` not positive and finite, or
+    /// or wider. When the plain path leaves in a direction more than 0.35 rad (`TURN_SLACK`)
+    /// from the heading, the path starts with the robot's turn until it faces that direction:
+    /// the short way round when an arc is clear (with the path's clearance, with the margin
+    /// alone, or on a circle a fifth tighter), else the long way; the rest is planned from the
+    /// arc's end. With no clear arc (or `radius` not in `(0, 50]` m, or
     /// [`GuideParams::turning_start`] off) it is the plain path.
     pub fn plan_turning(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams) -> Guide {
         let direct = Guide::plan(start, goal, obstacles, margin, params);
-        if !(params.turning_start && radius > 0.0 && radius.is_finite() && heading.is_finite() && direct.found && direct.path.len() >= 2) {
+        if !(params.turning_start && radius > 0.0 && radius <= MAX_TURN_RADIUS && heading.is_finite() && direct.found && direct.path.len() >= 2) {
             return direct;
         }
         let (a, b) = (direct.path[0], direct.path[1]);
@@ -595,6 +600,7 @@ mod tests {
         assert_eq!(Guide::plan_turning(start, first + 0.3, 1.0, goal, &obs, 0.4, &params), plain);
         assert_eq!(Guide::plan_turning(start, first + 2.0, 0.0, goal, &obs, 0.4, &params), plain);
         assert_eq!(Guide::plan_turning(start, first + 2.0, f64::INFINITY, goal, &obs, 0.4, &params), plain);
+        assert_eq!(Guide::plan_turning(start, first + 2.0, 2e5, goal, &obs, 0.4, &params), plain);
         let off = GuideParams { turning_start: false, ..params };
         assert_eq!(Guide::plan_turning(start, first + 2.0, 1.0, goal, &obs, 0.4, &off), Guide::plan(start, goal, &obs, 0.4, &off));
         // the short way round where it is clear: a left turn on the same map, facing further right
