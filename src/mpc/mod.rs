@@ -1,5 +1,6 @@
 //! The LIP-MPC (spec §2): the stage-wise problem, its independent evaluation, the problem
-//! file, the embedding planner, and (feature `ipopt`) IPOPT's plan of the same problem.
+//! file, the embedding planner with its cold-start guesses, and (feature `ipopt`) IPOPT's plan
+//! of the same problem.
 //!
 //! Choices where the spec leaves room (each documented where it is made):
 //! - Row placement ([`problem`]): DCBF rows on stage `k` with `x_{k+1}` substituted through the
@@ -21,6 +22,7 @@
 //!   them) but listed, for a warning; every refusal names its field.
 
 pub mod evaluate;
+pub mod guess;
 pub mod planner;
 pub mod problem;
 #[cfg(feature = "ipopt")]
