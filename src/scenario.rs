@@ -172,6 +172,45 @@ impl Scenario {
         }
     }
 
+    /// A map in any direction, drawn from `seed` (a xorshift of it: the same map for the same
+    /// seed), for trying a planner beyond the suites' walk from (0, 0) to (10, 10) (`lipmpc
+    /// navigate --random N`). The start is anywhere in `[-8, 8]^2`, the goal 6-14 m away at any
+    /// bearing, 0-12 circles and ellipses scattered within 2.5 m of the line between (none
+    /// within 0.9 m of the start or the goal, so they may touch and form pockets), the start
+    /// heading within 1 rad of the goal's bearing.
+    pub fn random(seed: u64) -> Scenario {
+        let mut bits = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = move |lo: f64, hi: f64| {
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            lo + (hi - lo) * ((bits >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        loop {
+            let start = [next(-8.0, 8.0), next(-8.0, 8.0)];
+            let (bearing, length) = (next(-std::f64::consts::PI, std::f64::consts::PI), next(6.0, 14.0));
+            let (sin, cos) = bearing.sin_cos();
+            let goal = [start[0] + length * cos, start[1] + length * sin];
+            let count = [0, 4, 8, 12][(next(0.0, 4.0) as usize).min(3)];
+            let obstacles: Vec<Obstacle> = (0..count)
+                .map(|_| {
+                    let (t, off) = (next(0.15, 0.85), next(-2.5, 2.5));
+                    let center = [start[0] + t * (goal[0] - start[0]) - off * sin, start[1] + t * (goal[1] - start[1]) + off * cos];
+                    if next(0.0, 1.0) < 0.5 {
+                        Obstacle::Circle { center, radius: next(0.3, 1.0) }
+                    } else {
+                        Obstacle::Ellipse { center, semi_axes: [next(0.3, 1.0), next(0.3, 0.8)], angle: next(-3.0, 3.0) }
+                    }
+                })
+                .collect();
+            let clear = |p: [f64; 2]| obstacles.iter().all(|o| o.barrier(0.9).value(p) > 0.0);
+            if clear(start) && clear(goal) {
+                let heading = bearing + next(-1.0, 1.0);
+                return Scenario { name: format!("random-{seed}"), start: Start { position: start, heading }, goal, obstacles, appear: vec![] };
+            }
+        }
+    }
+
     /// Loads every `*.json` in a directory, sorted by file name.
     pub fn load_dir(dir: &Path) -> Result<Vec<Scenario>, String> {
         Ok(Scenario::read_dir(dir)?.into_iter().map(|(s, _)| s).collect())
@@ -188,6 +227,7 @@ impl Scenario {
         files.iter().map(|p| Scenario::read(p)).collect()
     }
 }
+
 
 #[cfg(test)]
 mod tests {

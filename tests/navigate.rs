@@ -470,6 +470,23 @@ fn cli_turn_runs_each_map_turned_by_each_angle() {
         let (a, b) = (r["path_length"].as_f64().unwrap(), runs[0]["path_length"].as_f64().unwrap());
         assert!((a - b).abs() < 0.05 * b, "the same walk turned: {a} against {b}");
     }
+    // --random: a suite of maps drawn from their seeds, beside the given ones
+    let o = lipmpc()
+        .args(["navigate", map.to_str().unwrap(), "--planner", "lip-mpc-safe", "--random", "2", "--random-seed", "7", "--quiet", "--out"])
+        .arg(dir.join("r"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names: Vec<(String, String)> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .map(|r| (r["suite"].as_str().unwrap().to_string(), r["scenario"].as_str().unwrap().to_string()))
+        .collect();
+    let expect = [("files", "one"), ("random", "random-7"), ("random", "random-8")].map(|(a, b)| (a.to_string(), b.to_string()));
+    assert_eq!(names, expect);
+    assert_eq!(Scenario::random(8), Scenario::random(8), "a seed gives its map");
+    assert_ne!(Scenario::random(8).goal, Scenario::random(9).goal);
     // the turned map itself: start, goal and obstacle turned about (3, 3)
     let s = Scenario::load(&map).unwrap().turned(std::f64::consts::PI);
     assert!(dist(s.start.position, [6.0, 6.0]) < 1e-12 && dist(s.goal, [0.0, 0.0]) < 1e-12);
@@ -478,51 +495,14 @@ fn cli_turn_runs_each_map_turned_by_each_angle() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A map in any direction: the start anywhere in `[-8, 8]^2`, the goal 6-14 m away at any
-/// bearing, 0-12 circles and ellipses scattered within 2.5 m of the line between (none within
-/// 0.9 m of the start or the goal, so they may touch and form pockets), the start heading within
-/// 1 rad of the goal's bearing.
-fn random_map(seed: u64) -> NavScenario {
-    let mut bits = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    let mut next = move |lo: f64, hi: f64| {
-        bits ^= bits << 13;
-        bits ^= bits >> 7;
-        bits ^= bits << 17;
-        lo + (hi - lo) * ((bits >> 11) as f64 / (1u64 << 53) as f64)
-    };
-    loop {
-        let start = [next(-8.0, 8.0), next(-8.0, 8.0)];
-        let (bearing, length) = (next(-std::f64::consts::PI, std::f64::consts::PI), next(6.0, 14.0));
-        let (sin, cos) = bearing.sin_cos();
-        let goal = [start[0] + length * cos, start[1] + length * sin];
-        let count = [0, 4, 8, 12][(next(0.0, 4.0) as usize).min(3)];
-        let obstacles: Vec<Obstacle> = (0..count)
-            .map(|_| {
-                let (t, off) = (next(0.15, 0.85), next(-2.5, 2.5));
-                let center = [start[0] + t * (goal[0] - start[0]) - off * sin, start[1] + t * (goal[1] - start[1]) + off * cos];
-                if next(0.0, 1.0) < 0.5 {
-                    Obstacle::Circle { center, radius: next(0.3, 1.0) }
-                } else {
-                    Obstacle::Ellipse { center, semi_axes: [next(0.3, 1.0), next(0.3, 0.8)], angle: next(-3.0, 3.0) }
-                }
-            })
-            .collect();
-        let clear = |p: [f64; 2]| obstacles.iter().all(|o| o.barrier(0.9).value(p) > 0.0);
-        if clear(start) && clear(goal) {
-            let heading = bearing + next(-1.0, 1.0);
-            return NavScenario { name: format!("random-{seed}"), start: Start { position: start, heading }, goal, obstacles, appear: vec![] };
-        }
-    }
-}
-
 #[test]
 fn lip_mpc_safe_keeps_out_of_every_inflated_region_on_maps_in_every_direction() {
     // Safety holds on every map; reaching the goal is what the planner can do: a robot that
     // must walk forward at vx_min and turn at most Omega_max per step can be caught facing the
     // back of a pocket that two touching obstacles form, and it then steps in place (README,
-    // Known limitations: 1 of 320 such maps in session 28, 5 before the guide's turning start)
+    // Known limitations)
     let cfg = exact();
-    let runs: Vec<RunResult> = (0..20).map(|seed| run(&random_map(seed), "lip-mpc-safe", &cfg)).collect();
+    let runs: Vec<RunResult> = (0..20).map(|seed| run(&Scenario::random(seed), "lip-mpc-safe", &cfg)).collect();
     for r in &runs {
         let m = &r.metrics;
         assert!(!m.enter && !m.collide && !m.fell, "{}: enter {} collide {} fell {}", r.scenario.name, m.enter, m.collide, m.fell);

@@ -46,6 +46,13 @@ pub struct NavigateArgs {
     /// Parameters file `{"robot": {...}, "mpc": {...}}` (missing fields take the defaults).
     #[arg(long)]
     pub params: Option<PathBuf>,
+    /// Add a suite `random` of this many maps in every direction (`Scenario::random`, seeds
+    /// `--random-seed` on); with no inputs, only these.
+    #[arg(long)]
+    pub random: Option<usize>,
+    /// First seed of `--random`.
+    #[arg(long, default_value_t = 0)]
+    pub random_seed: u64,
     /// Run every map turned by these angles (degrees, counter-clockwise, comma-separated) about
     /// the midpoint of its start and goal, each angle a suite of its own (`paper20-turned135`):
     /// the planners should walk each map the same way in every direction.
@@ -278,10 +285,22 @@ fn read_warning(read: Vec<(NavScenario, Vec<lipmpc::input::UnknownField>)>) -> V
         .collect()
 }
 
-/// Scenario groups: each directory is a suite named after it; loose files form `files`.
-fn load_inputs(inputs: &[PathBuf]) -> Result<Vec<(String, Vec<NavScenario>)>, String> {
+/// Most maps `--random` draws.
+const MAX_RANDOM: usize = 100_000;
+
+/// Scenario groups: each directory is a suite named after it; loose files form `files`;
+/// `random` (count, first seed) adds the suite `random`. No input at all is the built-in paper20.
+fn load_inputs(inputs: &[PathBuf], random: Option<(usize, u64)>) -> Result<Vec<(String, Vec<NavScenario>)>, String> {
+    let drawn = match random {
+        Some((n, _)) if n == 0 || n > MAX_RANDOM => return Err(format!("--random: {n} maps (expected 1 to {MAX_RANDOM})")),
+        Some((n, seed)) => Some(("random".to_string(), (0..n as u64).map(|i| NavScenario::random(seed.wrapping_add(i))).collect())),
+        None => None,
+    };
     if inputs.is_empty() {
-        return Ok(vec![("paper20".to_string(), builtin::paper20()?)]);
+        return Ok(vec![match drawn {
+            Some(g) => g,
+            None => ("paper20".to_string(), builtin::paper20()?),
+        }]);
     }
     let mut groups: Vec<(String, Vec<NavScenario>)> = Vec::new();
     let mut files = Vec::new();
@@ -299,6 +318,7 @@ fn load_inputs(inputs: &[PathBuf]) -> Result<Vec<(String, Vec<NavScenario>)>, St
     if !files.is_empty() {
         groups.push(("files".to_string(), files));
     }
+    groups.extend(drawn);
     for (g, list) in &groups {
         let mut names: Vec<&str> = list.iter().map(|s| s.name.as_str()).collect();
         names.sort();
@@ -407,7 +427,9 @@ pub fn run(args: NavigateArgs) -> Result<(), String> {
         other => refuse(format!("--sim: unknown world `{other}` (expected lip or mujoco)")),
     };
     let (robot, mpc) = load_params(&args.params).unwrap_or_else(|e| refuse(e));
-    let groups = load_inputs(&args.inputs).and_then(|g| turn_groups(g, &args.turn)).unwrap_or_else(|e| refuse(e));
+    let groups = load_inputs(&args.inputs, args.random.map(|n| (n, args.random_seed)))
+        .and_then(|g| turn_groups(g, &args.turn))
+        .unwrap_or_else(|e| refuse(e));
     let planners = planners_asked(&args).unwrap_or_else(|e| refuse(e));
     let safe = args.safe.options().unwrap_or_else(|e| refuse(e));
     for p in &planners {
