@@ -328,7 +328,7 @@ impl Guide {
             if rest.found {
                 let mut path = arc;
                 path.extend_from_slice(&rest.path[1..]);
-                return Guide { path, clearance: direct.clearance.min(rest.clearance), ..direct };
+                return Guide { path, clearance: clearance.min(rest.clearance), ..direct };
             }
         }
         direct
