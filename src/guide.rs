@@ -211,10 +211,10 @@ fn turn_arc(start: [f64; 2], heading: f64, radius: f64, side: f64, sweep: f64, s
     let (sin, cos) = heading.sin_cos();
     let center = [start[0] - side * radius * sin, start[1] + side * radius * cos];
     let n = ((sweep * radius / step).ceil() as usize).clamp(1, 1000);
+    let (dx, dy) = (start[0] - center[0], start[1] - center[1]);
     (0..=n)
         .map(|i| {
             let (s, c) = (side * sweep * i as f64 / n as f64).sin_cos();
-            let (dx, dy) = (start[0] - center[0], start[1] - center[1]);
             [center[0] + c * dx - s * dy, center[1] + s * dx + c * dy]
         })
         .collect()
@@ -314,12 +314,14 @@ impl Guide {
         // the short way round first, with the path's clearance, then with the margin alone,
         // then on a circle a fifth tighter (the plans' tightest, when `radius` is the default
         // factor's); the long way only when none of those is clear
+        let res = params.resolution.max(0.02);
+        let inflated = |c: f64| obstacles.iter().map(|o| o.barrier(margin + c)).collect::<Vec<Barrier>>();
+        let (with_clearance, margin_only) = (inflated(direct.clearance), inflated(0.0));
+        let (wide, narrow) = (Grid::new(start, res, 1, 1, &with_clearance), Grid::new(start, res, 1, 1, &margin_only));
         let arcs = [(turn.signum(), turn.abs()), (-turn.signum(), 2.0 * PI - turn.abs())];
-        let tries = [(direct.clearance, radius), (0.0, radius), (0.0, 0.8 * radius)];
-        for ((side, sweep), (clearance, r)) in arcs.into_iter().flat_map(|a| tries.map(|t| (a, t))) {
-            let barriers: Vec<Barrier> = obstacles.iter().map(|o| o.barrier(margin + clearance)).collect();
-            let check = Grid::new(start, params.resolution.max(0.02), 1, 1, &barriers);
-            let arc = turn_arc(start, heading, r, side, sweep, params.resolution.max(0.02));
+        let tries = [(&wide, direct.clearance, radius), (&narrow, 0.0, radius), (&narrow, 0.0, 0.8 * radius)];
+        for ((side, sweep), (check, clearance, r)) in arcs.into_iter().flat_map(|a| tries.map(|t| (a, t))) {
+            let arc = turn_arc(start, heading, r, side, sweep, res);
             if !arc.windows(2).all(|w| check.segment_free(w[0], w[1])) {
                 continue;
             }

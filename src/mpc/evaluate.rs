@@ -3,7 +3,7 @@
 //! table, sharing no code with the solver rows in `problem.rs`, so it also checks them.
 
 use crate::lip::{Lip, Stance, NU, NX};
-use crate::mpc::problem::bearing_near;
+use crate::mpc::problem::unwrap_near;
 use crate::obstacle::Obstacle;
 use crate::params::{MpcParams, RobotParams};
 use std::f64::consts::PI;
@@ -75,7 +75,8 @@ pub fn evaluate_into(
     let r = if mpc.heading_cost { mpc.r } else { 0.0 };
     let mut objective = 0.0;
     for x in &xs[1..] {
-        let b = if mpc.continuous_bearing { bearing_near(goal, x[0], x[2], b0) } else { bearing(x) };
+        let b = bearing(x);
+        let b = if mpc.continuous_bearing { unwrap_near(b, b0) } else { b };
         let e = x[4] - b - 2.0 * PI * m;
         objective += mpc.q * ((x[0] - goal[0]).powi(2) + (x[2] - goal[1]).powi(2)) + r * e * e;
     }

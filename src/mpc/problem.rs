@@ -38,7 +38,7 @@
 //! `e_k = theta_k - atan2(gy - py_k, gx - px_k) - 2 pi m`, `m` fixed from `x_0`. When `p_k`
 //! equals the goal exactly, `atan2(0, 0) = 0` and its derivatives are taken as zero: the only
 //! place where the cost is not differentiable gets a finite, harmless value. With
-//! [`MpcParams::continuous_bearing`] each stage's bearing is [`bearing_near`] `x_0`'s: the same
+//! [`MpcParams::continuous_bearing`] each stage's bearing is [`unwrap_near`] `x_0`'s: the same
 //! derivatives, and no jump where `atan2` wraps.
 
 use crate::input::FieldError;
@@ -183,10 +183,9 @@ pub fn bearing_angle(goal: [f64; 2], px: f64, py: f64) -> f64 {
     if dx * dx + dy * dy == 0.0 { 0.0 } else { dy.atan2(dx) }
 }
 
-/// [`bearing_angle`] moved by `2 pi` to within `pi` of `about` (unchanged when it is already):
-/// the bearing followed continuously from `about` ([`MpcParams::continuous_bearing`]).
-pub fn bearing_near(goal: [f64; 2], px: f64, py: f64, about: f64) -> f64 {
-    let phi = bearing_angle(goal, px, py);
+/// The angle `phi` moved by `2 pi` to within `pi` of `about` (unchanged when it is already): a
+/// bearing followed continuously from `about` ([`MpcParams::continuous_bearing`]).
+pub fn unwrap_near(phi: f64, about: f64) -> f64 {
     if phi - about > PI {
         phi - 2.0 * PI
     } else if phi - about < -PI {
@@ -556,10 +555,8 @@ impl MpcProblem {
         if last == key {
             return phi;
         }
-        let phi = match self.bearing0 {
-            Some(about) => bearing_near(self.goal, px, py, about),
-            None => bearing_angle(self.goal, px, py),
-        };
+        let phi = bearing_angle(self.goal, px, py);
+        let phi = self.bearing0.map_or(phi, |about| unwrap_near(phi, about));
         memo.set((key, phi));
         phi
     }

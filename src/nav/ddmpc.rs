@@ -17,7 +17,7 @@
 //! substituted from the dynamics (same feasible set, stage-local rows). No reach, lateral
 //! velocity or maneuverability rows: the unicycle cannot express them.
 
-use crate::mpc::problem::{bearing, bearing_angle, bearing_near, winding};
+use crate::mpc::problem::{bearing, bearing_angle, unwrap_near, winding};
 use crate::obstacle::{Barrier, Obstacle};
 use crate::params::{MpcParams, RobotParams};
 use stageipm::{StageDims, StageProblem};
@@ -132,7 +132,7 @@ impl DdMpcProblem {
         let (q, r) = (self.mpc.q, self.mpc.heading_weight());
         let (dx, dy) = (z[0] - self.goal[0], z[1] - self.goal[1]);
         let (b, bg, bh) = bearing(self.goal, z[0], z[1]);
-        let b = self.bearing0.map_or(b, |about| bearing_near(self.goal, z[0], z[1], about));
+        let b = self.bearing0.map_or(b, |about| unwrap_near(b, about));
         let e = z[2] - b - self.wrap;
         let de = [-bg[0], -bg[1], 1.0];
         let value = q * (dx * dx + dy * dy) + r * e * e;
