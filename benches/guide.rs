@@ -1,9 +1,13 @@
 //! The global guide's path search (`Guide::plan`: grid A* and line-of-sight shortening) on every
 //! map of the two suites: the work `lip-mpc-safe` adds to the first cycle of a run, and to any
-//! cycle whose obstacles changed. `cargo bench --bench guide` (about 20 s).
+//! cycle whose obstacles changed; and the same with the robot's heading and turn
+//! (`Guide::plan_turning`, what lip-mpc-safe calls: where the path leaves behind the robot, a
+//! walk it can follow) on the suites and on 40 random maps (`Scenario::random`, seeds 0-39).
+//! `cargo bench --bench guide` (about 40 s).
 
 use criterion::{BenchmarkId, Criterion};
 use lipmpc::guide::{Guide, GuideParams};
+use lipmpc::params::{MpcParams, RobotParams};
 use lipmpc::scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -16,15 +20,32 @@ fn main() {
     let mut c = Criterion::default().configure_from_args();
     let mut group = c.benchmark_group("guide");
     group.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(4));
-    for suite in ["paper20", "cluttered20"] {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenarios").join(suite);
-        let maps = Scenario::load_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
-        let params = GuideParams::default();
+    let params = GuideParams::default();
+    // lip-mpc-safe's turn radius: 1.25 vx_min T / Omega_max (`nav::safe`)
+    let (mpc, robot) = (MpcParams::default(), RobotParams::default());
+    let radius = 1.25 * mpc.vx[0] * robot.step_duration / mpc.turn_rate_max;
+    let random: Vec<Scenario> = (0..40).map(Scenario::random).collect();
+    for suite in ["paper20", "cluttered20", "random"] {
+        let maps = if suite == "random" {
+            random.clone()
+        } else {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scenarios").join(suite);
+            Scenario::load_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        };
         // one iteration plans every map of the suite once
-        group.bench_function(BenchmarkId::new("plan all maps", suite), |b| {
+        if suite != "random" {
+            group.bench_function(BenchmarkId::new("plan all maps", suite), |b| {
+                b.iter(|| {
+                    for m in &maps {
+                        black_box(Guide::plan(m.start.position, m.goal, &m.obstacles, MARGIN, &params));
+                    }
+                })
+            });
+        }
+        group.bench_function(BenchmarkId::new("plan turning, all maps", suite), |b| {
             b.iter(|| {
                 for m in &maps {
-                    black_box(Guide::plan(m.start.position, m.goal, &m.obstacles, MARGIN, &params));
+                    black_box(Guide::plan_turning(m.start.position, m.start.heading, radius, m.goal, &m.obstacles, MARGIN, &params));
                 }
             })
         });

@@ -498,9 +498,8 @@ fn cli_turn_runs_each_map_turned_by_each_angle() {
 #[test]
 fn lip_mpc_safe_keeps_out_of_every_inflated_region_on_maps_in_every_direction() {
     // Safety holds on every map; reaching the goal is what the planner can do: a robot that
-    // must walk forward at vx_min and turn at most Omega_max per step can be caught facing the
-    // back of a pocket that two touching obstacles form, and it then steps in place (README,
-    // Known limitations)
+    // must walk forward at vx_min and turn at most Omega_max per step can still be caught where
+    // no walk of the guide's leads on (README, Known limitations)
     let cfg = exact();
     let runs: Vec<RunResult> = (0..20).map(|seed| run(&Scenario::random(seed), "lip-mpc-safe", &cfg)).collect();
     for r in &runs {
@@ -509,4 +508,19 @@ fn lip_mpc_safe_keeps_out_of_every_inflated_region_on_maps_in_every_direction() 
     }
     let finished = runs.iter().filter(|r| r.metrics.finish).count();
     assert!(finished >= 18, "{finished} of 20 finished");
+}
+
+#[test]
+fn lip_mpc_safe_walks_past_the_pockets_a_path_that_turns_on_the_spot_led_it_into() {
+    // Random maps 260, 276 and 307: the grid path leaves behind the robot, and the robot's turn
+    // towards it (session 28's arc in front of that path) ended facing the back of a pocket
+    // between touching obstacles, where every cycle was infeasible and it stepped in place for
+    // the 120 s. The guide's walk (forward only, on the robot's turning circle) leads past them.
+    let cfg = exact();
+    for seed in [260, 276, 307] {
+        let r = run(&Scenario::random(seed), "lip-mpc-safe", &cfg);
+        let m = &r.metrics;
+        assert!(m.finish && !m.enter && !m.collide && !m.fell, "{}: {:?}", r.scenario.name, m.outcome);
+        assert_eq!(m.violating_cycles, 0, "{}", r.scenario.name);
+    }
 }

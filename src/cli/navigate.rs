@@ -139,8 +139,9 @@ pub struct SafeArgs {
     /// look-ahead, `on` or `off` [default: on].
     #[arg(long)]
     pub guide_past_goal: Option<String>,
-    /// lip-mpc-safe: start the guide's path with the robot's own turn (on a circle of
-    /// 1.25 vx_min T / Omega_max), `on` or `off` [default: on].
+    /// lip-mpc-safe: where the guide's path leaves behind the robot, make it a walk forward the
+    /// robot can follow (turning on circles of 1.25 vx_min T / Omega_max or wider), `on` or
+    /// `off` [default: on].
     #[arg(long)]
     pub guide_turning: Option<String>,
     /// lip-mpc-safe: exact L1 penalty of elastic DCBF and in-step rows (1e4 is a good weight),

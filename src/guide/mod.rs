@@ -6,6 +6,10 @@
 //! walks into dead ends and corners of clustered obstacles. A path that goes around them turns
 //! the goal-distance cost into a path-following cost.
 
+mod walkable;
+
+#[cfg(test)]
+use walkable::STEP_CELLS;
 use crate::obstacle::{Barrier, Obstacle};
 use pathfinding::prelude::astar;
 use std::cell::Cell;
@@ -31,10 +35,10 @@ pub struct GuideParams {
     /// -> 32 iterations, the same runs). The robot walks through the goal, where a run ends (the
     /// LIP-MPC's speed rows keep it walking forward at `vx_min` or more: it cannot stop there).
     pub past_goal: bool,
-    /// Start the path with the robot's own turn ([`Guide::plan_turning`]): a robot that walks
-    /// forward at `vx_min` or more and turns at most `Omega_max` per step turns on a circle, and
-    /// the shortest turn towards the path can sweep it into a pocket that a point turning on the
-    /// spot never meets. Default true (used where the caller gives a turn radius).
+    /// Start the path as a walk the robot can follow ([`Guide::plan_turning`]): a robot that
+    /// walks forward at `vx_min` or more and turns at most `Omega_max` per step turns on a
+    /// circle, and a path that leaves behind it can lead it into a pocket that a point turning
+    /// on the spot never meets. Default true (used where the caller gives a turn radius).
     pub turning_start: bool,
 }
 
@@ -60,6 +64,11 @@ const MAX_CELLS: i64 = 4000;
 /// 539 m long) would otherwise search millions of cells three times, for seconds.
 const MAX_EXPANSIONS: usize = 1 << 18;
 
+/// States the walk's search may expand before it gives up on a clearance (each tries five arcs:
+/// about 25 ms in all on session 29's host). The walks of the suites and of 320 random maps
+/// are the same with 2^16.
+const WALK_EXPANSIONS: usize = 1 << 14;
+
 /// Grids up to this many cells remember which cells are free (one byte each); larger ones
 /// (maps far wider than a robot's) test every visit.
 const MEMO_CELLS: usize = 1 << 22;
@@ -77,6 +86,44 @@ pub struct Guide {
     past_goal: bool,
     /// index of the segment the robot last projected onto (progress never goes backwards)
     progress: usize,
+}
+
+/// Where the grid lies and how fine it is.
+#[derive(Clone, Copy, Debug)]
+struct Frame {
+    origin: [f64; 2],
+    res: f64,
+    nx: i32,
+    ny: i32,
+}
+
+impl Frame {
+    /// The grid over the start, the goal and every obstacle inflated by `margin` and the
+    /// clearance, with `padding` around; `None` for a non-finite start or goal.
+    fn new(start: [f64; 2], goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams) -> Option<Frame> {
+        let (mut lo, mut hi) = ([start[0].min(goal[0]), start[1].min(goal[1])], [start[0].max(goal[0]), start[1].max(goal[1])]);
+        for o in obstacles {
+            let c = o.center();
+            let r = match *o {
+                Obstacle::Circle { radius, .. } => radius,
+                Obstacle::Ellipse { semi_axes, .. } => semi_axes[0].max(semi_axes[1]),
+            } + margin
+                + params.clearance;
+            lo = [lo[0].min(c[0] - r), lo[1].min(c[1] - r)];
+            hi = [hi[0].max(c[0] + r), hi[1].max(c[1] + r)];
+        }
+        let origin = [lo[0] - params.padding, lo[1] - params.padding];
+        let extent = [hi[0] + params.padding - origin[0], hi[1] + params.padding - origin[1]];
+        // A map wider than MAX_CELLS cells gets coarser cells: the grid always holds the start,
+        // the goal and every obstacle, so no path point lies outside it and a line-of-sight
+        // test costs at most a few grid diagonals of samples (found by the `scenario_cycle`
+        // fuzz target: a goal 1e117 m away overflowed the cell count, and one 1e6 m away
+        // made the line-of-sight tests run for minutes).
+        let res = params.resolution.max(0.02).max(extent[0].max(extent[1]) / (MAX_CELLS - 1) as f64);
+        let nx = ((extent[0] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
+        let ny = ((extent[1] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
+        (nx > 1 && ny > 1 && start.iter().chain(goal.iter()).all(|v| v.is_finite())).then_some(Frame { origin, res, nx, ny })
+    }
 }
 
 struct Grid<'a> {
@@ -167,10 +214,23 @@ impl<'a> Grid<'a> {
         None
     }
 
+    /// Is `p` on the grid (within half a cell of its outer cells' centres)?
+    fn inside(&self, p: [f64; 2]) -> bool {
+        let (x, y) = ((p[0] - self.origin[0]) / self.res, (p[1] - self.origin[1]) / self.res);
+        x >= -0.5 && y >= -0.5 && x < self.nx as f64 - 0.5 && y < self.ny as f64 - 0.5
+    }
+
+    /// The free cells of the eight around `c`, each with its distance (10 across, 14 diagonally).
+    fn neighbours(&self, c: (i32, i32)) -> impl Iterator<Item = ((i32, i32), u32)> + '_ {
+        STEPS
+            .iter()
+            .map(move |&(dx, dy, w)| ((c.0 + dx, c.1 + dy), w))
+            .filter(|&(n, _)| n.0 >= 0 && n.1 >= 0 && n.0 < self.nx && n.1 < self.ny)
+            .filter(|&(n, _)| self.free_cell(n))
+    }
+
     /// A* from `s` to `g`; `None` when there is no path or it takes more than `budget` expansions.
     fn search(&self, s: (i32, i32), g: (i32, i32), budget: usize) -> Option<Vec<(i32, i32)>> {
-        const STEPS: [(i32, i32, u32); 8] =
-            [(1, 0, 10), (-1, 0, 10), (0, 1, 10), (0, -1, 10), (1, 1, 14), (1, -1, 14), (-1, 1, 14), (-1, -1, 14)];
         let h = |c: &(i32, i32)| {
             let (dx, dy) = ((c.0 - g.0).unsigned_abs(), (c.1 - g.1).unsigned_abs());
             10 * dx.max(dy) + 4 * dx.min(dy)
@@ -182,12 +242,7 @@ impl<'a> Grid<'a> {
             |&c| {
                 expanded.set(expanded.get() + 1);
                 let steps = if expanded.get() > budget { 0 } else { STEPS.len() };
-                STEPS
-                    .iter()
-                    .take(steps)
-                    .map(move |&(dx, dy, w)| ((c.0 + dx, c.1 + dy), w))
-                    .filter(|&(n, _)| n.0 >= 0 && n.1 >= 0 && n.0 < self.nx && n.1 < self.ny)
-                    .filter(|&(n, _)| self.free_cell(n))
+                self.neighbours(c).take(steps)
             },
             h,
             |&c| c == g,
@@ -195,6 +250,9 @@ impl<'a> Grid<'a> {
         .map(|(p, _)| p)
     }
 }
+
+/// The eight grid steps and their lengths (10 across, 14 diagonally).
+const STEPS: [(i32, i32, u32); 8] = [(1, 0, 10), (-1, 0, 10), (0, 1, 10), (0, -1, 10), (1, 1, 14), (1, -1, 14), (-1, 1, 14), (-1, -1, 14)];
 
 /// Squared radius about the centre beyond which `h > 0`, with a relative margin for rounding:
 /// `h = d^T M d / 2 - k >= lambda_min(M) |d|^2 / 2 - k`.
@@ -240,30 +298,9 @@ impl Guide {
             past_goal: params.past_goal,
             progress: 0,
         };
-        let (mut lo, mut hi) = ([start[0].min(goal[0]), start[1].min(goal[1])], [start[0].max(goal[0]), start[1].max(goal[1])]);
-        for o in obstacles {
-            let c = o.center();
-            let r = match *o {
-                Obstacle::Circle { radius, .. } => radius,
-                Obstacle::Ellipse { semi_axes, .. } => semi_axes[0].max(semi_axes[1]),
-            } + margin
-                + params.clearance;
-            lo = [lo[0].min(c[0] - r), lo[1].min(c[1] - r)];
-            hi = [hi[0].max(c[0] + r), hi[1].max(c[1] + r)];
-        }
-        let origin = [lo[0] - params.padding, lo[1] - params.padding];
-        let extent = [hi[0] + params.padding - origin[0], hi[1] + params.padding - origin[1]];
-        // A map wider than MAX_CELLS cells gets coarser cells: the grid always holds the start,
-        // the goal and every obstacle, so no path point lies outside it and a line-of-sight
-        // test costs at most a few grid diagonals of samples (found by the `scenario_cycle`
-        // fuzz target: a goal 1e117 m away overflowed the cell count, and one 1e6 m away
-        // made the line-of-sight tests run for minutes).
-        let res = params.resolution.max(0.02).max(extent[0].max(extent[1]) / (MAX_CELLS - 1) as f64);
-        let nx = ((extent[0] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
-        let ny = ((extent[1] / res).ceil() as i64).saturating_add(1).min(MAX_CELLS) as i32;
-        if !(nx > 1 && ny > 1 && start.iter().chain(goal.iter()).all(|v| v.is_finite())) {
+        let Some(Frame { origin, res, nx, ny }) = Frame::new(start, goal, obstacles, margin, params) else {
             return straight;
-        }
+        };
         for clearance in [params.clearance, 0.5 * params.clearance, 0.0] {
             let barriers: Vec<Barrier> = obstacles.iter().map(|o| o.barrier(margin + clearance)).collect();
             let grid = Grid::new(origin, res, nx, ny, &barriers);
@@ -293,13 +330,64 @@ impl Guide {
         straight
     }
 
-    /// [`Guide::plan`] for a robot at `start` facing `heading` that turns on circles of `radius`
-    /// or wider. When the plain path leaves in a direction more than 0.35 rad (`TURN_SLACK`)
-    /// from the heading, the path starts with the robot's turn until it faces that direction:
-    /// the short way round when an arc is clear (with the path's clearance, with the margin
-    /// alone, or on a circle a fifth tighter), else the long way; the rest is planned from the
-    /// arc's end. With no clear arc (or `radius` not in `(0, 50]` m, or
-    /// [`GuideParams::turning_start`] off) it is the plain path.
+    /// The shortest walk forward from `start` facing `heading` on circles of `radius` or wider
+    /// ([`walkable::search`]): with `clearance` beyond the margin; else with it beyond twice the
+    /// radius from the start (a robot hemmed in by the clearance turns out of its corner with
+    /// the margin alone); else with the margin alone. `None` when there is none within the
+    /// search's budget (`WALK_EXPANSIONS`), or on grids of more than `MEMO_CELLS` cells.
+    #[allow(clippy::too_many_arguments)]
+    fn plan_walkable(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams, clearance: f64) -> Option<Guide> {
+        let Frame { origin, res, nx, ny } = Frame::new(start, goal, obstacles, margin, params)?;
+        let inflated = |c: f64| obstacles.iter().map(|o| o.barrier(margin + c)).collect::<Vec<Barrier>>();
+        let (with_clearance, margin_only) = (inflated(clearance), inflated(0.0));
+        let (clear, loose) = (Grid::new(origin, res, nx, ny, &with_clearance), Grid::new(origin, res, nx, ny, &margin_only));
+        // each grid's target (the goal's cell, or the nearest free one) and table, once asked for
+        let table = |grid: &Grid| {
+            let target = grid.nearest_free(grid.cell(goal))?;
+            Some((grid.point(target), walkable::distances(grid, target, MAX_EXPANSIONS)?))
+        };
+        let finish = |mut path: Vec<[f64; 2]>, grid: &Grid, c: f64| {
+            let last = path[path.len() - 2];
+            if grid.free(goal) && grid.segment_free(last, goal) {
+                *path.last_mut().expect("the walk has its start and end") = goal;
+            } else {
+                path.push(goal);
+            }
+            Guide { path, clearance: c, found: true, lookahead: params.lookahead, past_goal: params.past_goal, progress: 0 }
+        };
+        let loose_table = if clearance > 0.0 {
+            let clear_table = table(&clear);
+            if let Some((target, left)) = &clear_table {
+                let ground = walkable::Ground { clear: &clear, left, loose: None };
+                if let Some(path) = walkable::search(&ground, start, heading, radius, *target, WALK_EXPANSIONS) {
+                    return Some(finish(path, &clear, clearance));
+                }
+            }
+            let loose_table = table(&loose)?;
+            if let Some((target, left)) = &clear_table {
+                let near = walkable::Near { grid: &loose, left: &loose_table.1, start, radius: 2.0 * radius };
+                let ground = walkable::Ground { clear: &clear, left, loose: Some(near) };
+                if let Some(path) = walkable::search(&ground, start, heading, radius, *target, WALK_EXPANSIONS) {
+                    return Some(finish(path, &clear, 0.0));
+                }
+            }
+            loose_table
+        } else {
+            table(&loose)?
+        };
+        let ground = walkable::Ground { clear: &loose, left: &loose_table.1, loose: None };
+        walkable::search(&ground, start, heading, radius, loose_table.0, WALK_EXPANSIONS).map(|path| finish(path, &loose, 0.0))
+    }
+
+    /// [`Guide::plan`] for a robot at `start` facing `heading` that walks forward and turns on
+    /// circles of `radius` or wider. When the plain path leaves in a direction more than
+    /// 0.35 rad (`TURN_SLACK`) from the heading, the path is the shortest walk forward the robot
+    /// can follow as it is (a hybrid A* over position and heading whose arcs turn no tighter
+    /// than `radius`), with the plain path's clearance, else with the margin alone near the
+    /// start, else with the margin alone; where that search has no answer (a grid of more than
+    /// 4 M cells, or none within its budget), the plain path with an arc of the robot's turn in
+    /// front. Otherwise (or with `radius` not in `(0, 50]` m, or [`GuideParams::turning_start`]
+    /// off) it is the plain path.
     pub fn plan_turning(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams) -> Guide {
         let direct = Guide::plan(start, goal, obstacles, margin, params);
         if !(params.turning_start && radius > 0.0 && radius <= MAX_TURN_RADIUS && heading.is_finite() && direct.found && direct.path.len() >= 2) {
@@ -311,9 +399,18 @@ impl Guide {
         if turn.abs() <= TURN_SLACK {
             return direct;
         }
-        // the short way round first, with the path's clearance, then with the margin alone,
-        // then on a circle a fifth tighter (the plans' tightest, when `radius` is the default
-        // factor's); the long way only when none of those is clear
+        Guide::plan_walkable(start, heading, radius, goal, obstacles, margin, params, direct.clearance)
+            .or_else(|| Guide::plan_arc_start(start, heading, radius, goal, obstacles, margin, params, &direct, turn))
+            .unwrap_or(direct)
+    }
+
+    /// The plain path `direct` with the robot's turn in front (session 28's turning start, now
+    /// where [`Guide::plan_walkable`] has no answer): an arc of `radius` from the heading
+    /// through `turn` radians, the short way round when it is clear (with the path's clearance,
+    /// with the margin alone, or on a circle a fifth tighter), else the long way, and the rest
+    /// planned from the arc's end; `None` when no arc is clear.
+    #[allow(clippy::too_many_arguments)]
+    fn plan_arc_start(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams, direct: &Guide, turn: f64) -> Option<Guide> {
         let res = params.resolution.max(0.02);
         let inflated = |c: f64| obstacles.iter().map(|o| o.barrier(margin + c)).collect::<Vec<Barrier>>();
         let (with_clearance, margin_only) = (inflated(direct.clearance), inflated(0.0));
@@ -330,10 +427,10 @@ impl Guide {
             if rest.found {
                 let mut path = arc;
                 path.extend_from_slice(&rest.path[1..]);
-                return Guide { path, clearance: clearance.min(rest.clearance), ..direct };
+                return Some(Guide { path, clearance: clearance.min(rest.clearance), ..direct.clone() });
             }
         }
-        direct
+        None
     }
 
     /// Intermediate goal for a robot at `p`: `lookahead` metres along the path beyond the
@@ -575,14 +672,94 @@ mod tests {
         (plain, first)
     }
 
-    #[test]
-    fn a_turning_start_takes_the_long_way_round_when_the_short_one_is_blocked() {
+    /// The turn of the path at each inner vertex (rad, left positive).
+    fn turns(path: &[[f64; 2]]) -> Vec<f64> {
+        path.windows(3)
+            .map(|w| {
+                let (a, b) = ((w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]), (w[2][1] - w[1][1]).atan2(w[2][0] - w[1][0]));
+                (b - a + PI).rem_euclid(2.0 * PI) - PI
+            })
+            .collect()
+    }
+
+    /// The pocket map with the default parameters, its plain path, the direction that path
+    /// leaves in, and how far that is to the left of the start heading.
+    struct PocketTurn {
+        start: [f64; 2],
+        heading: f64,
+        goal: [f64; 2],
+        obs: Vec<Obstacle>,
+        params: GuideParams,
+        plain: Guide,
+        first: f64,
+        turn: f64,
+    }
+
+    fn pocket_turn() -> PocketTurn {
         let (start, heading, goal, obs) = pocket();
         let params = GuideParams::default();
-        let (_, first) = plain_path(start, goal, &obs, &params);
+        let (plain, first) = plain_path(start, goal, &obs, &params);
         let turn = (first - heading + PI).rem_euclid(2.0 * PI) - PI;
+        PocketTurn { start, heading, goal, obs, params, plain, first, turn }
+    }
+
+    #[test]
+    fn a_turning_start_is_a_walk_the_robot_can_follow() {
+        let PocketTurn { start, heading, goal, obs, params, plain, turn, .. } = pocket_turn();
         assert!(turn > TURN_SLACK, "the plain path leaves {turn} rad to the left of the heading");
-        let g = Guide::plan_turning(start, heading, 1.0, goal, &obs, 0.4, &params);
+        let radius = 1.0;
+        let g = Guide::plan_turning(start, heading, radius, goal, &obs, 0.4, &params);
+        assert!(g.found && g.path[0] == start && *g.path.last().unwrap() == goal);
+        assert!(keeps_out(&g.path, &obs, 0.4));
+        // it leaves along the heading, every step of the walk is one primitive long and turns
+        // no tighter than the radius (the chord between two arcs turns by at most step / radius)
+        let step = STEP_CELLS * params.resolution;
+        let (sin, cos) = heading.sin_cos();
+        let d = [g.path[1][0] - start[0], g.path[1][1] - start[1]];
+        assert!((d[0] * cos + d[1] * sin) / d[0].hypot(d[1]) > 0.99, "tangent to the heading");
+        let n = g.path.len();
+        for w in g.path[..n - 1].windows(2) {
+            assert!(((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) - step).abs() < 0.02 * step, "a step of {w:?}");
+        }
+        let turns = turns(&g.path[..n - 1]);
+        assert!(turns.iter().all(|t| t.abs() <= step / radius + 1e-9), "{turns:?}");
+        // it is longer than the path that turns on the spot, and keeps its clearance
+        assert!(g.length() > plain.length());
+        assert_eq!(g.clearance, plain.clearance);
+    }
+
+    #[test]
+    fn the_walk_estimate_is_the_grid_distance_and_the_walk_gives_up_past_its_budget() {
+        // on an empty grid the table is the octile distance to the target, in tenths of a cell
+        let grid = Grid::new([0.0, 0.0], 0.1, 21, 11, &[]);
+        let left = walkable::distances(&grid, (3, 4), usize::MAX).expect("a small grid");
+        for (x, y) in [(3, 4), (0, 0), (20, 10), (12, 4), (3, 9)] {
+            let (dx, dy) = ((x - 3i32).unsigned_abs(), (y - 4i32).unsigned_abs());
+            assert_eq!(left[x as usize + 21 * y as usize], 10 * dx.max(dy) + 4 * dx.min(dy), "cell {x} {y}");
+        }
+        // around an obstacle: never below that, and unreached cells (past the budget) unknown
+        let barriers = mixed_barriers();
+        let grid = Grid::new([0.0, 0.0], 0.1, 41, 41, &barriers);
+        let left = walkable::distances(&grid, (40, 40), usize::MAX).unwrap();
+        let octile = |x: u32, y: u32| 10 * (40 - x).max(40 - y) + 4 * (40 - x).min(40 - y);
+        assert!((0..41 * 41).filter(|&i| left[i] != u32::MAX).all(|i| left[i] >= octile((i % 41) as u32, (i / 41) as u32)));
+        assert!(left[0] > octile(0, 0), "the obstacles are in the way");
+        let part = walkable::distances(&grid, (40, 40), 100).unwrap();
+        assert!(part.iter().filter(|&&d| d != u32::MAX).count() < 200 && part[0] == u32::MAX);
+        // the walk across that map, and none within a budget too small for it
+        let ground = walkable::Ground { clear: &grid, left: &left, loose: None };
+        let walk = walkable::search(&ground, [0.0, 0.0], 0.0, 1.0, grid.point((40, 40)), WALK_EXPANSIONS).expect("a walk");
+        assert!(walk[0] == [0.0, 0.0] && *walk.last().unwrap() == grid.point((40, 40)));
+        assert!(walkable::search(&ground, [0.0, 0.0], 0.0, 1.0, grid.point((40, 40)), 5).is_none());
+        // nor from a start inside an obstacle, nor with no turn radius
+        assert!(walkable::search(&ground, [1.0, 1.0], 0.0, 1.0, grid.point((40, 40)), WALK_EXPANSIONS).is_none());
+        assert!(walkable::search(&ground, [0.0, 0.0], 0.0, 0.0, grid.point((40, 40)), WALK_EXPANSIONS).is_none());
+    }
+
+    #[test]
+    fn the_arc_start_takes_the_long_way_round_when_the_short_one_is_blocked() {
+        let PocketTurn { start, heading, goal, obs, params, plain, first, turn } = pocket_turn();
+        let g = Guide::plan_arc_start(start, heading, 1.0, goal, &obs, 0.4, &params, &plain, turn).expect("an arc is clear");
         assert!(g.found && g.path[0] == start && *g.path.last().unwrap() == goal);
         // it leaves along the heading and turns right, on a circle of 1 m
         let (sin, cos) = heading.sin_cos();
@@ -591,6 +768,13 @@ mod tests {
         let center = [start[0] + sin, start[1] - cos];
         let on_circle = g.path.iter().take_while(|p| ((p[0] - center[0]).hypot(p[1] - center[1]) - 1.0).abs() < 1e-9).count();
         assert!(on_circle > 20, "{on_circle} points on the right-hand circle");
+        assert!(keeps_out(&g.path, &obs, 0.4));
+        // the short way round where it is clear: a left turn on the same map, facing further right
+        let heading = first - 1.0;
+        let g = Guide::plan_arc_start(start, heading, 1.0, goal, &obs, 0.4, &params, &plain, 1.0).expect("an arc is clear");
+        let (sin, cos) = heading.sin_cos();
+        let d = [g.path[5][0] - start[0], g.path[5][1] - start[1]];
+        assert!(cos * d[1] - sin * d[0] > 0.0, "turns left");
         assert!(keeps_out(&g.path, &obs, 0.4));
     }
 
@@ -605,12 +789,10 @@ mod tests {
         assert_eq!(Guide::plan_turning(start, first + 2.0, 2e5, goal, &obs, 0.4, &params), plain);
         let off = GuideParams { turning_start: false, ..params };
         assert_eq!(Guide::plan_turning(start, first + 2.0, 1.0, goal, &obs, 0.4, &off), Guide::plan(start, goal, &obs, 0.4, &off));
-        // the short way round where it is clear: a left turn on the same map, facing further right
-        let g = Guide::plan_turning(start, first - 1.0, 1.0, goal, &obs, 0.4, &params);
-        let (sin, cos) = (first - 1.0).sin_cos();
-        let d = [g.path[5][0] - start[0], g.path[5][1] - start[1]];
-        assert!(cos * d[1] - sin * d[0] > 0.0, "turns left");
-        assert!(keeps_out(&g.path, &obs, 0.4));
+        // a start inside the inflated region: no walk starts there, nor an arc, so the plain path
+        let inside = [0.102, 0.55];
+        let (plain, first) = plain_path(inside, goal, &obs, &params);
+        assert_eq!(Guide::plan_turning(inside, first + 2.0, 1.0, goal, &obs, 0.4, &params), plain);
     }
 
     #[test]
