@@ -516,8 +516,10 @@ fn lip_mpc_safe_walks_past_the_pockets_a_path_that_turns_on_the_spot_led_it_into
     // towards it (session 28's arc in front of that path) ended facing the back of a pocket
     // between touching obstacles, where every cycle was infeasible and it stepped in place for
     // the 120 s. The guide's walk (forward only, on the robot's turning circle) leads past them.
+    // On 1192 and 1230 the robot starts in a corner that only the plans' tightest circle leaves
+    // (the walk's last try, on a circle a fifth tighter than the guide's).
     let cfg = exact();
-    for seed in [260, 276, 307] {
+    for seed in [260, 276, 307, 1192, 1230] {
         let r = run(&Scenario::random(seed), "lip-mpc-safe", &cfg);
         let m = &r.metrics;
         assert!(m.finish && !m.enter && !m.collide && !m.fell, "{}: {:?}", r.scenario.name, m.outcome);

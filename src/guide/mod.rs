@@ -333,7 +333,8 @@ impl Guide {
     /// The shortest walk forward from `start` facing `heading` on circles of `radius` or wider
     /// ([`walkable::search`]): with `clearance` beyond the margin; else with it beyond twice the
     /// radius from the start (a robot hemmed in by the clearance turns out of its corner with
-    /// the margin alone); else with the margin alone. `None` when there is none within the
+    /// the margin alone); else with the margin alone; else so on circles of `0.8 radius` or
+    /// wider. `None` when there is none within the
     /// search's budget (`WALK_EXPANSIONS`), or on grids of more than `MEMO_CELLS` cells.
     #[allow(clippy::too_many_arguments)]
     fn plan_walkable(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams, clearance: f64) -> Option<Guide> {
@@ -375,8 +376,13 @@ impl Guide {
         } else {
             table(&loose)?
         };
+        // at last on circles a fifth tighter: the plans' tightest, when `radius` is lip-mpc-safe's
+        // (1.25 times it), for a start whose corner the wider circles cannot leave
         let ground = walkable::Ground { clear: &loose, left: &loose_table.1, loose: None };
-        walkable::search(&ground, start, heading, radius, loose_table.0, WALK_EXPANSIONS).map(|path| finish(path, &loose, 0.0))
+        [radius, 0.8 * radius]
+            .into_iter()
+            .find_map(|r| walkable::search(&ground, start, heading, r, loose_table.0, WALK_EXPANSIONS))
+            .map(|path| finish(path, &loose, 0.0))
     }
 
     /// [`Guide::plan`] for a robot at `start` facing `heading` that walks forward and turns on
@@ -384,10 +390,10 @@ impl Guide {
     /// 0.35 rad (`TURN_SLACK`) from the heading, the path is the shortest walk forward the robot
     /// can follow as it is (a hybrid A* over position and heading whose arcs turn no tighter
     /// than `radius`), with the plain path's clearance, else with the margin alone near the
-    /// start, else with the margin alone; where that search has no answer (a grid of more than
-    /// 4 M cells, or none within its budget), the plain path with an arc of the robot's turn in
-    /// front. Otherwise (or with `radius` not in `(0, 50]` m, or [`GuideParams::turning_start`]
-    /// off) it is the plain path.
+    /// start, else with the margin alone, else so on circles a fifth tighter; where that search
+    /// has no answer (a grid of more than 4 M cells, or none within its budget), the plain path
+    /// with an arc of the robot's turn in front. Otherwise (or with `radius` not in `(0, 50]` m,
+    /// or [`GuideParams::turning_start`] off) it is the plain path.
     pub fn plan_turning(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams) -> Guide {
         let direct = Guide::plan(start, goal, obstacles, margin, params);
         if !(params.turning_start && radius > 0.0 && radius <= MAX_TURN_RADIUS && heading.is_finite() && direct.found && direct.path.len() >= 2) {
