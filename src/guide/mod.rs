@@ -340,8 +340,8 @@ impl Guide {
     fn plan_walkable(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams, clearance: f64) -> Option<Guide> {
         let Frame { origin, res, nx, ny } = Frame::new(start, goal, obstacles, margin, params)?;
         let inflated = |c: f64| obstacles.iter().map(|o| o.barrier(margin + c)).collect::<Vec<Barrier>>();
-        let (with_clearance, margin_only) = (inflated(clearance), inflated(0.0));
-        let (clear, loose) = (Grid::new(origin, res, nx, ny, &with_clearance), Grid::new(origin, res, nx, ny, &margin_only));
+        let margin_only = inflated(0.0);
+        let loose = Grid::new(origin, res, nx, ny, &margin_only);
         // each grid's target (the goal's cell, or the nearest free one) and table, once asked for
         let table = |grid: &Grid| {
             let target = grid.nearest_free(grid.cell(goal))?;
@@ -357,6 +357,8 @@ impl Guide {
             Guide { path, clearance: c, found: true, lookahead: params.lookahead, past_goal: params.past_goal, progress: 0 }
         };
         let loose_table = if clearance > 0.0 {
+            let with_clearance = inflated(clearance);
+            let clear = Grid::new(origin, res, nx, ny, &with_clearance);
             let clear_table = table(&clear);
             if let Some((target, left)) = &clear_table {
                 let ground = walkable::Ground { clear: &clear, left, loose: None };
@@ -376,8 +378,9 @@ impl Guide {
         } else {
             table(&loose)?
         };
-        // at last on circles a fifth tighter: the plans' tightest, when `radius` is lip-mpc-safe's
-        // (1.25 times it), for a start whose corner the wider circles cannot leave
+        // with the margin alone, on the guide's circle and at last on one a fifth tighter (the
+        // plans' tightest, when `radius` is lip-mpc-safe's 1.25 times it), for a start whose
+        // corner the wider circle cannot leave
         let ground = walkable::Ground { clear: &loose, left: &loose_table.1, loose: None };
         [radius, 0.8 * radius]
             .into_iter()

@@ -206,12 +206,14 @@ pub(super) fn distances(grid: &Grid, target: (i32, i32), cells: usize) -> Option
 /// at the robot's radius).
 fn primitive(ground: &Ground, p: [f64; 2], h: f64, kappa: f64, length: f64) -> Option<([f64; 2], f64)> {
     let chords = STEP_CELLS.ceil() as usize;
+    // (the heading's own sine and cosine once, not once per chord)
+    let (sin, cos) = (h.sin(), h.cos());
     let point = |s: f64| {
         let dh = kappa * s;
         if dh.abs() < 1e-9 {
-            [p[0] + s * h.cos(), p[1] + s * h.sin()]
+            [p[0] + s * cos, p[1] + s * sin]
         } else {
-            [p[0] + ((h + dh).sin() - h.sin()) / kappa, p[1] - ((h + dh).cos() - h.cos()) / kappa]
+            [p[0] + ((h + dh).sin() - sin) / kappa, p[1] - ((h + dh).cos() - cos) / kappa]
         }
     };
     let mut a = p;

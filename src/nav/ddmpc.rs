@@ -12,7 +12,8 @@
 //! ```
 //!
 //! Cost `l_k = q |p_k - goal|^2 + r e_k^2` (`k = 1..N`, `e_k` as in the LIP-MPC with the winding
-//! fixed from `x_0`, and its bearing followed from `x_0`'s with [`MpcParams::continuous_bearing`]); bounds `vx_min <= v <= vx_max`, `|omega| <= Omega_max`; rows
+//! fixed from `x_0`, and its bearing followed from `x_0`'s with
+//! [`MpcParams::continuous_bearing`]); bounds `vx_min <= v <= vx_max`, `|omega| <= Omega_max`; rows
 //! `-(h_j(p_{k+1}) + (gamma - 1) h_j(p_k)) <= 0` on stage `k = 0..N-1`, with `p_{k+1}`
 //! substituted from the dynamics (same feasible set, stage-local rows). No reach, lateral
 //! velocity or maneuverability rows: the unicycle cannot express them.

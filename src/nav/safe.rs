@@ -8,9 +8,10 @@
 //!   shortest path around the inflated obstacles, so the local planner does not walk into
 //!   dead ends and its heading term points along the path rather than through walls; near the
 //!   goal that goal runs on past it ([`GuideParams::past_goal`]), so it never comes within the
-//!   horizon, where the heading term has no regular minimum; the path starts with the robot's
-//!   own turn ([`GuideParams::turning_start`]), so that the first turn towards it cannot sweep
-//!   the robot into a pocket;
+//!   horizon, where the heading term has no regular minimum; where the path leaves behind the
+//!   robot, it starts as a walk the robot can follow, forward on its turning circle
+//!   ([`GuideParams::turning_start`]), so that the first turn towards it cannot carry the robot
+//!   into a pocket;
 //! - soft DCBF rows ([`MpcParams::soft_dcbf`]): the obstacle rows are elastic with an exact L1
 //!   penalty, so a cycle whose hard problem is infeasible still returns the least-violating
 //!   (safest) plan while every other row stays hard; on a feasible cycle nothing changes;
