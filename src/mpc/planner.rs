@@ -182,8 +182,8 @@ pub struct PlannerOptions {
     /// lip-mpc-safe), rolled out against re-tracked: with `--disturb` (four seeds) 18.1-21.1 /
     /// 13.4-16.4 / 20.9-21.5 against 8.7-11.6 / 6.7-9.7 / 6.1-6.9; on the MuJoCo humanoid
     /// 6.5-7.4 / 6.7-8.6 / 8.4-8.8 against 4.5-5.0 / 4.3-5.6 / 3.6-3.8; on the exact plant the
-    /// same counts and 542,036 against 542,151 iterations (README, Table I on the exact LIP
-    /// plant, session 26).
+    /// same counts and 542,036 against 542,151 iterations (docs/results-history.md, Table I on
+    /// the exact LIP plant, session 26).
     pub retrack: bool,
 }
 
