@@ -7,6 +7,7 @@
 
 use criterion::{BenchmarkId, Criterion};
 use lipmpc::guide::{Guide, GuideParams};
+use lipmpc::nav::safe::guide_turn_radius;
 use lipmpc::params::{MpcParams, RobotParams};
 use lipmpc::scenario::Scenario;
 use std::hint::black_box;
@@ -21,9 +22,8 @@ fn main() {
     let mut group = c.benchmark_group("guide");
     group.sample_size(20).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(4));
     let params = GuideParams::default();
-    // lip-mpc-safe's turn radius: 1.25 vx_min T / Omega_max (`nav::safe`)
-    let (mpc, robot) = (MpcParams::default(), RobotParams::default());
-    let radius = 1.25 * mpc.vx[0] * robot.step_duration / mpc.turn_rate_max;
+    // lip-mpc-safe's turn radius with the default parameters
+    let radius = guide_turn_radius(&RobotParams::default(), &MpcParams::default());
     let random: Vec<Scenario> = (0..40).map(Scenario::random).collect();
     for suite in ["paper20", "cluttered20", "random"] {
         let maps = if suite == "random" {

@@ -228,7 +228,6 @@ impl Scenario {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -278,6 +278,11 @@ fn turn_arc(start: [f64; 2], heading: f64, radius: f64, side: f64, sweep: f64, s
         .collect()
 }
 
+/// Each obstacle's barrier, the obstacle inflated by `by`.
+fn inflated(obstacles: &[Obstacle], by: f64) -> Vec<Barrier> {
+    obstacles.iter().map(|o| o.barrier(by)).collect()
+}
+
 /// Squared distance from `c` to the segment `a b`.
 fn segment_dist2(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
@@ -302,7 +307,7 @@ impl Guide {
             return straight;
         };
         for clearance in [params.clearance, 0.5 * params.clearance, 0.0] {
-            let barriers: Vec<Barrier> = obstacles.iter().map(|o| o.barrier(margin + clearance)).collect();
+            let barriers = inflated(obstacles, margin + clearance);
             let grid = Grid::new(origin, res, nx, ny, &barriers);
             let (Some(s), Some(g)) = (grid.nearest_free(grid.cell(start)), grid.nearest_free(grid.cell(goal))) else {
                 continue;
@@ -339,7 +344,7 @@ impl Guide {
     #[allow(clippy::too_many_arguments)]
     fn plan_walkable(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams, clearance: f64) -> Option<Guide> {
         let Frame { origin, res, nx, ny } = Frame::new(start, goal, obstacles, margin, params)?;
-        let inflated = |c: f64| obstacles.iter().map(|o| o.barrier(margin + c)).collect::<Vec<Barrier>>();
+        let inflated = |c: f64| inflated(obstacles, margin + c);
         let margin_only = inflated(0.0);
         let loose = Grid::new(origin, res, nx, ny, &margin_only);
         // each grid's target (the goal's cell, or the nearest free one) and table, once asked for
@@ -421,7 +426,7 @@ impl Guide {
     #[allow(clippy::too_many_arguments)]
     fn plan_arc_start(start: [f64; 2], heading: f64, radius: f64, goal: [f64; 2], obstacles: &[Obstacle], margin: f64, params: &GuideParams, direct: &Guide, turn: f64) -> Option<Guide> {
         let res = params.resolution.max(0.02);
-        let inflated = |c: f64| obstacles.iter().map(|o| o.barrier(margin + c)).collect::<Vec<Barrier>>();
+        let inflated = |c: f64| inflated(obstacles, margin + c);
         let (with_clearance, margin_only) = (inflated(direct.clearance), inflated(0.0));
         let (wide, narrow) = (Grid::new(start, res, 1, 1, &with_clearance), Grid::new(start, res, 1, 1, &margin_only));
         let arcs = [(turn.signum(), turn.abs()), (-turn.signum(), 2.0 * PI - turn.abs())];

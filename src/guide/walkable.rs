@@ -207,7 +207,7 @@ pub(super) fn distances(grid: &Grid, target: (i32, i32), cells: usize) -> Option
 fn primitive(ground: &Ground, p: [f64; 2], h: f64, kappa: f64, length: f64) -> Option<([f64; 2], f64)> {
     let chords = STEP_CELLS.ceil() as usize;
     // (the heading's own sine and cosine once, not once per chord)
-    let (sin, cos) = (h.sin(), h.cos());
+    let (sin, cos) = h.sin_cos();
     let point = |s: f64| {
         let dh = kappa * s;
         if dh.abs() < 1e-9 {

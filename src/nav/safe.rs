@@ -144,6 +144,12 @@ impl Default for SafeOptions {
 /// lead take a little more.
 const TURN_RADIUS_FACTOR: f64 = 1.25;
 
+/// The turn radius lip-mpc-safe gives its guide ([`Guide::plan_turning`]) for a robot planned
+/// with `mpc`: `1.25 vx_min T / Omega_max`.
+pub fn guide_turn_radius(robot: &RobotParams, mpc: &MpcParams) -> f64 {
+    TURN_RADIUS_FACTOR * mpc.vx[0] * robot.step_duration / mpc.turn_rate_max
+}
+
 /// The planner: a modified LIP-MPC with the options above.
 pub struct SafePlanner {
     inner: LipMpcPlanner,
@@ -172,7 +178,7 @@ impl SafePlanner {
             inner,
             options,
             margin: mpc.safety_margin,
-            turn_radius: TURN_RADIUS_FACTOR * m.vx[0] * robot.step_duration / m.turn_rate_max,
+            turn_radius: guide_turn_radius(robot, &m),
             guide: None,
             guide_obstacles: Vec::new(),
             guide_goal: [f64::NAN; 2],
